@@ -122,6 +122,22 @@ def _records(n=40, step_s=600.0):
     return rec, (radius, w)
 
 
+def test_oem_text_is_the_library_writers_byte_for_byte(tmp_path):
+    """Our KVN text (formatted with numpy, for speed) equals what the `oem` package itself
+    writes for the same message: the package reads our file and saves it again (its own
+    `save_as`, an independent formatter), and the two files are identical."""
+    from oem import OrbitEphemerisMessage
+
+    from sim.formats.oem import write_oem
+
+    rec, _ = _records()
+    ours = tmp_path / "ours.oem"
+    write_oem(ours, rec, creation_date="2026-12-16T00:00:00.000000")
+    theirs = tmp_path / "theirs.oem"
+    OrbitEphemerisMessage.open(str(ours)).save_as(str(theirs), file_format="kvn")
+    assert ours.read_bytes() == theirs.read_bytes()
+
+
 def test_oem_round_trip_through_the_library(tmp_path):
     """Written KVN has a COVARIANCE block; the `oem` library reads states and full 6x6
     covariances back (SI -> km conversion undone) and our reader agrees."""

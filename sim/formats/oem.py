@@ -52,10 +52,13 @@ def write_oem(path, records, object_name="XNAV CRAFT", object_id="XNAV-0",
 def write_oem_states(path, times: MissionTime, states, covariances=None,
                      object_name="XNAV CRAFT", object_id="XNAV-0", originator="xnav",
                      creation_date=None) -> None:
-    """Write SSB/ICRF/TDB states (N, 6; m, m/s) and optional covariances (N, 6, 6; SI) as KVN."""
-    from oem import OrbitEphemerisMessage
-    from oem.components import EphemerisSegment, HeaderSection, MetaDataSection
+    """Write SSB/ICRF/TDB states (N, 6; m, m/s) and optional covariances (N, 6, 6; SI) as KVN.
 
+    The text is formatted here, with numpy, in the layout the `oem` package writes (floats
+    `%.14e`, epochs to 1 us): the package builds it by repeated string concatenation, 4 s for
+    the default run's 9676 states and covariances (quadratic in the row count), against 0.3 s
+    here. `tests/test_formats_io.py` checks the two byte for byte and reads ours back with the
+    package."""
     xv = np.asarray(states, np.float64)
     if len(xv) < 2:
         raise ValueError("write_oem: need at least 2 records for an ephemeris")
@@ -63,26 +66,28 @@ def write_oem_states(path, times: MissionTime, states, covariances=None,
         raise ValueError("write_oem: record epochs must increase strictly")
     epochs = mission_to_astropy(times)
     epochs.precision = 6
-    iso = [str(s) for s in epochs.isot]
+    iso = np.array([str(s) for s in epochs.isot])
     created = creation_date or _now_utc_iso()
-    header = HeaderSection({"CCSDS_OEM_VERS": "2.0", "CREATION_DATE": created,
-                            "ORIGINATOR": originator})
-    meta = MetaDataSection({"OBJECT_NAME": object_name, "OBJECT_ID": object_id,
-                            "CENTER_NAME": CENTER, "REF_FRAME": FRAME,
-                            "TIME_SYSTEM": TIME_SYSTEM, "START_TIME": iso[0],
-                            "STOP_TIME": iso[-1], "INTERPOLATION": "LAGRANGE",
-                            "INTERPOLATION_DEGREE": "5"}, version="2.0")
-    ep = tuple(epochs[i] for i in range(len(iso)))
-    x = xv / KM
-    states_cols = (ep, *(tuple(x[:, j]) for j in range(6)))
-    covs = None
+    head = [f"CCSDS_OEM_VERS = 2.0", f"CREATION_DATE = {created}", f"ORIGINATOR = {originator}",
+            "", "META_START", f"OBJECT_NAME = {object_name}", f"OBJECT_ID = {object_id}",
+            f"CENTER_NAME = {CENTER}", f"REF_FRAME = {FRAME}", f"TIME_SYSTEM = {TIME_SYSTEM}",
+            f"START_TIME = {iso[0]}", f"STOP_TIME = {iso[-1]}", "INTERPOLATION = LAGRANGE",
+            "INTERPOLATION_DEGREE = 5", "META_STOP", ""]
+    parts = ["\n".join(head) + "\n",
+             _kvn_rows(iso, xv / KM, "{} " + " ".join(["{:.14e}"] * 6)), "\n"]
     if covariances is not None:
         p = np.asarray(covariances, np.float64) / KM**2
         rows, cols = np.tril_indices(6)
         lower = p[:, rows, cols]                  # row-major lower triangle, as KVN lists it
-        covs = (ep, tuple(FRAME for _ in ep), *(tuple(lower[:, j]) for j in range(21)))
-    seg = EphemerisSegment(meta, states_cols, covs, version="2.0")
-    OrbitEphemerisMessage(header, [seg]).save_as(str(path), file_format="kvn")
+        # EPOCH line, then lower-triangle rows of 1..6 entries
+        layout = "\n".join(["EPOCH = {}"] + [" ".join(["{:.14e}"] * n) for n in range(1, 7)])
+        parts += ["COVARIANCE_START\n", _kvn_rows(iso, lower, layout), "COVARIANCE_STOP\n\n"]
+    Path(path).write_text("".join(parts))
+
+
+def _kvn_rows(iso, values, layout: str) -> str:
+    """One `layout`-formatted block per epoch (epoch string first, then the row's values)."""
+    return "".join(layout.format(e, *row) + "\n" for e, row in zip(iso, values.tolist()))
 
 
 def _now_utc_iso() -> str:
