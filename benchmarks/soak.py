@@ -45,9 +45,14 @@ def _windows(res, window_days):
     for w0 in np.arange(0.0, days[-1], window_days):
         sel = (days >= w0) & (days < w0 + window_days)
         nis = rec["meas_nis"][sel & has_nis]
+        nis_acc = rec["meas_nis"][sel & has_nis & (rec["meas_code"] == MeasCode.ACCEPTED)]
         out.append({"start_day": float(w0), "mean_nees": float(np.mean(res.nees[sel])),
                     "mean_nis": float(np.mean(nis)) if nis.size else None,
                     "n_dwells_with_nis": int(nis.size),
+                    # the gate truncates chi2(1) at its 0.997 point: accepted NIS mean 0.971
+                    "mean_nis_accepted": float(np.mean(nis_acc)) if nis_acc.size else None,
+                    "n_accepted": int(nis_acc.size),
+                    "max_nis": float(np.max(nis)) if nis.size else None,
                     "pos_err_rms_km": float(np.sqrt(np.mean(
                         np.sum(res.errors[sel, :3] ** 2, axis=1))) / 1e3)})
     return out
