@@ -258,7 +258,8 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
                    t_start: MissionTime, duration_s: float, t0: MissionTime, clock: OnboardClock,
                    source_flux_ph_cm2_s: float, pulsed_fraction: float,
                    extra_background_ph_cm2_s: float = 0.0, sun_position=None,
-                   segment_s: float = 1000.0, degree: int = 10, per_segment: bool = False):
+                   segment_s: float = 1000.0, degree: int = 10, per_segment: bool = False,
+                   extra_transfer_s=None):
     """Photon events of one dwell (see the module docstring).
 
     Parameters
@@ -275,6 +276,9 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
         r_sun(t_s float array) -> (..., 3); default DE421.
     per_segment : bool
         The previous segment-by-segment loop (`sim.photon_segments`): same events, slower.
+    extra_transfer_s : callable or None
+        f(r_m (N, 3), t_s (N,), n_hat (N, 3)) -> seconds added to the craft-to-SSB transfer
+        t_SSB - t_craft (`sim.truth_mismatch.delay_hooks`); None: nothing added.
     """
     from sim.photon_segments import SegmentGrid, events_batched, events_per_segment
 
@@ -300,7 +304,10 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
     x_all = np.concatenate([x_edges, x_nodes.ravel()])
     ts = t_start_s + x_all
     r, _ = trajectory.state(ts)
-    delay = true_ssb_delay_s(r, sun_position(ts), _true_direction_at(pulsar, ts), dist)
+    n_ts = _true_direction_at(pulsar, ts)
+    delay = true_ssb_delay_s(r, sun_position(ts), n_ts, dist)
+    if extra_transfer_s is not None:        # e.g. minus Jupiter's Shapiro delay (truth mismatch)
+        delay = delay + extra_transfer_s(r, ts, n_ts)
     cyc, frac = truth_phase.phase(t_start + (x_all + delay))
     cyc = np.asarray(cyc, dtype=np.int64)
     frac = np.asarray(frac, dtype=np.float64)

@@ -84,7 +84,8 @@ def execute_burn(world, t_s: float, dv_commanded, model: ExecutionErrorModel, rn
     r, v = traj.state(np.array([t_s]))
     later = tuple(m for m in world.force.manoeuvres if m.t_s > t_s)
     force = dataclasses.replace(world.force, manoeuvres=later)
-    arc = propagate_truth(r[0], v[0] + dv_x, t_s, traj.t_end_s, force, gm_path=world.gm_path)
+    arc = propagate_truth(r[0], v[0] + dv_x, t_s, traj.t_end_s, force,
+                          ephemeris=getattr(world, "truth_positions", None), gm_path=world.gm_path)
     traj.add_arc(t_s, arc)
     world.burns.append((float(t_s), np.asarray(dv_commanded, float).copy(), dv_x))
     return dv_x

@@ -51,7 +51,8 @@ class PhotonSource:
                                w.trajectory, t_start, self.chunk_s, w.t0, w.clock,
                                x["flux_ph_cm2_s"], x["pulsed_fraction"],
                                extra_background_ph_cm2_s=w.extra_background_ph_cm2_s,
-                               per_segment=self.per_segment_generator)
+                               per_segment=self.per_segment_generator,
+                               sun_position=w.sun_position, extra_transfer_s=w.extra_transfer_s)
         self.target, self.t_start = target, t_start
         self.t_rel = dwell.extra["x_tdb_s"]
         self.events = dwell.events

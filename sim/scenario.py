@@ -26,6 +26,7 @@ from sim.scenario_limits import in_range as _in, vec_norm_below
 
 from sim.scenario_limits import PULSAR_NAMES, ScenarioError  # noqa: F401 (re-exported)
 from sim.scenario_guidance import GUIDANCE_KEYS
+from sim.scenario_truth import TRUTH_KEYS
 
 DEFAULT_SCENARIO = "cruise_to_mars"
 
@@ -114,20 +115,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         # oem: CCSDS OEM file the truth flies (path relative to the scenario file)
         "oem_file": (str, "", None),
     },
-    "truth": {
-        "cr": (float, 1.3, _in(0, 5)),                   # true radiation-pressure coefficient
-        "area_to_mass_m2_kg": (float, 0.01, _in(0, 10, "m^2/kg")),
-        # unmodelled acceleration: Gauss-Markov per axis (sigma, tau) plus a constant bias
-        "unmodelled_accel_sigma_mps2": (float, 1.0e-10, _in(0, 1e-4, "m/s^2")),
-        "unmodelled_accel_tau_s": (float, 86_400.0, _in(1, 1e10, "s")),
-        "unmodelled_accel_bias_mps2": ("vec3", (0.0, 0.0, 0.0), vec_norm_below(1e-4, "m/s^2")),
-        # impulsive manoeuvres: [[truth.manoeuvres]] day = 40.0, dv_mps = [dx, dy, dz] (ICRF)
-        "manoeuvres": ("manoeuvres", (), None),
-        # true directions: catalogue + a draw from its errors; moved by proper motion; noise
-        "astrometric_error": (bool, True, None),
-        "proper_motion": (bool, True, None),
-        "pulsar_noise": (bool, True, None),
-    },
+    "truth": TRUTH_KEYS,                # sim.scenario_truth
     "filter": {
         # what the onboard propagator assumes
         "cr_apriori": (float, _NAV.dynamics.cr_apriori, _in(0, 5)),

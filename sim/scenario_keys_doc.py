@@ -69,6 +69,26 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
                             "motion from POSEPOCH (false: fixed at POSEPOCH, the old world)"),
     "truth.pulsar_noise": ("-", "each pulsar's intrinsic timing noise (from the catalogue) on "
                            "or off"),
+    "truth.idealised": ("-", "true: the idealised world (truth clock = `[clock]`, catalogue "
+                        "distances, DE421, no Jupiter Shapiro delay), whatever the mismatch keys "
+                        "below say; false: those mismatches act (`sim/truth_mismatch.py`)"),
+    "truth.clock_noise_factor_max": ("-", "truth clock `h0_s` and `h_minus2_hz` are the filter's "
+                                     "`[clock]` ones times a factor drawn per seed, log-uniform "
+                                     "in [1/f, f]; 1: equal"),
+    "truth.distance_error": ("-", "true pulsar distances drawn per seed: 1/PX from the parallax "
+                             "1 sigma when PX is significant, else log-normal about the catalogue "
+                             "distance (the flight keeps the catalogue's)"),
+    "truth.dm_distance_frac_sigma": ("-", "fractional 1 sigma (log-normal) of a DM or cluster "
+                                     "distance in that draw"),
+    "truth.ephemeris_error_sun_km": ("km", "truth Sun (SSB-relative) = DE421 + a constant plus a "
+                                     "sinusoid at Jupiter's period, drawn per seed at this 1 "
+                                     "sigma; in the truth's delay model and gravity"),
+    "truth.ephemeris_error_earth_km": ("km", "the same for the Earth (yearly sinusoid); the Moon "
+                                       "takes the Earth's offset"),
+    "truth.ephemeris_error_mars_km": ("km", "the same for Mars (its 687-day period)"),
+    "truth.ephemeris_error_jupiter_km": ("km", "the same for Jupiter (its 4332.6-day period)"),
+    "truth.jupiter_shapiro": ("-", "Jupiter's Shapiro delay in the truth's craft-to-SSB transfer "
+                              "(the flight does not model it)"),
     # [filter]
     "filter.cr_apriori": ("-", "radiation-pressure coefficient the onboard propagator assumes"),
     "filter.area_to_mass_m2_kg": ("m^2/kg", "area-to-mass ratio the onboard propagator assumes"),

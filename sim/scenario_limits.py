@@ -9,6 +9,9 @@ Why these numbers:
 - a craft cannot start inside the Sun or a planet (IAU 2015 mean/equatorial radii below);
 - 1000 km/s is above the Sun's escape speed at its surface (618 km/s), far below c (0.33 % c);
 - one impulsive manoeuvre of more than 10 km/s is beyond any chemical stage;
+- truth mismatches (`[truth]`, sim.truth_mismatch): a clock-noise factor above 100 (40 dB) or an
+  ephemeris offset above 10^4 km is no DE-release or oscillator-datasheet difference but a typo;
+  a DM-distance fractional sigma above 2 (a factor e^2 = 7) is beyond any DM-model disagreement;
 - sizes are bounded so that a typo (1e9 buffer events, 1e6 days) is an error, not a MemoryError.
 """
 
@@ -44,6 +47,9 @@ MAX_DISTANCE_AU = 1000.0
 MIN_STEP_S = 1.0
 MAX_CYCLE_S = DAY_S
 MIN_INTERVAL_DAYS = 0.01          # uploads at most every 14.4 min
+MAX_CLOCK_NOISE_FACTOR = 100.0    # truth clock noise / the filter's, at most
+MAX_EPHEMERIS_ERROR_KM = 1.0e4    # truth minus DE421 offset amplitude per body
+MAX_DM_DISTANCE_FRAC_SIGMA = 2.0  # log-normal sigma of a DM distance
 
 # body -> radius (km): IAU 2015 nominal values (Sun: nominal solar radius; planets: equatorial)
 BODY_RADII_KM = {"sun": 695_700.0, "mercury": 2_440.5, "venus": 6_051.8, "earth": 6_378.1,

@@ -23,6 +23,7 @@ STREAMS = {
     "astrometry": 6,       # true pulsar directions about the catalogue's
     "manoeuvre_execution": 7,  # executed delta-v about the commanded (sim.manoeuvre_truth)
     "state_uplink": 8,     # the ground's state uplinks (cold start, after a navigation fault)
+    "truth_mismatch": 9,   # deliberate truth/filter mismatches (sim.truth_mismatch)
 }
 
 

@@ -71,6 +71,11 @@ class World:
     force: object = None            # sim.truth.TruthForceModel of the truth
     gm_path: object = None          # its unmodelled-acceleration path (kept across burns)
     burns: list = field(default_factory=list)   # executed burns (sim.manoeuvre_loop)
+    # deliberate truth/filter mismatches (sim.truth_mismatch); None: the idealised world
+    mismatch: object = None         # sim.truth_mismatch.TruthRealisation
+    truth_positions: object = None  # the truth's gravity bodies (None: DE421)
+    sun_position: object = None     # the truth's Sun for the solar Shapiro delay (None: DE421)
+    extra_transfer_s: object = None  # added to t_SSB - t_craft (minus Jupiter's Shapiro delay)
 
     @property
     def t0_s(self) -> float:
@@ -104,9 +109,11 @@ def _true_direction(pulsar, rng):
     return dataclasses.replace(pulsar, unit_vector_icrf=v / np.linalg.norm(v))
 
 
-def _truth_trajectory(scn: Scenario, force_args: dict, duration_s: float, margin_s: float):
+def _truth_trajectory(scn: Scenario, force_args: dict, duration_s: float, margin_s: float,
+                      positions=None):
     """(t0, trajectory with proper-time zero at t0, truth force model, unmodelled-acceleration
-    path) of the scenario's [trajectory] kind (no force model for an OEM: the file is the truth)."""
+    path) of the scenario's [trajectory] kind (no force model for an OEM: the file is the truth).
+    `positions`: the truth's gravity bodies (None: DE421)."""
     from ephemeris.timescales import utc_to_mission
     from sim.truth import Manoeuvre, TruthForceModel, gauss_markov_path, propagate_truth
 
@@ -139,12 +146,13 @@ def _truth_trajectory(scn: Scenario, force_args: dict, duration_s: float, margin
         t1 = truth_end_s(scn, design, t_stop_s)     # on to the B-plane epoch with TCMs
         gm_path = gauss_markov_path(force, design_start, t1)
         inner = propagate_truth(np.array(design["r0_m"]), np.array(design["v0_mps"]),
-                                design_start, t1, force, gm_path=gm_path)
+                                design_start, t1, force, ephemeris=positions, gm_path=gm_path)
         return t0, _ShiftedTrajectory(inner, t0_s, inner.t_end_s), force, gm_path
     r0 = ecliptic_to_icrf(np.array(scn.trajectory.position_au) * AU_M)
     v0 = ecliptic_to_icrf(np.array(scn.trajectory.velocity_kms) * 1e3)
     gm_path = gauss_markov_path(force, t0_s, t_stop_s)
-    return t0, propagate_truth(r0, v0, t0_s, t_stop_s, force, gm_path=gm_path), force, gm_path
+    return t0, propagate_truth(r0, v0, t0_s, t_stop_s, force, ephemeris=positions,
+                               gm_path=gm_path), force, gm_path
 
 
 def oem_path(scn: Scenario) -> Path:
@@ -190,12 +198,35 @@ def _oem_truth(scn: Scenario, span_s: float):
     return t0, _ShiftedTrajectory(traj, t0_s, traj.t_end_s)
 
 
+def realise_mismatch(scn: Scenario, pulsars: dict):
+    """This seed's realisation of the scenario's [truth] mismatches (stream "truth_mismatch"),
+    or None for the idealised world (`truth.idealised = true`: today's world, bit for bit)."""
+    from sim.truth_mismatch import TruthMismatch, draw_mismatch
+
+    if scn.truth.idealised:
+        return None
+    return draw_mismatch(TruthMismatch.from_truth_section(scn.truth),
+                         stream(scn.seed, "truth_mismatch"), pulsars.values(),
+                         dataclasses.asdict(scn.clock))
+
+
+def _truth_positions(real):
+    """The truth's gravity bodies: DE421 moved by the realisation's offsets (None: DE421)."""
+    if real is None or not real.has_ephemeris_offset:
+        return None
+    from sim.truth import default_positions
+    from sim.truth_mismatch import OffsetPositions
+
+    return OffsetPositions(default_positions(), real)
+
+
 def build_world(scn: Scenario) -> World:
     """Truth trajectory, true clock, true pulsars and the instrument of a scenario."""
     from ephemeris.pulsars import load_catalogue
     from sim.instrument import OnboardClock, make_instrument
     from sim.pulsar_truth import PulsarTruth
     from sim.toa_sim import pulsar_inputs
+    from sim.truth_mismatch import delay_hooks
 
     rng_clock, rng_psr = stream(scn.seed, "clock"), stream(scn.seed, "pulsars")
     gm_seq, rng_astro = stream(scn.seed, "accel_noise"), stream(scn.seed, "astrometry")
@@ -208,20 +239,22 @@ def build_world(scn: Scenario) -> World:
         gm_sigma_mps2=tr.unmodelled_accel_sigma_mps2, gm_tau_s=tr.unmodelled_accel_tau_s,
         gm_seed=int(gm_seq.integers(2**31)))
     margin_s = 2 * scn.filter.cycle_s + scn.schedule.dwell_s
-    t0, traj, force, gm_path = _truth_trajectory(scn, force_args, duration_s, margin_s)
+    cat = load_catalogue()
+    pulsars = {n: cat[n] for n in scn.schedule.pulsars}
+    real = realise_mismatch(scn, pulsars)
+    positions = _truth_positions(real)
+    t0, traj, force, gm_path = _truth_trajectory(scn, force_args, duration_s, margin_s, positions)
     t0_s = float(t0.sec) + float(t0.frac)
     t_end_s = t0_s + duration_s
-    ck = scn.clock
-    clock = OnboardClock(rng_clock, duration_s + margin_s + 10.0, bias0_s=ck.bias_us * 1e-6,
-                         drift0=ck.drift_ppb * 1e-9, h0=ck.h0_s, h_minus2=ck.h_minus2_hz,
-                         step_s=scn.filter.cycle_s)
+    ck = real.clock if real is not None else dataclasses.asdict(scn.clock)
+    clock = OnboardClock(rng_clock, duration_s + margin_s + 10.0, bias0_s=ck["bias_us"] * 1e-6,
+                         drift0=ck["drift_ppb"] * 1e-9, h0=ck["h0_s"],
+                         h_minus2=ck["h_minus2_hz"], step_s=scn.filter.cycle_s)
     inst = make_instrument(scn.instrument.kind)
     inst.effective_area_cm2 = scn.instrument.area_cm2
     inst.time_resolution_ns = int(scn.instrument.time_resolution_ns)
     inst.dead_time_ns = int(round(scn.instrument.dead_time_us * 1e3))
     extra_bkg = (scn.instrument.background_scale - 1.0) * inst.background_ph_cm2_s()
-    cat = load_catalogue()
-    pulsars = {n: cat[n] for n in scn.schedule.pulsars}
     truths, xray, true_geometry = {}, {}, {}
     for name in scn.schedule.pulsars:
         true_geometry[name] = (_true_direction(pulsars[name], rng_astro)
@@ -229,6 +262,9 @@ def build_world(scn: Scenario) -> World:
         if not tr.proper_motion:       # the old world: directions fixed at POSEPOCH
             true_geometry[name] = dataclasses.replace(true_geometry[name], pm_ra_cosdec_rad_s=0.0,
                                                       pm_dec_rad_s=0.0)
+        if real is not None and real.distance_m[name] != pulsars[name].distance_m:
+            true_geometry[name] = dataclasses.replace(true_geometry[name],
+                                                      distance_m=real.distance_m[name])
     for name, rng in zip(scn.schedule.pulsars, rng_psr.spawn(len(scn.schedule.pulsars))):
         truths[name] = PulsarTruth(pulsars[name], rng, t0_s - 10 * DAY_S, t_end_s + margin_s,
                                    noise_scale=1.0 if tr.pulsar_noise else 0.0,
@@ -236,7 +272,9 @@ def build_world(scn: Scenario) -> World:
         xray[name] = pulsar_inputs(pulsars[name], scn.instrument.xray_inputs)
     am_on = scn.filter.area_to_mass_m2_kg * scn.filter.cr_apriori
     srp_true = (tr.cr * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
-    return World(t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
+    sun_position, extra_transfer_s = delay_hooks(real)
+    return World(mismatch=real, truth_positions=positions, sun_position=sun_position,
+                 extra_transfer_s=extra_transfer_s, t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
                  pulsars=pulsars, truths=truths, xray=xray, srp_scale_true=srp_true,
                  true_geometry=true_geometry,
                  extra_background_ph_cm2_s=extra_bkg, force=force, gm_path=gm_path)
