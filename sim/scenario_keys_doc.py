@@ -82,7 +82,8 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
                                      "distance in that draw"),
     "truth.ephemeris_error_sun_km": ("km", "truth Sun (SSB-relative) = DE421 + a constant plus a "
                                      "sinusoid at Jupiter's period, drawn per seed at this 1 "
-                                     "sigma; in the truth's delay model and gravity"),
+                                     "sigma; in the truth's delay model and gravity (an "
+                                     "`oem` truth flies its file: delay model only)"),
     "truth.ephemeris_error_earth_km": ("km", "the same for the Earth (yearly sinusoid); the Moon "
                                        "takes the Earth's offset"),
     "truth.ephemeris_error_mars_km": ("km", "the same for Mars (its 687-day period)"),
