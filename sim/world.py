@@ -3,7 +3,10 @@
 `build_world` makes, from a scenario, the craft's true trajectory (the cruise propagated with the
 truth's own forces, or the paper's straight-line static case), the true onboard clock, the
 pulsars' true rotation (their own timing noise) and true directions, and the fake instrument.
-Each part draws from its own named seed stream (`sim.seeds`).
+Each part draws from its own named seed stream (`sim.seeds`). The deliberate truth/filter
+mismatches of `[truth]` (`sim.truth_mismatch`: the true clock's noise, the true distances, the
+truth's ephemeris in its gravity and delay model, Jupiter's Shapiro delay) are realised here,
+from the stream "truth_mismatch"; `truth.idealised = true` leaves the world as it was before.
 """
 
 from __future__ import annotations
@@ -273,9 +276,10 @@ def build_world(scn: Scenario) -> World:
     am_on = scn.filter.area_to_mass_m2_kg * scn.filter.cr_apriori
     srp_true = (tr.cr * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
     sun_position, extra_transfer_s = delay_hooks(real)
-    return World(mismatch=real, truth_positions=positions, sun_position=sun_position,
-                 extra_transfer_s=extra_transfer_s, t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
+    return World(t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
                  pulsars=pulsars, truths=truths, xray=xray, srp_scale_true=srp_true,
                  true_geometry=true_geometry,
-                 extra_background_ph_cm2_s=extra_bkg, force=force, gm_path=gm_path)
+                 extra_background_ph_cm2_s=extra_bkg, force=force, gm_path=gm_path,
+                 mismatch=real, truth_positions=positions, sun_position=sun_position,
+                 extra_transfer_s=extra_transfer_s)
 

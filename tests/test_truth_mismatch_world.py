@@ -299,5 +299,6 @@ def test_realistic_scenario_turns_every_mismatch_on():
     s = scenario.load("cruise_to_mars_realistic_truth")
     tr = s.truth
     assert not tr.idealised and tr.clock_noise_factor_max == 2.0 and tr.distance_error
-    assert tr.jupiter_shapiro and tr.ephemeris_error_jupiter_km > 0 and tr.ephemeris_error_sun_km > 0
+    assert tr.jupiter_shapiro and tr.ephemeris_error_jupiter_km > 0
+    assert tr.ephemeris_error_sun_km > 0 and tr.ephemeris_error_earth_km > 0
     assert s.replace(truth={"idealised": True}).to_dict()["truth"]["idealised"] is True
