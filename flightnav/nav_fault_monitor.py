@@ -1,7 +1,8 @@
 """Navigation-fault monitor: a run of missed pulses across pulsars is the filter's fault.
 
-A missed pulse is a dwell rejected by the gate or whose TOA found no pulse (TOA_FAILED): after an
-unannounced 10 m/s manoeuvre most dwells fail the second way, not the first (measured on the
+A missed pulse is a dwell rejected by the gate, whose TOA found no pulse (TOA_FAILED) or found
+one that does not fit the template (TEMPLATE_MISMATCH, a partly smeared pulse): after an
+unannounced 10 m/s manoeuvre most dwells fail the second or third way, not the first (measured on the
 cruise: the 3.3e-8 Doppler error drifts the folded phase by more than a B1937+21 period over a
 5e4 s dwell, so the pulse smears out).
 
@@ -29,8 +30,8 @@ import numpy as np
 
 from flightnav.status import MeasCode
 
-# consecutive missed pulses (gate or TOA_FAILED) ... Three, not two: on the default cruise a
-# consistent filter misses B1821-24's faint pulse in 12 % of its dwells (54 of 460) and
+# consecutive missed pulses (gate, TOA_FAILED or TEMPLATE_MISMATCH) ... Three, not two: on the
+# default cruise a consistent filter misses B1821-24's faint pulse in 12 % of its dwells (54 of 460) and
 # gate-rejects 0.3 % of all dwells, and a run of two fired a false fault at day 164 (B1821-24 not
 # found, then one J0437-4715 outlier at NIS 15); after a manoeuvre every pulsar misses, so three
 # costs one dwell of detection time
@@ -58,7 +59,7 @@ class NavFaultMonitor:
             self.run = 0
             self.in_run[:] = False
             return False
-        if code not in (MeasCode.GATE, MeasCode.TOA_FAILED):
+        if code not in (MeasCode.GATE, MeasCode.TOA_FAILED, MeasCode.TEMPLATE_MISMATCH):
             return False
         self.run += 1
         self.in_run[pulsar] = True

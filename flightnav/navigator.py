@@ -47,7 +47,7 @@ from flightnav.manoeuvres import Manoeuvres
 from flightnav.reset_restore import ResetRestoreMixin
 from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW, Scheduler  # noqa: F401
 from flightnav.state_model import InjectedStateModel, StateModel
-from flightnav.status import CommandKind, Health, MeasCode, RecordFlag, UplinkCode
+from flightnav.status import CommandKind, Health, MeasCode, RecordFlag, ToaStatus, UplinkCode
 from flightnav.telemetry import fill_record
 from flightnav.timing_manager import TimingModelManager
 from flightnav.toa import ToaResult
@@ -434,7 +434,9 @@ class Navigator(ResetRestoreMixin):
         rec["meas_toa_status"] = min(int(res.status), 254)
         if not res.ok:
             self.last_toa_reason = str(res.reason)
-            return self._refuse(MeasCode.TOA_FAILED, i, t_mid)
+            return self._refuse(MeasCode.TEMPLATE_MISMATCH
+                                if res.status == ToaStatus.TEMPLATE_MISMATCH
+                                else MeasCode.TOA_FAILED, i, t_mid)
         rec["meas_toa_sigma_s"] = res.sigma_s
         return self._update(i, res, sigma_model, t_mid, rec)
 

@@ -48,6 +48,8 @@ class PulseTemplate:
         self._f = np.append(f, f[0])
         self._df = np.append(df, df[0])
         self._d2f = np.append(d2f, d2f[0])
+        # integral of the linear interpolant from 0 to k/m (trapezoids; 1 at k = m): bin means
+        self._cum = np.concatenate(([0.0], np.cumsum(0.5 * (self._f[:-1] + self._f[1:])) / m))
         self.f_min = float(np.min(f))
         self.harmonics = spec[1:nh]          # complex Fourier coefficients c_k, f = 1 + 2 Re sum
 
@@ -79,6 +81,23 @@ class PulseTemplate:
 
     def second_derivative(self, phase):
         return self._lookup(self._d2f, np.asarray(phase, dtype=np.float64))
+
+    def integral(self, phase):
+        """int_0^phase f (cycles; any real phase): the interpolant `evaluate` uses, exactly."""
+        p = np.asarray(phase, dtype=np.float64)
+        whole = np.floor(p)
+        pos = (p - whole) * self.n_table
+        i = pos.astype(np.int64)
+        np.minimum(i, self.n_table - 1, out=i)
+        w = pos - i
+        f0 = self._f[i]
+        part = w * (f0 + 0.5 * w * (self._f[i + 1] - f0)) / self.n_table
+        return whole * self._cum[-1] + self._cum[i] + part
+
+    def bin_means(self, theta: float, n_bins: int):
+        """Mean of f(phase - theta) over each of n_bins equal phase bins of [0, 1)."""
+        c = self.integral(np.arange(n_bins + 1) / n_bins - theta)
+        return n_bins * np.diff(c)
 
     def grid(self):
         """(phases, f, f') on the table grid, for integrals over phase."""

@@ -53,6 +53,7 @@ class MeasCode(IntEnum):
     TRAJECTORY_INCOMPLETE = 10   # estimated trajectory of the dwell incomplete (propagation fault)
     DWELL_OVERFLOW = 11          # reserved (the navigator processes truncated dwells)
     INTERNAL_FAULT = 12          # the executive's last-line-of-defence handler caught an error
+    TEMPLATE_MISMATCH = 13       # TOA estimator: folded counts do not fit the template
     # the older names of the same values (enum aliases: not listed, same members)
     REJECTED_GATE = GATE
     REFUSED_AMBIGUITY = CYCLE_AMBIGUITY
@@ -170,6 +171,7 @@ class ToaStatus(IntEnum):
     LOW_SNR = 7
     FIT_FAILED = 8
     BAD_MODEL = 9
+    TEMPLATE_MISMATCH = 10       # chi-square of the folded counts vs the fitted template too big
 
 
 TOA_NOT_RUN = 255                # record value of `meas_toa_status` when no TOA was estimated

@@ -23,7 +23,10 @@ Chain for a dwell (docs/interfaces.md, "TOA measurement"):
    is statistically equivalent when bins are much narrower than the pulse;
 4. sigma_theta from the expected Fisher information of (theta, a), marginal over a;
 5. detection by the H-test (de Jager & Buesching 2010, false-alarm probability exp(-0.4 H)) and
-   a refusal when sigma_theta is too large for the Gaussian error model.
+   a refusal when sigma_theta is too large for the Gaussian error model;
+6. the template-mismatch test (`flightnav.toa_mismatch`): chi-square of the folded counts against
+   the fitted model; a dwell whose profile is not the template's (a drifting timing model, a
+   wrong template) is refused rather than given a sigma that does not describe its error.
 
 Sign convention of the measurement: theta is the shift of the template in predicted phase, so
 dt = theta / F is the observed-minus-predicted TOA (s), referred to SSB time. With the predicted
@@ -44,6 +47,8 @@ from flightnav import barycentre as bc
 from flightnav.phase_prediction import DwellContext, PhasePredictor  # noqa: F401 (public here)
 from flightnav.pulse_template import PulseTemplate  # noqa: F401 (public here)
 from flightnav.status import ToaStatus, alias_getattr, names
+from flightnav.toa_mismatch import (MISMATCH_BINS, MISMATCH_FALSE_ALARM,  # noqa: F401
+                                    MismatchTest)
 
 # -- status codes: flightnav.status.ToaStatus (names kept for the callers) -----------------------
 STATUS_NAMES = names(ToaStatus)
@@ -67,7 +72,8 @@ class ToaResult:
     __slots__ = ("status", "reason", "n_events", "theta_cycles", "sigma_theta_cycles",
                  "pulsed_fraction", "source_counts", "background_counts", "h_test",
                  "false_alarm", "frequency_hz", "dt_s", "sigma_s", "epoch", "z_m", "sigma_m",
-                 "h_position", "h_clock_bias", "log_likelihood_ratio")
+                 "h_position", "h_clock_bias", "log_likelihood_ratio", "mismatch_chi2",
+                 "mismatch_bins", "mismatch_threshold")
 
     def __init__(self):
         self.reset()
@@ -92,6 +98,9 @@ class ToaResult:
         self.h_position = np.full(3, np.nan)
         self.h_clock_bias = float("nan")
         self.log_likelihood_ratio = float("nan")
+        self.mismatch_chi2 = float("nan")       # template-mismatch chi-square (NaN: not run)
+        self.mismatch_bins = 0
+        self.mismatch_threshold = float("nan")
 
     def refuse(self, status, reason):
         self.status = status
@@ -129,11 +138,18 @@ class ToaEstimator:
         Largest H-test false-alarm probability accepted as a detection.
     max_sigma_cycles : float
         Largest sigma_theta accepted (beyond it the Gaussian error model is not credible).
+    mismatch_bins : int
+        Template-mismatch test (`flightnav.toa_mismatch`): most phase bins (a power of two
+        >= 8 dividing n_fine_bins and n_coarse_bins; 0 turns the test off).
+    mismatch_false_alarm : float
+        Its false-alarm probability on a dwell drawn from the template.
     """
 
     def __init__(self, template: PulseTemplate, max_events: int = 10_000_000,
                  n_fine_bins: int = 16384, n_coarse_bins: int = 1024, unbinned_max: int = 16384,
-                 max_false_alarm: float = 1e-3, max_sigma_cycles: float = 0.05):
+                 max_false_alarm: float = 1e-3, max_sigma_cycles: float = 0.05,
+                 mismatch_bins: int = MISMATCH_BINS,
+                 mismatch_false_alarm: float = MISMATCH_FALSE_ALARM):
         self.template = template
         self.max_events = int(max_events)
         self.n_fine_bins = int(n_fine_bins)
@@ -148,6 +164,8 @@ class ToaEstimator:
         self._coarse_f = template.evaluate(cph)
         self._alpha_max = 0.999 / (1.0 - template.f_min) if template.f_min < 1 else 0.999
         self._alpha_grid = np.array([0.02, 0.1, 0.3, 0.6, 0.9]) * min(1.0, self._alpha_max)
+        self.mismatch = MismatchTest(template, mismatch_bins, mismatch_false_alarm,
+                                     self.n_fine_bins)
 
     # ---- phases -> estimate
     def estimate_phases(self, phases, result: ToaResult | None = None) -> ToaResult:
@@ -265,6 +283,8 @@ class ToaEstimator:
             return res.refuse(ToaStatus.LOW_SNR,
                               f"SNR too low: sigma_theta = {res.sigma_theta_cycles:.3g} cycles > "
                               f"{self.max_sigma_cycles:.3g}")
+        if not self.mismatch.passes(ph, w, n, theta, alpha, res):
+            return res.refuse(ToaStatus.TEMPLATE_MISMATCH, self.mismatch.reason(res))
         res.status = ToaStatus.OK
         res.reason = "ok"
         return res
