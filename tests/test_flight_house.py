@@ -121,14 +121,15 @@ def test_status_names_are_the_telemetry_strings_of_before():
         0: "none", 1: "accepted", 2: "gate", 3: "cycle_ambiguity", 4: "model_expired",
         5: "model_suspect", 6: "no_model", 7: "toa_failed", 8: "too_few_events",
         9: "covariance_not_pd", 10: "trajectory_incomplete", 11: "dwell_overflow",
-        12: "internal_fault"}
+        12: "internal_fault", 13: "template_mismatch"}
     assert itf.COMMAND_NAMES == {1: "suspend_observations", 2: "resume_observations",
                                  3: "clear_suspect", 4: "skip_pulsar", 5: "unskip_pulsar",
                                  6: "manoeuvre"}           # added with the onboard burns
     assert itf.HEALTH_NAMES == {0: "ok", 1: "coasting", 2: "degraded", 3: "fault"}
     assert toa.STATUS_NAMES == {0: "ok", 1: "empty", 2: "nonfinite", 3: "out_of_order",
                                 4: "outside_dwell", 5: "too_many_events", 6: "not_detected",
-                                7: "low_snr", 8: "fit_failed", 9: "bad_model"}
+                                7: "low_snr", 8: "fit_failed", 9: "bad_model",
+                                10: "template_mismatch"}
     assert (itf.MEAS_REJECTED_GATE, itf.FLAG_SUN_EXCLUDED, ekf.EKF_S_NOT_PD) == (2, 1 << 12, 4)
 
 

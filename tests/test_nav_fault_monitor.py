@@ -40,6 +40,12 @@ def test_pulses_not_found_count_like_gate_rejections():
     assert _feed(mon, [(1, T), (2, G), (0, T)]) == [False, False, True]
 
 
+def test_smeared_pulses_count_like_pulses_not_found():
+    mon = NavFaultMonitor(3)
+    M = MeasCode.TEMPLATE_MISMATCH
+    assert _feed(mon, [(1, M), (2, M), (0, M)]) == [False, False, True]
+
+
 def test_one_pulsar_missing_its_pulse_between_acceptances_is_not_a_fault():
     mon = NavFaultMonitor(3)
     T = MeasCode.TOA_FAILED

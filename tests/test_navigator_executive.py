@@ -109,6 +109,7 @@ class OracleToa:
         self.dn = np.zeros(3) if dn is None else dn      # true direction minus catalogue
         self.bias_s = {}        # dwell number -> extra offset (outlier injection)
         self.fail_calls = set()  # dwell numbers whose estimate fails
+        self.fail_status = 6     # ... with this TOA status (NOT_DETECTED)
         self.calls = 0
 
     def estimate_dwell(self, clock_ns, ctx, result=None):
@@ -131,7 +132,7 @@ class OracleToa:
         z += C_MPS * (self.sigma_s * self.rng.standard_normal() + self.bias_s.get(self.calls, 0.0))
         self.calls += 1
         if self.calls - 1 in self.fail_calls:
-            return res.refuse(6, "oracle: not detected")
+            return res.refuse(self.fail_status, "oracle: refused")
         res.status = 0
         res.reason = "oracle"
         res.n_events = len(clock_ns)
@@ -271,6 +272,27 @@ def test_outlier_dwell_rejected_by_gate_and_recorded(eph, catalogue):
     assert recs2["meas_code"][k] == itf.MEAS_TOA_FAILED
     assert np.array_equal(recs["x"][k], recs2["x"][k])
     assert np.array_equal(recs["P"][k], recs2["P"][k])
+
+
+def test_template_mismatch_is_a_counted_refusal(eph, catalogue):
+    """A dwell the TOA estimator refuses for template mismatch (ToaStatus 10) is booked as
+    MEAS_TEMPLATE_MISMATCH, with the TOA status in the record, counted in n_rejected, and
+    leaves the state as a not-detected dwell does."""
+    truth = Truth(eph, 6)
+    nav, toas = make_nav(eph, catalogue, truth, seed=4)
+    toas[0].fail_calls, toas[0].fail_status = {1}, 10
+    recs = run(nav, Source(truth), 4 * 21)
+    k = int(np.flatnonzero(recs["meas_code"] == itf.MEAS_TEMPLATE_MISMATCH)[0])
+    assert recs["meas_pulsar"][k] == 0 and recs["meas_toa_status"][k] == 10
+    assert recs["status"][k] & itf.FLAG_MEAS_REJECTED
+    assert recs["n_rejected"][k] == recs["n_rejected"][k - 1] + 1 == 1
+    assert nav.log.latest()["code"][-1] == itf.MEAS_TEMPLATE_MISMATCH
+    assert nav.last_toa_reason == "oracle: refused"
+    nav2, toas2 = make_nav(eph, catalogue, truth, seed=4)
+    toas2[0].fail_calls = {1}
+    recs2 = run(nav2, Source(truth), k + 1)
+    assert recs2["meas_code"][k] == itf.MEAS_TOA_FAILED
+    assert np.array_equal(recs["x"][k], recs2["x"][k])
 
 
 def test_expired_timing_model_refuses_dwells(eph, catalogue):
