@@ -1,6 +1,8 @@
 """The flight load document and the uplink codec: what the ground hands the flight software.
 
-The load document is JSON-able: ``{"config": ..., "x0": [...], "P0": [[...]], "pulsars": [...]}``.
+The load document is JSON-able: ``{"config": ..., "x0": [...], "P0": [[...]], "pulsars": [...]}``,
+optionally ``"templates": {pulsar: [samples]}`` (TOA templates earned on the ground; a pulsar
+left out uses its catalogue profile).
 ``config`` mirrors `flightnav.config.NavigatorConfig` field by field (``t0`` as [sec, frac],
 ``cycle_s``, then one table per sub-config), written and read from the dataclasses themselves, so
 a new configuration field needs no key list here. Reading refuses a key the dataclasses do not
@@ -87,11 +89,37 @@ def config_from_doc(table: dict) -> fc.NavigatorConfig:
     return _from_table(fc.NavigatorConfig, table, "config")
 
 
-def load_document(cfg: fc.NavigatorConfig, x0, P0) -> dict:
-    """The load document of a navigator configuration and its initial estimate."""
-    return {"config": config_to_doc(cfg), "x0": np.asarray(x0, dtype=np.float64).tolist(),
-            "P0": np.asarray(P0, dtype=np.float64).tolist(),
-            "pulsars": list(cfg.schedule.pulsars)}
+def load_document(cfg: fc.NavigatorConfig, x0, P0, templates=None) -> dict:
+    """The load document of a navigator configuration and its initial estimate; `templates`
+    ({pulsar: samples of f at k/n}, optional) replaces those pulsars' TOA templates."""
+    doc = {"config": config_to_doc(cfg), "x0": np.asarray(x0, dtype=np.float64).tolist(),
+           "P0": np.asarray(P0, dtype=np.float64).tolist(),
+           "pulsars": list(cfg.schedule.pulsars)}
+    if templates:
+        doc["templates"] = {name: np.asarray(s, dtype=np.float64).tolist()
+                            for name, s in templates.items()}
+    return doc
+
+
+def templates_from_doc(doc: dict) -> dict:
+    """{pulsar: samples} of the document's optional ``templates`` table, checked."""
+    table = doc.get("templates", {})
+    if not isinstance(table, dict):
+        raise LoadError(f"load document: templates must be a table, got {type(table).__name__}")
+    out = {}
+    for name, samples in table.items():
+        if name not in doc["pulsars"]:
+            raise LoadError(f"load document: templates.{name}: not one of the document's "
+                            f"pulsars ({', '.join(doc['pulsars'])})")
+        try:
+            s = np.asarray(samples, dtype=np.float64)
+        except (TypeError, ValueError):
+            s = np.empty(0)
+        if s.ndim != 1 or s.size < 8 or not np.all(np.isfinite(s)) or not np.mean(s) > 0:
+            raise LoadError(f"load document: templates.{name}: need a list of >= 8 finite "
+                            "samples with a positive mean")
+        out[name] = s
+    return out
 
 
 def build_navigator(doc: dict, pulsars, ephemeris):
@@ -107,14 +135,15 @@ def build_navigator(doc: dict, pulsars, ephemeris):
     """
     from flightnav.navigator import Navigator
 
-    unknown = sorted(set(doc) - {"config", "x0", "P0", "pulsars"})
+    unknown = sorted(set(doc) - {"config", "x0", "P0", "pulsars", "templates"})
     if unknown:
         raise LoadError(f"load document: unknown key {unknown[0]}")
     missing = [n for n in doc["pulsars"] if n not in pulsars]
     if missing:
         raise LoadError(f"load document: pulsars: {missing[0]!r} is not in the catalogue given")
     return Navigator(config_from_doc(doc["config"]), [pulsars[n] for n in doc["pulsars"]],
-                     ephemeris, np.array(doc["x0"]), np.array(doc["P0"]))
+                     ephemeris, np.array(doc["x0"]), np.array(doc["P0"]),
+                     templates=templates_from_doc(doc))
 
 
 # ---- uplink codec -------------------------------------------------------------------------------

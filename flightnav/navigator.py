@@ -76,8 +76,10 @@ class Navigator(ResetRestoreMixin):
     P0 : ndarray (9, 9) or (n_state, n_state)
         Initial covariance (the srp_scale row/column is ignored unless it is estimated).
     toa_estimators : sequence, optional
-        One `flightnav.toa.ToaEstimator`-like object per pulsar (default: built from the
-        pulsars' profiles with the dwell-buffer capacity).
+        One `flightnav.toa.ToaEstimator`-like object per pulsar (default: built with the
+        dwell-buffer capacity from `templates`, else from the pulsars' profiles).
+    templates : mapping, optional
+        pulsar name -> samples of its TOA template f at phases k/n (the load document's).
     propagate, process_noise : callable, optional
         Replace the full-state propagator ``propagate(x, t_s, dt_s) -> (status, x_new, Phi)``
         (or with a fourth element, the TDB - tau increment; without it TDB - tau is held at 0)
@@ -89,7 +91,8 @@ class Navigator(ResetRestoreMixin):
     """
 
     def __init__(self, config: NavigatorConfig, pulsars, ephemeris, x0, P0, toa_estimators=None,
-                 propagate=None, process_noise=None, model_error_s=None, strict=None):
+                 propagate=None, process_noise=None, model_error_s=None, strict=None,
+                 templates=None):
         config.check()
         self.config = config
         self.strict = STRICT_DEFAULT if strict is None else bool(strict)
@@ -122,7 +125,7 @@ class Navigator(ResetRestoreMixin):
         self._initialise_filter(x0, P0)
         self.timing = self._build_timing(model_error_s)
         self.toa = tuple(toa_estimators if toa_estimators is not None
-                         else self._build_toa_estimators())
+                         else self._build_toa_estimators(templates or {}))
         self._toa_result = ToaResult()
         self.last_toa_reason = ""
         self.schedule = Scheduler(sched, self.cycle_s, self.directions.n_hat, ephemeris)
@@ -191,12 +194,14 @@ class Navigator(ResetRestoreMixin):
 
         return timing_model_error_s(self.pulsars[i], age_s)
 
-    def _build_toa_estimators(self):
+    def _build_toa_estimators(self, templates):
         from flightnav.toa import PulseTemplate, ToaEstimator
 
         cap = int(self.config.schedule.dwell_buffer_events)
-        # from_profile places the profile's bin means at bin centres (no half-bin TOA shift)
-        return [ToaEstimator(PulseTemplate.from_profile(p.profile, n=4096), max_events=cap)
+        # from_profile places the profile's bin means at bin centres (no half-bin TOA shift);
+        # uploaded samples are point values at k/n
+        return [ToaEstimator(PulseTemplate(templates[p.name]) if p.name in templates
+                             else PulseTemplate.from_profile(p.profile, n=4096), max_events=cap)
                 for p in self.pulsars]
 
     # ---- views kept for callers (tests, tools) ------------------------------------------------

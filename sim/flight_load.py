@@ -2,7 +2,8 @@
 
 `navigator_config` maps the scenario's filter, clock, schedule and upload keys onto
 `flightnav.config.NavigatorConfig`; `flight_load` adds the initial estimate (the truth plus an
-error drawn from the a priori sigmas: the one place the sim's truth reaches the load) and writes
+error drawn from the a priori sigmas: the one place the sim's truth reaches the load), the TOA
+templates when the ground earns them from finite counts (`truth.template_counts`), and writes
 the load document (`flightnav.load`). `make_navigator` is the host's side: it reads the catalogue
 and the onboard ephemeris and builds the navigator from the document alone, live and in replay.
 """
@@ -78,7 +79,23 @@ def flight_load(scn: Scenario, world: World) -> dict:
         x0[:8] = x_true[:8] + sig[:8] * draw[:8]
     # the SRP scale's a priori is the nominal 1: its error is the truth's own departure from it
     x0[itf.IDX_SRP_SCALE] = 1.0
-    return load_document(navigator_config(scn, world.t0), x0, np.diag(sig ** 2))
+    return load_document(navigator_config(scn, world.t0), x0, np.diag(sig ** 2),
+                         templates=ground_templates(scn, world))
+
+
+def ground_templates(scn: Scenario, world: World):
+    """{pulsar: template samples} the ground folds from `truth.template_counts` photons of each
+    pulsar's true profile (`sim.ground_templates`; one child of the "ground_templates" stream
+    per pulsar, in schedule order), or None (0 counts: the flight uses the profiles)."""
+    n_counts = scn.truth.template_counts
+    if n_counts <= 0:
+        return None
+    from sim.ground_templates import ground_template
+
+    names = scn.schedule.pulsars
+    rngs = stream(scn.seed, "ground_templates").spawn(len(names))
+    return {name: ground_template(world.pulsars[name].profile, n_counts, rng).samples
+            for name, rng in zip(names, rngs)}
 
 
 def make_navigator(doc: dict):

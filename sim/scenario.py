@@ -51,12 +51,6 @@ def _divides_1s(v):
     return None if v > 0 and 1_000_000_000 % v == 0 else "must be > 0 and divide 1e9 ns exactly"
 
 
-def _vec3(v):
-    if len(v) != 3:
-        return f"must be a list of 3 numbers, got {len(v)}"
-    return None
-
-
 def _one_of(*options):
     def check(v):
         return None if v in options else f"must be one of {', '.join(map(repr, options))}"
@@ -127,6 +121,8 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "astrometric_error": (bool, True, None),
         "proper_motion": (bool, True, None),
         "pulsar_noise": (bool, True, None),
+        # flight TOA templates folded from this many ground counts per pulsar (0: the profile)
+        "template_counts": (int, 0, _in(0, lim.MAX_TEMPLATE_COUNTS)),
     },
     "filter": {
         # what the onboard propagator assumes

@@ -69,6 +69,10 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
                             "motion from POSEPOCH (false: fixed at POSEPOCH, the old world)"),
     "truth.pulsar_noise": ("-", "each pulsar's intrinsic timing noise (from the catalogue) on "
                            "or off"),
+    "truth.template_counts": ("counts", "the flight TOA template of each pulsar is folded on the "
+                              "ground from this many photons drawn from its true profile "
+                              "(Fourier series with a Rayleigh-power cut, "
+                              "`sim.ground_templates`); 0: the true profile itself"),
     # [filter]
     "filter.cr_apriori": ("-", "radiation-pressure coefficient the onboard propagator assumes"),
     "filter.area_to_mass_m2_kg": ("m^2/kg", "area-to-mass ratio the onboard propagator assumes"),

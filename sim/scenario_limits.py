@@ -38,6 +38,7 @@ MAX_SEED = 2**32 - 1
 MAX_CYCLES = 1_000_000            # navigator cycles in one run
 MAX_UPLOADS = 100_000             # timing-model uploads in one run
 MAX_BUFFER_EVENTS = 10_000_000    # one dwell's event buffer (16 B each: 160 MB)
+MAX_TEMPLATE_COUNTS = 100_000_000  # ground photons folded for a template (drawn: 8 B each)
 MAX_SPEED_KMS = 1000.0
 MAX_DV_MPS = 10_000.0
 MAX_DISTANCE_AU = 1000.0

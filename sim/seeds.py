@@ -23,6 +23,7 @@ STREAMS = {
     "astrometry": 6,       # true pulsar directions about the catalogue's
     "manoeuvre_execution": 7,  # executed delta-v about the commanded (sim.manoeuvre_truth)
     "state_uplink": 8,     # the ground's state uplinks (cold start, after a navigation fault)
+    "ground_templates": 9,  # the ground's folded template photons (one child per pulsar)
 }
 
 

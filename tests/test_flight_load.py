@@ -1,6 +1,7 @@
 """The flight load document, the uplink codec, named seed streams, one set of defaults, layers."""
 
 import dataclasses
+import re
 import json
 
 import numpy as np
@@ -101,3 +102,61 @@ def test_no_import_cycles_and_no_upward_imports():
     layers = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(layers)
     assert layers.problems() == []
+
+
+def _templates_world(counts, seed=1):
+    from sim.scenario import load_default
+    from sim.world import build_world
+
+    scn = load_default().replace(scenario={"days": 2.0, "seed": seed},
+                                 truth={"template_counts": counts})
+    return scn, build_world(scn)
+
+
+def test_ground_templates_reach_the_navigator_through_the_load_document():
+    """template_counts = 0: no `templates` key (the default document is unchanged) and the
+    navigator's templates are the profiles; N > 0: each pulsar's flight template is the ground
+    fold of N photons, from the document alone (JSON round trip), seeded by the scenario seed.
+    Reference: the profiles' first Fourier coefficients written out from their von Mises
+    components with scipy.special.i0/i1 (|c_1| of a fold of N counts is within 5 / sqrt(N))."""
+    from scipy.special import i0e, i1e
+
+    from sim.flight_load import flight_load, make_navigator
+
+    scn0, world0 = _templates_world(0)
+    doc0 = json.loads(json.dumps(flight_load(scn0, world0)))
+    assert "templates" not in doc0
+    scn, world = _templates_world(200_000)
+    doc = json.loads(json.dumps(flight_load(scn, world)))
+    assert sorted(doc["templates"]) == sorted(scn.schedule.pulsars)
+    nav0, nav = make_navigator(doc0), make_navigator(doc)
+    n = 4096
+    for i, name in enumerate(scn.schedule.pulsars):
+        prof = world.pulsars[name].profile
+        # c_1 = sum_j w_j e^{-2 pi i mu_j} I1(kappa_j)/I0(kappa_j) (the constant share adds none)
+        total = sum(c.weight for c in prof.components) + prof.constant
+        c1_ref = sum(c.weight * np.exp(-2j * np.pi * c.centre) * i1e(c.kappa) / i0e(c.kappa)
+                     for c in prof.components) / total
+        f_flight = nav.toa[i].template.evaluate(np.arange(n) / n)
+        c1 = np.fft.rfft(f_flight)[1] / n
+        assert abs(c1 - c1_ref) < 5 / np.sqrt(200_000), name
+        f_profile = nav0.toa[i].template.evaluate(np.arange(n) / n)
+        assert np.max(np.abs(f_flight - f_profile)) > 1e-3, name      # not the profile
+        assert np.array_equal(f_flight, make_navigator(doc).toa[i].template.evaluate(
+            np.arange(n) / n))
+    other = flight_load(*_templates_world(200_000, seed=2))
+    assert other["templates"][scn.schedule.pulsars[0]] != doc["templates"][scn.schedule.pulsars[0]]
+
+
+def test_bad_templates_in_a_load_document_are_refused_by_name():
+    from sim.flight_load import flight_load, make_navigator
+
+    scn, world = _templates_world(0)
+    doc = json.loads(json.dumps(flight_load(scn, world)))
+    name = scn.schedule.pulsars[0]
+    for table, pattern in (({"B0531+21": [1.0] * 16}, r"templates\.B0531\+21: not one of"),
+                           ({name: [1.0] * 4}, rf"templates\.{re.escape(name)}: need"),
+                           ({name: [float("nan")] * 16}, rf"templates\.{re.escape(name)}: need"),
+                           ([1.0], "templates must be a table")):
+        with pytest.raises(LoadError, match=pattern):
+            make_navigator({**doc, "templates": table})

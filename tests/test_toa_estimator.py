@@ -247,7 +247,9 @@ def test_overlong_dwell_is_refused(crab, static_setup):
 
 def test_full_chain_unbiased_for_a_binary_pulsar(static_setup):
     """J0437-4715 (DD binary, 3.4 lt-s orbit) at 30x its flux: events from the fake instrument
-    through the flight chain; errors centred on zero with the Fisher spread."""
+    through the flight chain; errors centred on zero with the Fisher spread. The template-
+    mismatch test may refuse a dwell at its false-alarm probability 1e-3 (at most 2 of 60:
+    binomial probability of more 3e-5)."""
     from sim.instrument import FocusingInstrument, OnboardClock, generate_dwell
     from sim.toa_sim import pulsar_inputs
 
@@ -259,14 +261,18 @@ def test_full_chain_unbiased_for_a_binary_pulsar(static_setup):
     rng = np.random.default_rng(8)
     # the template share of the photons (the broad thermal template has a floor; see pulsar_inputs)
     share = pulsar_inputs(psr, "catalogue")["pulsed_fraction"]
-    z, s = [], []
+    z, s, mismatched = [], [], 0
     for _ in range(60):
         dw = generate_dwell(rng, FocusingInstrument(), psr, psr.timing_model, traj, t_start,
                             2000.0, t_start, clock, 30 * psr.flux_ph_cm2_s, share)
         res = est.estimate_dwell(dw.events["clock_ns"], ctx)
+        if res.status == toa.STATUS_TEMPLATE_MISMATCH:
+            mismatched += 1
+            continue
         assert res.ok, res.reason
         z.append(res.z_m)
         s.append(res.sigma_m)
+    assert mismatched <= 2
     z, s = np.array(z), np.array(s)
     assert abs(np.mean(z)) < 4 * np.mean(s) / math.sqrt(z.size)
     assert 0.7 < np.std(z) / np.mean(s) < 1.4
