@@ -26,3 +26,21 @@ def test_replay_of_a_different_seed_differs(tmp_path):
     assert main(["replay", str(r2), "--out", str(tmp_path / "rb"), "--quiet"]) == 0
     assert ((tmp_path / "rb" / "timeline.csv").read_bytes()
             != (tmp_path / "o5" / "timeline.csv").read_bytes())
+
+
+def test_replay_with_ground_templates_uses_the_recorded_templates(tmp_path):
+    """With [truth] template_counts the templates travel in the recorded load document: the
+    replay's timeline is the live one byte for byte, and differs from the generating-profile
+    run of the same seed (the templates reached the TOA estimator)."""
+    scn = tmp_path / "tpl.toml"
+    scn.write_text('[scenario]\nextends = "short_consistency"\n[truth]\ntemplate_counts = 20000\n')
+    rec = tmp_path / "run.fits"
+    assert main(["run", str(scn), "--days", "2", "--seed", "5", "--out", str(tmp_path / "live"),
+                 "--record", str(rec), "--no-plots", "--quiet"]) == 0
+    assert main(["replay", str(rec), "--out", str(tmp_path / "again"), "--quiet"]) == 0
+    assert main(["run", "short_consistency", "--days", "2", "--seed", "5", "--out",
+                 str(tmp_path / "profile"), "--no-plots", "--quiet"]) == 0
+    live, again, profile = ((tmp_path / d / "timeline.csv").read_bytes()
+                            for d in ("live", "again", "profile"))
+    assert live == again
+    assert live != profile

@@ -43,6 +43,8 @@ def test_scenario_section_limits(extra, pattern):
     ("schedule", "dwell_buffer_events = 1000000000", r"dwell_buffer_events: .*<= 1e\+07"),
     ("uploads", "interval_days_ms = 1e-300", r"interval_days_ms: 1e-300 .*>= 0.01 day"),
     ("truth", "manoeuvres = [{day = 1.0, dv_mps = [3e8, 0.0, 0.0]}]", r"exceeds the limit 10000"),
+    ("truth", "template_counts = 1000000000", r"truth\.template_counts: .*<= 1e\+08"),
+    ("truth", "template_counts = -1", r"truth\.template_counts: -1 is out of range: must be >= 0"),
     ("uploads", 'commands = [{day = 20.0, command = "suspend_observations"}]',
      r"commands\[0\]\.day: 20.0 is not inside the run"),
     ("uploads", 'commands = [{day = 1.0, command = "skip_pulsar", pulsar = "B0531+21"}]',
