@@ -90,6 +90,10 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
     "truth.ephemeris_error_jupiter_km": ("km", "the same for Jupiter (its 4332.6-day period)"),
     "truth.jupiter_shapiro": ("-", "Jupiter's Shapiro delay in the truth's craft-to-SSB transfer "
                               "(the flight does not model it)"),
+    "truth.template_counts": ("counts", "the flight TOA template of each pulsar is folded on the "
+                              "ground from this many photons drawn from its true profile "
+                              "(Fourier series with a Rayleigh-power cut, "
+                              "`sim.ground_templates`); 0: the true profile itself"),
     # [filter]
     "filter.cr_apriori": ("-", "radiation-pressure coefficient the onboard propagator assumes"),
     "filter.area_to_mass_m2_kg": ("m^2/kg", "area-to-mass ratio the onboard propagator assumes"),

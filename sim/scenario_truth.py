@@ -26,6 +26,9 @@ TRUTH_KEYS = {
     "astrometric_error": (bool, True, None),
     "proper_motion": (bool, True, None),
     "pulsar_noise": (bool, True, None),
+    # flight TOA templates folded from this many ground counts per pulsar (0: the profile;
+    # independent of `idealised`)
+    "template_counts": (int, 0, _in(0, lim.MAX_TEMPLATE_COUNTS)),
     # deliberate mismatches (sim.truth_mismatch); idealised = true switches all of them off
     "idealised": (bool, True, None),
     # truth clock h0 / h_-2 = the filter's [clock] ones times a log-uniform factor in [1/f, f]

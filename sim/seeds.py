@@ -24,6 +24,7 @@ STREAMS = {
     "manoeuvre_execution": 7,  # executed delta-v about the commanded (sim.manoeuvre_truth)
     "state_uplink": 8,     # the ground's state uplinks (cold start, after a navigation fault)
     "truth_mismatch": 9,   # deliberate truth/filter mismatches (sim.truth_mismatch)
+    "ground_templates": 10,  # the ground's folded template photons (one child per pulsar)
 }
 
 
