@@ -91,3 +91,33 @@ class ResetRestoreMixin:
         tm.suspect[tm.suspect == SuspectReason.REJECTIONS] = SuspectReason.NONE
         self._cycle_status |= RecordFlag.NAV_FAULT
         self._cov_fault = True
+
+
+def restart_navigator(build, blob, k_now: int, uplinks, ground_state, every_cycles: int):
+    """A new navigator at cycle `k_now` after a reset, as every host does it.
+
+    `build()` gives a fresh navigator from the load document; `blob` is the stored checkpoint
+    (None: none stored). Restored: carried to `k_now` by prediction, and the uplinks sent since
+    the checkpoint's cycle are to be sent again; refused (or absent): a fresh navigator
+    cold-started from `ground_state(k_now)` -> (x0, P0, TDB - tau), and every uplink sent so far
+    is to be sent again (the timing-model table). Returns (navigator, CheckpointStatus or -1,
+    the checkpoint's cycle or -1, the uplink items to resend, in order); the caller sends them
+    (and audits the codes).
+    """
+    from flightnav import checkpoint as ck
+    from flightnav.status import CheckpointStatus
+
+    nav = build()
+    nav.checkpoint_every_cycles = int(every_cycles)
+    status = -1
+    if blob is not None:
+        status = nav.restore(blob)              # at the checkpoint's own cycle
+    if status == CheckpointStatus.OK:
+        k_ck = nav.k
+        ck.catch_up(nav, k_now)
+        return nav, status, k_ck, [item for c, item in uplinks if k_ck <= c < k_now]
+    nav = build()
+    nav.checkpoint_every_cycles = int(every_cycles)
+    x, P, i_s = ground_state(k_now)
+    nav.cold_start(x, P, k_now, i_s, restore_status=status)
+    return nav, status, -1, [item for c, item in uplinks if c < k_now]

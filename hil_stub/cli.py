@@ -39,6 +39,16 @@ def add_arguments(parser) -> None:
     parser.add_argument("--watchdog", type=float, default=5.0, metavar="S",
                         help="FSW host watchdog: a silent instrument link (no packet, no "
                              "heartbeat) this long is a lost instrument (default 5 s)")
+    parser.add_argument("--kill-fsw-at-day", type=float, default=None, metavar="D",
+                        help="SIGKILL the FSW host process at day D of the run; a new host "
+                             "restores the checkpoint file the dead one kept (or cold-starts "
+                             "from the ground's state) and goes on (replaces the scenario's "
+                             "faults.reset_days, which are FSW host kills in HIL)")
+    parser.add_argument("--restart-checkpoint", choices=("last", "corrupted", "none"),
+                        default=None,
+                        help="what a restarted FSW host finds: the last checkpoint, it with one "
+                             "byte flipped, or none (default: the scenario's "
+                             "faults.reset_checkpoint)")
     parser.add_argument("--records", default=None, metavar="FILE.npy",
                         help="write the navigation records received (up to a fault) here")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
@@ -75,6 +85,7 @@ def run(args) -> int:
         changes["days"] = DEFAULT_DAYS
     if changes:
         scn = scn.replace(scenario=changes)
+    scn = _with_fsw_kill(scn, args.kill_fsw_at_day, args.restart_checkpoint)
     fault_seed = scn.seed if args.fault_seed is None else args.fault_seed
     bar = None
     if not args.json:
@@ -99,13 +110,19 @@ def run(args) -> int:
            "wall_s": res.wall_s, "instrument": inst,
            "fsw_link": {k: int(res.link.get(k, 0)) for k in _shown_counters()},
            "nav": res.summary}
+    if res.restarts:
+        out["restarts"] = res.restarts
     if args.compare:
         import tempfile
         from pathlib import Path
 
+        from hil_stub.restart_plan import resets_as_run
+
         with tempfile.TemporaryDirectory(prefix="xnav-hil-ref-") as d:
-            # recording makes the in-process loop hand uplinks through the same codec
-            ref = closed_loop.simulate(scn, record_path=Path(d) / "ref.fits")
+            # recording makes the in-process loop hand uplinks through the same codec; the
+            # resets at the cycles the HIL hosts really restarted at
+            ref = closed_loop.simulate(resets_as_run(scn, res.restarts),
+                                       record_path=Path(d) / "ref.fits")
         out["bitwise_equal_to_closed_loop"] = bool(ref.records.tobytes() == res.records.tobytes())
         out["closed_loop_pos_err_rms_km"] = ref.summary["pos_err_rms_km"]
     if args.json:
@@ -135,6 +152,7 @@ def run(args) -> int:
         f"{s['vel_err_rms_mps'] * 1e3:.3f} mm/s; clock RMS {s['clock_err_rms_us']:.3f} us; "
         f"NEES mean {s['nees_mean']:.2f} ({s['nees_dof']} states)",
     ]
+    lines += [_restart_line(r) for r in res.restarts]
     if args.compare:
         lines.append("in-process closed loop: records "
                      + ("equal bit for bit" if out["bitwise_equal_to_closed_loop"] else "DIFFER"))
@@ -161,3 +179,40 @@ def _report_fault(args, scn, res) -> int:
                                          if k != "command_link"}}))
     print(f"xnav hil: {res.status}: {res.error} ({kept})", file=sys.stderr)
     return EXIT_STATUS[res.status]
+
+
+def _with_fsw_kill(scn, day, checkpoint):
+    """The scenario with `--kill-fsw-at-day` / `--restart-checkpoint` applied (validated)."""
+    import math
+
+    from ephemeris.constants import DAY_S
+    from sim.closed_loop import n_cycles_for
+
+    changes = {} if checkpoint is None else {"reset_checkpoint": checkpoint}
+    if day is not None:
+        n = n_cycles_for(scn)
+        cycle_s = scn.filter.cycle_s
+        k = int(round(day * DAY_S / cycle_s)) if math.isfinite(day) else -1
+        if not (0.0 < day < scn.days and 1 <= k < n):
+            raise ValueError(f"--kill-fsw-at-day {day:g}: not inside the run (a cycle after the "
+                             f"first and before the last of its {n} cycles of {cycle_s:g} s, "
+                             f"0 < D < {scn.days:g} days)")
+        changes["reset_days"] = [float(day)]
+    return scn.replace(faults=changes) if changes else scn
+
+
+def _restart_line(r: dict) -> str:
+    """One line per flight-host kill and restart."""
+    if "restore_status" not in r:
+        what = "no report from the new host"
+    elif r["restore_status"] == 0:
+        what = f"checkpoint of cycle {r['checkpoint_cycle']} restored"
+    else:
+        found = (f"refused ({r['restore_status_name']})" if r["checkpoint_found"]
+                 else "absent")
+        what = f"checkpoint {found}: cold start from the ground's state"
+    return (f"FSW host killed after cycle {r['last_record_before_kill']} (reset at cycle "
+            f"{r['kill_cycle']}), restarted at cycle {r['k_now']}: {what}; uplinks resent "
+            f"{r.get('uplinks_resent', 0)} (refused {r.get('uplinks_refused', 0)}), "
+            f"{r.get('events_dropped_at_sync', 0)} events of the dead host's cycle dropped at the "
+            f"re-sync")

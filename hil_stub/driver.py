@@ -371,6 +371,10 @@ class InstrumentDriver(PacketReceiver):
         self._cycle_events = 0
         self._cycle_packets = 0
         self.counts.update(dict.fromkeys(ep.INSTRUMENT_COUNTERS, 0))
+        # a restarted host: everything before the instrument's sync mark (cycle `sync_token`,
+        # target SYNC_TARGET) was sent to the host that died; its events count as stale
+        self.awaiting_sync = False
+        self.sync_token = -1
 
     @property
     def pending(self) -> int:
@@ -387,14 +391,33 @@ class InstrumentDriver(PacketReceiver):
     def cycle_complete(self, cycle: int) -> bool:
         return self.last_cycle_end >= cycle
 
+    def _stale(self, packet) -> None:
+        self.counts["stale_packets"] += 1
+        n_stale = ep.EVENT_SEC_HDR.unpack_from(packet, ccsds.PRIMARY_HEADER_LEN)[3]
+        if len(packet) == ep.event_packet_len(n_stale):   # CRC-good and consistent
+            self.counts["events_stale"] += n_stale
+
+    def _handle_before_sync(self, apid: int, packet) -> bool:
+        """While awaiting the sync mark: True when the packet is used up here."""
+        if apid == ep.APID_EVENTS:
+            self._stale(packet)
+            return True
+        if apid == ep.APID_CYCLE_END:
+            cycle, _n_packets, _n_events, target = ep.CYCLE_END.unpack_from(
+                packet, ccsds.PRIMARY_HEADER_LEN)
+            self.counts["cycle_ends"] += 1
+            if target == ep.SYNC_TARGET and cycle == self.sync_token:
+                self.awaiting_sync = False
+            return True
+        return False                         # heartbeats count as ever
+
     def handle(self, apid: int, packet: memoryview, offset: int) -> None:
+        if self.awaiting_sync and self._handle_before_sync(apid, packet):
+            return
         if apid == ep.APID_EVENTS:
             cycle = ep.EVENT_SEC_HDR.unpack_from(packet, ccsds.PRIMARY_HEADER_LEN)[0]
             if cycle < self.current_cycle:
-                self.counts["stale_packets"] += 1
-                n_stale = ep.EVENT_SEC_HDR.unpack_from(packet, ccsds.PRIMARY_HEADER_LEN)[3]
-                if len(packet) == ep.event_packet_len(n_stale):   # CRC-good and consistent
-                    self.counts["events_stale"] += n_stale
+                self._stale(packet)
                 return
             n = ep.decode_events(packet, self._ev_scratch)
             if n < 0 or (n > 0 and self._ev_scratch["clock_ns"][0] != ep.EVENT_SEC_HDR.unpack_from(
@@ -415,6 +438,8 @@ class InstrumentDriver(PacketReceiver):
             cycle, n_packets, n_events, target = ep.CYCLE_END.unpack_from(
                 packet, ccsds.PRIMARY_HEADER_LEN)
             self.counts["cycle_ends"] += 1
+            if target == ep.SYNC_TARGET:        # a late copy of a sync mark: not a cycle's end
+                return
             if cycle > self.last_cycle_end:     # the first copy of this cycle's mark
                 if cycle == self.current_cycle and n_events > self._cycle_events:
                     self.counts["events_lost"] += n_events - self._cycle_events

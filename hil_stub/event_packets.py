@@ -49,7 +49,8 @@ INSTRUMENT_COUNTERS = (     # driver.InstrumentDriver: the instrument protocol
     "cycle_ends", "cycle_ends_missing", "heartbeats", "instrument_events_sent", "events_stale",
     "events_lost_link")
 HOST_COUNTERS = (           # fsw_host: waits for the cycle-end mark
-    "link_stalls", "cycle_timeouts", "max_wait_us", "uplinks_refused")
+    "link_stalls", "cycle_timeouts", "max_wait_us", "uplinks_refused",
+    "checkpoint_write_errors")
 LINK_STATUS_NAMES = LINK_LAYER_COUNTERS + INSTRUMENT_COUNTERS + HOST_COUNTERS
 LINK_STATUS = struct.Struct(">I" + "Q" * len(LINK_STATUS_NAMES))
 
@@ -59,6 +60,9 @@ CYCLE_END = struct.Struct(">IIIh")              # cycle, n_event_packets, n_even
 CYCLE_REQUEST = struct.Struct(">IhqdqdB")       # cycle, target, t0 sec/frac, t1 sec/frac, stop
 HEARTBEAT = struct.Struct(">IQQ")               # cycles served, events sent, packets sent
 HEARTBEAT_S = 0.5
+# target index of a sync request and of its reply (a cycle-end mark): a restarted FSW host asks
+# the instrument to mark the end of everything it sent before (`InstrumentDriver.awaiting_sync`)
+SYNC_TARGET = -2
 NAV_SOLUTION_WIRE_DTYPE = NAV_SOLUTION_DTYPE.newbyteorder(">")
 NAV_SOLUTION_SEC_HDR = struct.Struct(">I")
 
@@ -137,6 +141,12 @@ class PacketWriter:
         return self.packet(APID_CYCLE_REQUEST, CYCLE_REQUEST.pack(
             cycle, target, int(t_start.sec), float(t_start.frac), int(t_end.sec),
             float(t_end.frac), int(stop)))
+
+    def sync_request(self, token: int, t) -> bytes:
+        """A request the instrument answers with one cycle-end mark (cycle `token`, target
+        SYNC_TARGET) after everything it sent before it."""
+        return self.packet(APID_CYCLE_REQUEST, CYCLE_REQUEST.pack(
+            token, SYNC_TARGET, int(t.sec), float(t.frac), int(t.sec), float(t.frac), 0))
 
     def nav_solution(self, rec: np.ndarray) -> bytes:
         body = np.asarray(rec, dtype=NAV_SOLUTION_DTYPE).astype(NAV_SOLUTION_WIRE_DTYPE).tobytes()

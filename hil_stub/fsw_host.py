@@ -140,19 +140,32 @@ class FswHost:
         Largest event packet the instrument sends.
     pulsars, ephemeris : catalogue mapping and onboard ephemeris, or None
         The data products (read from the packaged files when None: the host does the I/O).
+    checkpoint_path : str or None
+        Where the host keeps the navigator's last checkpoint (`hil_stub.fsw_restart`),
+        built every `checkpoint_every_cycles` cycles.
+    restart : dict or None
+        This host replaces one that died (`hil_stub.fsw_restart`): {"k_now", "ground_state",
+        "report_path"}.
     """
 
     def __init__(self, doc, uplinks, n_cycles, data_stream, cmd, tm=None,
                  cycle_timeout_s: float = 10.0, stall_s: float = 0.2,
                  per_packet: int = ep.DEFAULT_EVENTS_PER_PACKET, pulsars=None, ephemeris=None,
-                 watchdog_s: float | None = None):
+                 watchdog_s: float | None = None, checkpoint_path=None,
+                 checkpoint_every_cycles: int = 0, restart=None):
         if pulsars is None:
             from ephemeris.pulsars import load_catalogue
             pulsars = load_catalogue()
         if ephemeris is None:
             from ephemeris.onboard import OnboardEphemeris
             ephemeris = OnboardEphemeris.load_default()
-        self.nav = build_navigator(doc, pulsars, ephemeris)
+        self.build = lambda: build_navigator(doc, pulsars, ephemeris)
+        self.checkpoint_path = checkpoint_path
+        self.checkpoint_every_cycles = int(checkpoint_every_cycles)
+        self.restart = restart
+        self.nav = None if restart is not None else self.build()
+        if self.nav is not None:
+            self.nav.checkpoint_every_cycles = self.checkpoint_every_cycles
         self.names = list(doc["pulsars"])
         cap = max(1 << 16, 2 * int(doc["config"]["schedule"]["dwell_buffer_events"]))
         self.driver = InstrumentDriver(data_stream, event_capacity=cap,
@@ -188,6 +201,17 @@ class FswHost:
     def end_cycle(self, k: int, record) -> None:
         self.records[k] = record
         self.cycles_done = k + 1
+        # the checkpoint is stored before the record goes down: a record on the ground means
+        # its cycle's checkpoint is on file (a kill after it finds that one)
+        if self.nav.last_checkpoint is not None:
+            if self.checkpoint_path is not None:
+                from hil_stub.fsw_restart import store_checkpoint
+
+                try:
+                    store_checkpoint(self.checkpoint_path, self.nav.last_checkpoint)
+                except OSError:             # the flight software goes on without it
+                    self.driver.counts["checkpoint_write_errors"] += 1
+            self.nav.last_checkpoint = None
         if self.tm is not None:
             try:
                 self.tm.write_all(self.writer_tm.nav_solution(record)
@@ -212,10 +236,21 @@ class FswHost:
         return self.records[:self.cycles_done]
 
     def _run(self, progress=None) -> np.ndarray:
-        nav, drv = self.nav, self.driver
+        drv = self.driver
         self.uplinks_refused: list = []
+        k_first = 0
+        if self.restart is not None:
+            from hil_stub.fsw_restart import restart_host
+
+            k_first = restart_host(       # restored or cold-started, the link in sync
+                self, lambda nav: _UplinkAudit(nav, drv.counts, self.uplinks_refused),
+                InstrumentLost)
+        nav = self.nav
         audited = _UplinkAudit(nav, drv.counts, self.uplinks_refused)
-        self.records, _ = run_cycles(audited, self.n_cycles, self.uplinks, self, drv, progress)
+        self.cycles_done = k_first
+        recs, _ = run_cycles(audited, self.n_cycles - k_first, self.uplinks, self, drv, progress,
+                             k_first=k_first)
+        self.records[k_first:] = recs
         self.cycles_done = self.n_cycles
         t = nav.cycle_window()[0]
         try:
@@ -245,13 +280,19 @@ def main(argv=None) -> int:
     p.add_argument("--data-fd", type=int)
     p.add_argument("--cmd-fd", type=int)
     p.add_argument("--listen-fd", type=int, help="listening TCP socket on 127.0.0.1")
+    p.add_argument("--sock-fd", type=int, help="connected TCP socket on 127.0.0.1")
     p.add_argument("--tm-fd", type=int, required=True)
+    p.add_argument("--restart", help="restart JSON: this host replaces one that died")
     a = p.parse_args(argv)
     from ephemeris.offline import configure_astropy
 
     configure_astropy()
     load = json.loads(open(a.load, encoding="utf-8").read())
-    if a.listen_fd is not None:
+    restart = None if a.restart is None else json.loads(open(a.restart, encoding="utf-8").read())
+    if a.sock_fd is not None:
+        conn = socket.socket(fileno=a.sock_fd)
+        data, cmd = conn, LinkWriter(conn)
+    elif a.listen_fd is not None:
         lsock = socket.socket(fileno=a.listen_fd)
         lsock.settimeout(float(load.get("connect_timeout_s", 60.0)))
         try:
@@ -269,7 +310,9 @@ def main(argv=None) -> int:
                    LinkWriter(a.tm_fd), cycle_timeout_s=load.get("cycle_timeout_s", 10.0),
                    stall_s=load.get("stall_s", 0.2),
                    per_packet=load.get("per_packet", ep.DEFAULT_EVENTS_PER_PACKET),
-                   watchdog_s=load.get("watchdog_s"))
+                   watchdog_s=load.get("watchdog_s"), checkpoint_path=load.get("checkpoint_path"),
+                   checkpoint_every_cycles=load.get("checkpoint_every_cycles", 0),
+                   restart=restart)
     host.run()
     if host.status == "ok":
         return 0

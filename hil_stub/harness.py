@@ -10,6 +10,10 @@ uplinks, and afterwards the truth to score against), then starts
 joined by os.pipe pairs or one TCP connection on 127.0.0.1 (never another interface), and
 collects the FSW's nav-solution and link-status telemetry from a third pipe. It returns the
 records, the packet statistics of both ends, and the closed loop's nav error summary.
+
+A reset day of the scenario kills the FSW host process; a new one takes over the same link and
+resumes from the checkpoint file the dead one kept (`hil_stub.restart_plan`,
+`hil_stub.fsw_restart`).
 """
 
 from __future__ import annotations
@@ -22,7 +26,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +34,7 @@ import numpy as np
 from hil_stub import event_packets as ep
 from hil_stub import faults
 from hil_stub.driver import CollectingReceiver
+from hil_stub.restart_plan import RestartPlan, close_quietly, merge_link_counts
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
@@ -49,6 +54,7 @@ class HilResult:
     world: object
     status: str = "ok"      # ok | instrument_lost | fsw_lost | ground_lost
     error: str = ""         # one line when status is not ok
+    restarts: list = field(default_factory=list)   # flight-host kills and restarts (restart_plan)
 
 
 def _child_env() -> dict:
@@ -57,8 +63,8 @@ def _child_env() -> dict:
     return env
 
 
-def _spawn(module: str, args: list, pass_fds: tuple, log: Path):
-    fh = open(log, "wb")
+def _spawn(module: str, args: list, pass_fds: tuple, log: Path, append: bool = False):
+    fh = open(log, "ab" if append else "wb")
     proc = subprocess.Popen([sys.executable, "-m", module, *args], pass_fds=pass_fds,
                             cwd=str(REPO_ROOT), env=_child_env(), stdin=subprocess.DEVNULL,
                             stdout=fh, stderr=subprocess.STDOUT)
@@ -142,6 +148,10 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     A process fault (instrument killed or stopped, FSW host killed, link closed) does not raise:
     the result has `status` and a one-line `error`, and `records` holds the cycles received
     before the fault.
+
+    The scenario's flight-computer resets (`faults.reset_days`) are kills of the FSW host
+    process, each followed by a new host that restores the checkpoint file (or cold-starts) and
+    goes on (`hil_stub.restart_plan`); `restarts` says what each restart did.
     """
     from sim.closed_loop import n_cycles_for
     from sim.flight_load import flight_load
@@ -166,41 +176,144 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     run_path.write_text(json.dumps({"scenario": scn.to_dict(), "faults": spec.to_string(),
                                     "fault_seed": int(fault_seed), "per_packet": per_packet,
                                     "pace_s": pace_s}))
+    plan = RestartPlan(scn, world, doc, n_cycles, wd)
     load_path.write_text(json.dumps({"doc": doc, "uplinks": uplinks, "n_cycles": n_cycles,
                                      "cycle_timeout_s": cycle_timeout_s, "stall_s": stall_s,
-                                     "watchdog_s": watchdog_s,
-                                     "per_packet": per_packet}))
-    tm_r, tm_w = os.pipe()
+                                     "watchdog_s": watchdog_s, "per_packet": per_packet,
+                                     **plan.load_entries()}))
     sum_r, sum_w = os.pipe()
-    close_after = [tm_w, sum_w]
-    if link == "pipe":
-        data_r, data_w = os.pipe()
-        cmd_r, cmd_w = os.pipe()
-        inst_args = ["--data-fd", str(data_w), "--cmd-fd", str(cmd_r)]
-        inst_fds = (data_w, cmd_r, sum_w)
-        fsw_args = ["--data-fd", str(data_r), "--cmd-fd", str(cmd_w)]
-        fsw_fds = (data_r, cmd_w, tm_w)
-        close_after += [data_r, data_w, cmd_r, cmd_w]
-    else:
-        lsock = socket.create_server(("127.0.0.1", 0))
-        port = lsock.getsockname()[1]
-        inst_args, inst_fds = ["--connect", str(port)], (sum_w,)
-        fsw_args, fsw_fds = ["--listen-fd", str(lsock.fileno())], (lsock.fileno(), tm_w)
-    fsw = _spawn("hil_stub.fsw_host", ["--load", str(load_path), "--tm-fd", str(tm_w), *fsw_args],
-                 fsw_fds, wd / "fsw_host.log")
+    links = _Links(link, hold=plan.pending)
     inst = _spawn("hil_stub.instrument_process",
-                  ["--config", str(run_path), "--summary-fd", str(sum_w), *inst_args],
-                  inst_fds, wd / "instrument.log")
-    for fd in close_after:
-        os.close(fd)
-    if link == "tcp":
-        lsock.close()
-
-    records = np.zeros(n_cycles, dtype=ep.NAV_SOLUTION_DTYPE)
-    got = np.zeros(n_cycles, dtype=bool)
-    link_counts: dict = {}
-    rx = CollectingReceiver(tm_r, ep.telemetry_link_filter())
+                  ["--config", str(run_path), "--summary-fd", str(sum_w), *links.inst_args],
+                  (*links.inst_fds, sum_w), wd / "instrument.log")
+    os.close(sum_w)
+    tel = _Telemetry(n_cycles, plan, progress, on_cycle)
+    fsw, tm_r = None, None
     try:
+        links.instrument_started()
+        fsw, tm_r = links.start_fsw(load_path, wd / "fsw_host.log", [], keep=plan.pending)
+        while True:
+            killed = tel.collect(fsw, inst, tm_r)
+            os.close(tm_r)
+            tm_r = None
+            if not killed:
+                break
+            fsw.wait()
+            doc_path = plan.prepare(tel.first_missing(), tel.first_missing() - 1)
+            fsw, tm_r = links.start_fsw(load_path, wd / "fsw_host.log",
+                                        ["--restart", str(doc_path)], keep=plan.pending)
+        got, records = tel.got, tel.records
+        status, error = _process_status(fsw, inst, wd, got)
+        inst_summary = _read_summary(sum_r)
+    finally:
+        for proc in (fsw, inst):
+            if proc is not None and proc.poll() is None:
+                proc.kill()
+                proc.wait()
+        for fd in (tm_r, sum_r):
+            if fd is not None:
+                os.close(fd)
+        links.close()
+        restarts = plan.finish()
+        if tmp is not None:
+            tmp.cleanup()
+    link_counts = merge_link_counts(tel.per_host_links)
+    if status == "ok" and not got.all():
+        status, error = "fsw_lost", f"telemetry of {int((~got).sum())} of {n_cycles} cycles missing"
+    n_done = n_cycles if got.all() else int(np.argmin(got))
+    records = records[:n_done]        # the cycles before the fault, in order
+    if n_done == 0:
+        return HilResult(records, link_counts, inst_summary, {}, 0,
+                         time.perf_counter() - wall0, world, status, error, restarts)
+    truth = world.truth_states(records)
+    err, nees_k = truth_errors(records, truth)
+    wall_s = time.perf_counter() - wall0
+    summary = summarise(scn, records, err, nees_k, world.t0, wall_s, np.zeros(0))
+    return HilResult(records, link_counts, inst_summary, summary, n_done, wall_s, world, status,
+                     error, restarts)
+
+
+class _Links:
+    """The instrument <-> FSW link ends: os.pipe pairs or one TCP connection on 127.0.0.1.
+
+    With `hold` (a flight-host restart is planned) the harness keeps the FSW's ends open too
+    (on TCP it accepts the connection itself), so that the link outlives a killed FSW host and
+    its successor takes the same ends over; otherwise the FSW host owns them alone, and a dead
+    host is seen by the instrument at once."""
+
+    def __init__(self, link: str, hold: bool):
+        self.link, self.hold = link, hold
+        if link == "pipe":
+            data_r, data_w = os.pipe()
+            cmd_r, cmd_w = os.pipe()
+            self.inst_args = ["--data-fd", str(data_w), "--cmd-fd", str(cmd_r)]
+            self.inst_fds = (data_w, cmd_r)
+            self.fsw_args = ["--data-fd", str(data_r), "--cmd-fd", str(cmd_w)]
+            self.fsw_fds = (data_r, cmd_w)
+            self.host_ends = [data_r, cmd_w]
+        else:
+            self.lsock = socket.create_server(("127.0.0.1", 0))
+            self.inst_args = ["--connect", str(self.lsock.getsockname()[1])]
+            self.inst_fds = ()
+            self.fsw_args = ["--listen-fd", str(self.lsock.fileno())]
+            self.fsw_fds = (self.lsock.fileno(),)
+            self.host_ends = [self.lsock]
+
+    def instrument_started(self) -> None:
+        if self.link == "pipe":
+            close_quietly(self.inst_fds)
+            self.inst_fds = ()
+            return
+        if not self.hold:
+            return
+        self.lsock.settimeout(60.0)
+        try:
+            conn, _ = self.lsock.accept()
+        except OSError as exc:
+            raise HilError(f"HIL: the instrument process did not connect to 127.0.0.1:"
+                           f"{self.lsock.getsockname()[1]} ({exc})") from None
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self.lsock.close()
+        self.host_ends = [conn]
+        self.fsw_args, self.fsw_fds = ["--sock-fd", str(conn.fileno())], (conn.fileno(),)
+
+    def start_fsw(self, load_path: Path, log: Path, extra: list, keep: bool):
+        """Start an FSW host on the link (`keep`: the harness keeps its ends for a successor)."""
+        tm_r, tm_w = os.pipe()
+        proc = _spawn("hil_stub.fsw_host", ["--load", str(load_path), "--tm-fd", str(tm_w),
+                                            *self.fsw_args, *extra],
+                      (*self.fsw_fds, tm_w), log, append=bool(extra))
+        os.close(tm_w)
+        if not keep:
+            self.close()
+        return proc, tm_r
+
+    def close(self) -> None:
+        close_quietly(self.host_ends)
+        self.host_ends = []
+
+
+class _Telemetry:
+    """The ground's copy of the nav-solution records and each FSW host's last link status."""
+
+    def __init__(self, n_cycles: int, plan: RestartPlan, progress, on_cycle):
+        self.records = np.zeros(n_cycles, dtype=ep.NAV_SOLUTION_DTYPE)
+        self.got = np.zeros(n_cycles, dtype=bool)
+        self.per_host_links: list = []
+        self.plan, self.progress, self.on_cycle = plan, progress, on_cycle
+
+    def first_missing(self) -> int:
+        return len(self.got) if self.got.all() else int(np.argmin(self.got))
+
+    def collect(self, fsw, inst, tm_r) -> bool:
+        """Telemetry of one FSW host to its end; True when the harness killed it (a planned
+        flight-host reset: `RestartPlan.kill_due`)."""
+        import signal
+
+        rx = CollectingReceiver(tm_r, ep.telemetry_link_filter())
+        link_counts: dict = {}
+        killed = False
+        n = len(self.got)
         while True:
             ready, _, _ = select.select([tm_r], [], [], 1.0)
             if ready:
@@ -209,13 +322,16 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
                 if apid == ep.APID_NAV_SOLUTION:
                     rec = ep.decode_nav_solution(pkt)
                     k = int(rec["cycle"])
-                    if 0 <= k < n_cycles:
-                        records[k] = rec
-                        got[k] = True
-                        if progress is not None:
-                            progress(int(got.sum()), n_cycles)
-                        if on_cycle is not None:
-                            on_cycle(int(got.sum()), {"instrument": inst, "fsw": fsw})
+                    if 0 <= k < n:
+                        self.records[k] = rec
+                        self.got[k] = True
+                        if self.progress is not None:
+                            self.progress(int(self.got.sum()), n)
+                        if self.on_cycle is not None:
+                            self.on_cycle(int(self.got.sum()), {"instrument": inst, "fsw": fsw})
+                        if not killed and self.plan.kill_due(k):
+                            os.kill(fsw.pid, signal.SIGKILL)
+                            killed = True
                 elif apid == ep.APID_LINK_STATUS:
                     link_counts = ep.decode_link_status(pkt)[1]
             rx.packets.clear()
@@ -223,38 +339,21 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
                 break
             if not ready and fsw.poll() is not None and inst.poll() is not None:
                 break
-        status, error = _process_status(fsw, inst, wd, got)
-        inst_summary = {}
-        chunks = []
-        while True:
-            b = os.read(sum_r, 65536)
-            if not b:
-                break
-            chunks.append(b)
-        if chunks:
-            try:
-                inst_summary = json.loads(b"".join(chunks).decode())
-            except ValueError:
-                inst_summary = {}      # cut off by the instrument's end
-    finally:
-        for proc in (fsw, inst):
-            if proc.poll() is None:
-                proc.kill()
-                proc.wait()
-        os.close(tm_r)
-        os.close(sum_r)
-        if tmp is not None:
-            tmp.cleanup()
-    if status == "ok" and not got.all():
-        status, error = "fsw_lost", f"telemetry of {int((~got).sum())} of {n_cycles} cycles missing"
-    n_done = n_cycles if got.all() else int(np.argmin(got))
-    records = records[:n_done]        # the cycles before the fault, in order
-    if n_done == 0:
-        return HilResult(records, link_counts, inst_summary, {}, 0,
-                         time.perf_counter() - wall0, world, status, error)
-    truth = world.truth_states(records)
-    err, nees_k = truth_errors(records, truth)
-    wall_s = time.perf_counter() - wall0
-    summary = summarise(scn, records, err, nees_k, world.t0, wall_s, np.zeros(0))
-    return HilResult(records, link_counts, inst_summary, summary, n_done, wall_s, world, status,
-                     error)
+        self.per_host_links.append(link_counts)
+        return killed
+
+
+def _read_summary(sum_r) -> dict:
+    """The instrument's summary JSON from its pipe ({} when cut off by its end)."""
+    chunks = []
+    while True:
+        b = os.read(sum_r, 65536)
+        if not b:
+            break
+        chunks.append(b)
+    if not chunks:
+        return {}
+    try:
+        return json.loads(b"".join(chunks).decode())
+    except ValueError:
+        return {}

@@ -30,6 +30,7 @@ import numpy as np
 from ephemeris.timescales import MissionTime
 from hil_stub import event_packets as ep
 from hil_stub import faults
+from hil_stub import ccsds
 from hil_stub.ccsds import TYPE_TM
 from hil_stub.driver import CollectingReceiver, LinkWriter
 
@@ -129,6 +130,9 @@ class InstrumentServer:
         cycle, target, (s0, f0), (s1, f1), stop = ep.decode_cycle_request(packet)
         if stop:
             return False
+        if target == ep.SYNC_TARGET:     # a restarted flight host: mark the end of the old output
+            self._send(self.writer.cycle_end(cycle, 0, 0, ep.SYNC_TARGET))
+            return True
         self.serve_cycle(cycle, target, MissionTime(np.int64(s0), f0),
                          MissionTime(np.int64(s1), f1))
         return True
@@ -141,9 +145,27 @@ class InstrumentServer:
         return out
 
 
+class CommandReceiver(CollectingReceiver):
+    """The instrument's command link: a sequence count that starts again at 0 out of order is
+    a restarted flight host (its new packet writer), counted in `sender_restarts`, not a
+    packet out of sequence."""
+
+    def __init__(self, stream, ring_bytes: int = 1 << 16):
+        super().__init__(stream, ep.command_link_filter(), ring_bytes=ring_bytes)
+        self.counts["sender_restarts"] = 0
+
+    def _sequence_ok(self, apid: int, seq: int) -> bool:
+        last = self._last_seq[apid]
+        if seq == 0 and last >= 0 and last != ccsds.SEQ_COUNT_MOD - 1:
+            self._last_seq[apid] = 0
+            self.counts["sender_restarts"] += 1
+            return True
+        return super()._sequence_ok(apid, seq)
+
+
 def serve(server: InstrumentServer, cmd_stream, idle_timeout_s: float = 120.0) -> dict:
     """Read cycle requests from `cmd_stream` until stop, end of stream or `idle_timeout_s`."""
-    rx = CollectingReceiver(cmd_stream, ep.command_link_filter(), ring_bytes=1 << 16)
+    rx = CommandReceiver(cmd_stream)
     fd = rx.fileno()
     running, status = True, "ok"
     server.start_heartbeat()

@@ -23,7 +23,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from flightnav.cycle import run_cycles
-from flightnav.status import CheckpointStatus, RecordFlag
+from flightnav.status import RecordFlag
 from sim.flight_load import initial_sigmas, make_navigator
 from sim.seeds import stream
 from sim.world import epoch_record
@@ -104,22 +104,19 @@ def corrupt(blob: bytes) -> bytes:
 
 def _restart(host: FaultHost, doc, k_reset: int, uplinks):
     """A new navigator at cycle k_reset: restore the stored checkpoint, else cold start."""
-    nav = make_navigator(doc)
-    nav.checkpoint_every_cycles = checkpoint_every_cycles(host.scn)
+    from flightnav.reset_restore import restart_navigator
+
     mode = host.scn.faults.reset_checkpoint
-    status = -1
+    blob = None
     if mode != "none" and host.store is not None:
-        k_ck, blob = host.store
-        status = nav.restore(corrupt(blob) if mode == "corrupted" else blob, k_now=k_reset)
-    if status == CheckpointStatus.OK:
-        resend = [item for c, item in uplinks if k_ck <= c < k_reset]
-    else:
-        nav = make_navigator(doc)
-        nav.checkpoint_every_cycles = checkpoint_every_cycles(host.scn)
-        host.nav = nav
-        x, P, i_s = host.ground_state(k_reset)
-        nav.cold_start(x, P, k_reset, i_s, restore_status=status)
-        resend = [item for c, item in uplinks if c < k_reset]
+        blob = corrupt(host.store[1]) if mode == "corrupted" else host.store[1]
+
+    def build():
+        host.nav = make_navigator(doc)      # ground_state reads the grid from host.nav
+        return host.nav
+
+    nav, status, _k_ck, resend = restart_navigator(
+        build, blob, k_reset, uplinks, host.ground_state, checkpoint_every_cycles(host.scn))
     codes = [int(nav.uplink(item)) for item in resend]
     host.events.append(("reset", int(k_reset), {"restore_status": int(status),
                                                  "uplinks_resent": len(codes),
