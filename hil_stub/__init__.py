@@ -10,6 +10,9 @@
 - `instrument_process`: the sim's fake instrument serving cycle requests over the link.
 - `fsw_host`: the navigator's executive over the link, emitting telemetry (imports only
   `flightnav`, `ephemeris` and `hil_stub`).
+- `fsw_restart`: the flight host's checkpoint file (atomic writes), its restore or cold start
+  after a restart, and the re-sync of the instrument link.
 - `harness`: `run_hil`, both processes over os.pipe or 127.0.0.1 TCP.
+- `restart_plan`: the ground's side of flight-host kills and restarts (the scenario's reset days).
 - `cli`: the `xnav hil` subcommand (registered through the `xnav.commands` entry point).
 """

@@ -174,6 +174,7 @@ def _report_fault(args, scn, res) -> int:
     if args.json:
         print(json.dumps({"scenario": scn.name, "status": res.status, "error": res.error,
                           "cycles": res.received_cycles, "records": args.records,
+                          "restarts": res.restarts,
                           "fsw_link": {k: int(res.link.get(k, 0)) for k in _shown_counters()},
                           "instrument": {k: v for k, v in res.instrument.items()
                                          if k != "command_link"}}))
@@ -215,4 +216,5 @@ def _restart_line(r: dict) -> str:
             f"{r['kill_cycle']}), restarted at cycle {r['k_now']}: {what}; uplinks resent "
             f"{r.get('uplinks_resent', 0)} (refused {r.get('uplinks_refused', 0)}), "
             f"{r.get('events_dropped_at_sync', 0)} events of the dead host's cycle dropped at the "
-            f"re-sync")
+            f"re-sync; {r.get('outage_s', float('nan')):.1f} s wall from the kill to the next "
+            f"record")

@@ -301,6 +301,7 @@ class _Telemetry:
         self.got = np.zeros(n_cycles, dtype=bool)
         self.per_host_links: list = []
         self.plan, self.progress, self.on_cycle = plan, progress, on_cycle
+        self.t_kill = None          # monotonic time of the last kill, until the next record
 
     def first_missing(self) -> int:
         return len(self.got) if self.got.all() else int(np.argmin(self.got))
@@ -325,6 +326,9 @@ class _Telemetry:
                     if 0 <= k < n:
                         self.records[k] = rec
                         self.got[k] = True
+                        if self.t_kill is not None:     # the first record after a restart
+                            self.plan.done[-1]["outage_s"] = time.monotonic() - self.t_kill
+                            self.t_kill = None
                         if self.progress is not None:
                             self.progress(int(self.got.sum()), n)
                         if self.on_cycle is not None:
@@ -332,6 +336,7 @@ class _Telemetry:
                         if not killed and self.plan.kill_due(k):
                             os.kill(fsw.pid, signal.SIGKILL)
                             killed = True
+                            self.t_kill = time.monotonic()
                 elif apid == ep.APID_LINK_STATUS:
                     link_counts = ep.decode_link_status(pkt)[1]
             rx.packets.clear()

@@ -52,12 +52,17 @@ class RestartPlan:
     def _ground_state(self, k_now: int):
         """The ground's state uplink at k_now; its random draw is taken back when the restore
         succeeds, so that only cold starts consume the stream (as in the closed loop)."""
-        from sim.flight_load import make_navigator
+        from types import SimpleNamespace
+
+        from flightnav.dwell_frame import CycleGrid
+        from flightnav.load import config_from_doc
         from sim.flight_reset import FaultHost
 
         if self._ground is None:
             self._ground = FaultHost(None, self.scn, self.world)
-            self._ground.nav = make_navigator(self.doc)
+            cfg = config_from_doc(self.doc["config"])
+            # the navigator's cycle grid is all ground_state reads of it (no navigator built)
+            self._ground.nav = SimpleNamespace(grid_epoch=CycleGrid(cfg.t0, cfg.cycle_s).epoch)
         state = self._ground.rng.bit_generator.state
         x, P, i_s = self._ground.ground_state(k_now)
         return {"x": [float(v) for v in x], "P": P.tolist(), "tdb_minus_tau_s": float(i_s)}, state
