@@ -301,7 +301,7 @@ class _Telemetry:
         self.got = np.zeros(n_cycles, dtype=bool)
         self.per_host_links: list = []
         self.plan, self.progress, self.on_cycle = plan, progress, on_cycle
-        self.t_kill = None          # monotonic time of the last kill, until the next record
+        self.t_kill = None          # monotonic time of the last kill, for the next host
 
     def first_missing(self) -> int:
         return len(self.got) if self.got.all() else int(np.argmin(self.got))
@@ -314,6 +314,7 @@ class _Telemetry:
         rx = CollectingReceiver(tm_r, ep.telemetry_link_filter())
         link_counts: dict = {}
         killed = False
+        t_kill, self.t_kill = self.t_kill, None     # the previous host's kill (this restarts it)
         n = len(self.got)
         while True:
             ready, _, _ = select.select([tm_r], [], [], 1.0)
@@ -326,9 +327,9 @@ class _Telemetry:
                     if 0 <= k < n:
                         self.records[k] = rec
                         self.got[k] = True
-                        if self.t_kill is not None:     # the first record after a restart
-                            self.plan.done[-1]["outage_s"] = time.monotonic() - self.t_kill
-                            self.t_kill = None
+                        if t_kill is not None:      # this host's first record after a kill
+                            self.plan.done[-1]["outage_s"] = time.monotonic() - t_kill
+                            t_kill = None
                         if self.progress is not None:
                             self.progress(int(self.got.sum()), n)
                         if self.on_cycle is not None:

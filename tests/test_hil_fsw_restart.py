@@ -122,6 +122,44 @@ def test_checkpoint_store_is_atomic_and_leaves_no_temporary(tmp_path):
     assert [p.name for p in tmp_path.iterdir()] == ["ck.bin"]
 
 
+def test_records_after_the_kill_signal_are_kept_and_the_outage_goes_to_the_restart():
+    """The killed host may have sent more records before the signal landed: they are kept, and
+    the kill-to-record time is taken at the next host's first record only."""
+    import os
+    import subprocess
+    import sys
+    import types
+
+    from flightnav.interfaces import NAV_SOLUTION_DTYPE
+    from hil_stub import event_packets as ep
+    from hil_stub.harness import _Telemetry
+
+    plan = types.SimpleNamespace(done=[], kill_due=lambda k: k == 4)
+    tel = _Telemetry(10, plan, None, None)
+    writer = ep.PacketWriter()
+    rec = np.zeros((), dtype=NAV_SOLUTION_DTYPE)
+
+    def host(cycles):
+        r, w = os.pipe()
+        for k in cycles:
+            rec["cycle"] = k
+            os.write(w, writer.nav_solution(rec))
+        os.close(w)
+        return subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"]), r
+
+    proc, r = host(range(0, 7))             # records 5 and 6 were on their way at the kill
+    assert tel.collect(proc, proc, r) is True
+    os.close(r)
+    assert proc.wait(timeout=10) == -9 and tel.first_missing() == 7
+    plan.done.append({})
+    proc2, r2 = host(range(7, 10))
+    assert tel.collect(proc2, proc2, r2) is False
+    os.close(r2)
+    proc2.kill()
+    proc2.wait()
+    assert tel.got.all() and plan.done[0]["outage_s"] >= 0.0
+
+
 @pytest.mark.parametrize("argv, pattern", [
     (["--kill-fsw-at-day", "2"], r"--kill-fsw-at-day 2: not inside the run .* 0 < D < 2 days"),
     (["--kill-fsw-at-day", "nan"], r"--kill-fsw-at-day nan: not inside the run"),
