@@ -104,6 +104,9 @@ def timing_state(tm, to_text) -> dict:
         "suspect": [int(v) for v in tm.suspect],
         "consecutive_rejections": [int(v) for v in tm.consecutive_rejections],
         "last_glitch_s": _floats(tm.last_glitch_s), "n_applied": [int(v) for v in tm.n_applied],
+        "has_cov": [bool(v) for v in tm.has_cov], "cov": tm.cov.tolist(),
+        "red_noise_q": _floats(tm.red_noise_q), "f0_hz": _floats(tm.f0_hz),
+        "p_has_cov": tm._p_has_cov.tolist(), "p_cov": tm._p_cov.tolist(), "p_q": tm._p_q.tolist(),
         "p_used": [[bool(v) for v in row] for row in tm._p_used],
         "p_model": [[to_text(m) if m is not None else None for m in row] for row in tm._p_model],
         "p_fit_s": tm._p_fit_s.tolist(), "p_from_s": tm._p_from_s.tolist(),
@@ -116,7 +119,7 @@ def set_timing_state(tm, d: dict, from_text) -> None:
     tm.model = [from_text(t) if t is not None else None for t in d["model"]][:n]
     tm.has_model[:] = d["has_model"]
     for name in ("fit_s", "valid_from_s", "valid_until_s", "suspect", "consecutive_rejections",
-                 "last_glitch_s", "n_applied"):
+                 "last_glitch_s", "n_applied", "has_cov", "cov", "red_noise_q", "f0_hz"):
         getattr(tm, name)[:] = d[name]
     tm._p_used[:] = d["p_used"]
     tm._p_model = [[from_text(t) if t is not None else None for t in row] for row in d["p_model"]]
@@ -124,6 +127,9 @@ def set_timing_state(tm, d: dict, from_text) -> None:
     tm._p_from_s[:] = d["p_from_s"]
     tm._p_until_s[:] = d["p_until_s"]
     tm._p_seq[:] = d["p_seq"]
+    tm._p_has_cov[:] = d["p_has_cov"]
+    tm._p_cov[:] = d["p_cov"]
+    tm._p_q[:] = d["p_q"]
     tm._seq = int(d["seq"])
 
 

@@ -67,7 +67,10 @@ class TimingModelUpload:
 
     The timing-model manager holds it until `valid_from`, then makes it current; a dwell after
     `valid_until` (or after the configured window from `fit_epoch`, whichever is earlier) is
-    refused. The model's prediction error grows with age measured from `fit_epoch`.
+    refused. The model's prediction error grows with age measured from `fit_epoch`: from
+    `covariance` (3x3: phase cycles, dF0 Hz, dF1 Hz/s at `fit_epoch`) and `red_noise_q`
+    (s^2/s^3) when the ground sends them (`flightnav.upload_covariance`), else from the
+    navigator's `model_error_s`.
     """
 
     pulsar: str                 # catalogue name, e.g. "B1937+21"
@@ -75,6 +78,8 @@ class TimingModelUpload:
     fit_epoch: MissionTime      # TDB epoch of the end of the ground fit (age zero)
     valid_from: MissionTime
     valid_until: MissionTime
+    covariance: Any = None      # None: the error comes from the navigator's model_error_s
+    red_noise_q: float = 0.0
 
 
 @dataclass(frozen=True)

@@ -7,7 +7,8 @@ a new configuration field needs no key list here. Reading refuses a key the data
 have (`LoadError` naming it); a key left out takes the dataclass default.
 
 Uplinks travel as (TYPE, JSON text); timing models as their par-file text (`model_to_text`,
-`model_from_text`). Nothing here reads a file: the host reads the catalogue and the onboard
+`model_from_text`), with the ground fit's covariance and red-noise allowance when it sent them
+(checked here: `flightnav.upload_covariance.checked_covariance`, a `LoadError` naming the defect). Nothing here reads a file: the host reads the catalogue and the onboard
 ephemeris and passes them to `build_navigator`.
 """
 
@@ -22,6 +23,7 @@ from ephemeris.timescales import MissionTime
 from flightnav import config as fc
 from flightnav.interfaces import Command, GlitchNotice, TimingModelUpload
 from flightnav.model_codec import model_from_text, model_to_text  # noqa: F401 (codec's home)
+from flightnav.upload_covariance import CovarianceError, checked_covariance
 
 
 class LoadError(ValueError):
@@ -122,10 +124,14 @@ def build_navigator(doc: dict, pulsars, ephemeris):
 def encode_uplink(item, to_text=model_to_text) -> tuple[str, str]:
     """(TYPE, JSON text) of one uplinked item."""
     if isinstance(item, TimingModelUpload):
-        return "timing_model", json.dumps({
-            "pulsar": item.pulsar, "model": to_text(item.model),
-            "fit_epoch": time_to_json(item.fit_epoch), "valid_from": time_to_json(item.valid_from),
-            "valid_until": time_to_json(item.valid_until)})
+        doc = {"pulsar": item.pulsar, "model": to_text(item.model),
+               "fit_epoch": time_to_json(item.fit_epoch),
+               "valid_from": time_to_json(item.valid_from),
+               "valid_until": time_to_json(item.valid_until)}
+        if item.covariance is not None:     # floats through JSON repr: the same bits back
+            doc.update(covariance=np.asarray(item.covariance, dtype=np.float64).tolist(),
+                       red_noise_q=float(item.red_noise_q))
+        return "timing_model", json.dumps(doc)
     if isinstance(item, GlitchNotice):
         return "glitch", json.dumps({"pulsar": item.pulsar, "epoch": time_to_json(item.epoch)})
     if isinstance(item, Command):
@@ -143,7 +149,8 @@ def decode_uplink(kind: str, text: str, from_text=model_from_text):
         return TimingModelUpload(pulsar=d["pulsar"], model=from_text(d["model"]),
                                  fit_epoch=time_from_json(d["fit_epoch"]),
                                  valid_from=time_from_json(d["valid_from"]),
-                                 valid_until=time_from_json(d["valid_until"]))
+                                 valid_until=time_from_json(d["valid_until"]),
+                                 **_uplinked_covariance(d))
     if kind == "glitch":
         return GlitchNotice(pulsar=d["pulsar"], epoch=time_from_json(d["epoch"]))
     if kind == "command":
@@ -152,9 +159,26 @@ def decode_uplink(kind: str, text: str, from_text=model_from_text):
     raise LoadError(f"unknown uplink type {kind!r} (timing_model, glitch, command)")
 
 
+def _uplinked_covariance(d: dict) -> dict:
+    """The covariance fields of a timing_model uplink, checked (`LoadError` naming the defect)."""
+    unknown = sorted(set(d) - {"pulsar", "model", "fit_epoch", "valid_from", "valid_until",
+                               "covariance", "red_noise_q"})
+    if unknown:
+        raise LoadError(f"timing_model uplink: unknown key {unknown[0]}")
+    if "covariance" not in d:
+        if "red_noise_q" in d:
+            raise LoadError("timing_model uplink: red_noise_q given without a covariance")
+        return {}
+    try:
+        cov, q = checked_covariance(d["covariance"], d.get("red_noise_q", 0.0),
+                                    f"timing_model uplink ({d.get('pulsar')!r})")
+    except CovarianceError as exc:
+        raise LoadError(str(exc)) from None
+    return {"covariance": cov, "red_noise_q": q}
+
+
 def round_trip_upload(item):
     """The item as the flight software receives it after the codec (same bits live and replay)."""
     if isinstance(item, TimingModelUpload):
-        return TimingModelUpload(item.pulsar, model_from_text(model_to_text(item.model)),
-                                 item.fit_epoch, item.valid_from, item.valid_until)
+        return decode_uplink(*encode_uplink(item))
     return item

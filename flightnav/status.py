@@ -123,6 +123,7 @@ class UplinkCode(IntEnum):
     INVALID_WINDOW = 3
     UNKNOWN_ITEM = 4
     BAD_MANOEUVRE = 5            # dv not 3 finite numbers, epoch past, or the burn table full
+    BAD_COVARIANCE = 6           # a timing-model covariance not 3x3 finite symmetric PSD
 
 
 class EkfStatus(IntEnum):

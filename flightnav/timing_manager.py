@@ -9,8 +9,10 @@ Per pulsar (fixed tables, sized at construction):
   as is a dwell with no model yet (MEAS_REFUSED_NO_MODEL);
 * pending uploads (at most `pending_capacity` per pulsar), made current at their `valid_from`
   epochs. Among several due at once the latest `valid_from` wins (ties: the one received last);
-* the timing-model error variance added to the measurement, from `model_error_s(name, age_s)`
-  (`ephemeris.pulsars.timing_model_error_s`), growing with the model's age at the dwell epoch;
+* the timing-model error variance added to the measurement, growing with the model's age at the
+  dwell epoch: from the upload's own fit covariance and red-noise allowance when it carries them
+  (`flightnav.upload_covariance`: sqrt(g^T C g / F0^2 + q a^3/3), F0 the uploaded model's),
+  else from `model_error_s(name, age_s)` (`ephemeris.pulsars.timing_model_error_s`);
 * the suspect mark. Policy: a suspect model is REFUSED (MEAS_REFUSED_MODEL_SUSPECT), not
   de-weighted. A glitch moves the pulse phase by an unknown and growing amount, and a run of
   gate rejections says the model (or the filter) no longer predicts the pulse; a de-weighted
@@ -31,6 +33,7 @@ import numpy as np
 from flightnav import interfaces as itf
 from flightnav.config import TimingConfig
 from flightnav.status import MeasCode, SuspectReason, UplinkCode
+from flightnav.upload_covariance import CovarianceError, checked_covariance, model_error_sigma_s
 
 SUSPECT_NONE = SuspectReason.NONE
 SUSPECT_GLITCH = SuspectReason.GLITCH
@@ -70,6 +73,11 @@ class TimingModelManager:
         self.consecutive_rejections = np.zeros(n, dtype=np.int32)
         self.last_glitch_s = np.full(n, -np.inf)
         self.n_applied = np.zeros(n, dtype=np.int32)
+        # the current model's own error statement (has_cov False: model_error_s applies)
+        self.has_cov = np.zeros(n, dtype=bool)
+        self.cov = np.zeros((n, 3, 3))
+        self.red_noise_q = np.zeros(n)
+        self.f0_hz = np.ones(n)
         # pending uploads: fixed slots per pulsar
         cap = int(config.pending_capacity)
         self.pending_capacity = cap
@@ -79,6 +87,9 @@ class TimingModelManager:
         self._p_from_s = np.zeros((n, cap))
         self._p_until_s = np.zeros((n, cap))
         self._p_seq = np.zeros((n, cap), dtype=np.int64)
+        self._p_has_cov = np.zeros((n, cap), dtype=bool)
+        self._p_cov = np.zeros((n, cap, 3, 3))
+        self._p_q = np.zeros((n, cap))
         self._seq = 0
 
     # -- uplink ---------------------------------------------------------------------------------
@@ -96,10 +107,23 @@ class TimingModelManager:
         if not (np.isfinite(fit) and np.isfinite(t_from) and np.isfinite(t_until)
                 and t_until > t_from and upload.model is not None):
             return UplinkCode.INVALID_WINDOW
+        stated = upload.covariance is not None
+        if stated:
+            try:
+                cov, q = checked_covariance(upload.covariance, upload.red_noise_q, upload.pulsar)
+                f0 = float(upload.model.f0_hz)
+            except (CovarianceError, AttributeError, TypeError, ValueError):
+                return UplinkCode.BAD_COVARIANCE
+            if not (np.isfinite(f0) and f0 > 0):
+                return UplinkCode.BAD_COVARIANCE
         free = np.flatnonzero(~self._p_used[i])
         if free.size == 0:
             return UplinkCode.TABLE_FULL
         j = int(free[0])
+        self._p_has_cov[i, j] = stated
+        if stated:
+            self._p_cov[i, j] = cov
+            self._p_q[i, j] = q
         self._p_used[i, j] = True
         self._p_model[i][j] = upload.model
         self._p_fit_s[i, j] = fit
@@ -151,6 +175,11 @@ class TimingModelManager:
             self.suspect[i] = (SUSPECT_GLITCH if self.fit_s[i] <= self.last_glitch_s[i]
                                else SUSPECT_NONE)
             self.n_applied[i] += 1
+            self.has_cov[i] = self._p_has_cov[i, j]
+            if self.has_cov[i]:
+                self.cov[i] = self._p_cov[i, j]
+                self.red_noise_q[i] = self._p_q[i, j]
+                self.f0_hz[i] = float(self.model[i].f0_hz)
             for c in cand:
                 self._p_used[i, c] = False
                 self._p_model[i][c] = None
@@ -182,8 +211,14 @@ class TimingModelManager:
             return MeasCode.MODEL_EXPIRED, self.model[i], age, np.nan, ratio
         if self.suspect[i] != SUSPECT_NONE:
             return MeasCode.MODEL_SUSPECT, self.model[i], age, np.nan, np.nan
-        sigma = float(self.model_error_s(i, max(age, 0.0)))
+        sigma = self.model_error_at(i, age)
         return MeasCode.ACCEPTED, self.model[i], age, sigma, np.nan
+
+    def model_error_at(self, i: int, age_s: float) -> float:
+        """1-sigma timing-model error (s) of pulsar `i`'s current model at age `age_s`."""
+        if self.has_cov[i]:
+            return model_error_sigma_s(self.cov[i], self.red_noise_q[i], self.f0_hz[i], age_s)
+        return float(self.model_error_s(i, max(age_s, 0.0)))
 
     def report(self, i: int, code: int) -> None:
         """Outcome of a dwell that used pulsar `i`'s model: counts consecutive gate rejections."""

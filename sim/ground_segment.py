@@ -10,9 +10,17 @@ not simulated.
 
 The upload carries the fitted model, the parameter covariance (cycles, Hz, Hz/s) and the
 delivery epoch (fit epoch + latency). `phase_variance_cycles2(t)` is the model's predicted phase
-error variance g(t)^T C g(t), g = (1, dt, dt^2/2): what the filter's timing-model error should
-use. White-noise WLS: red timing noise beyond the fit is NOT in this covariance (the reduced
-chi-square of the fit is reported, and `scale_by_chi2` inflates C by it).
+error variance g(t)^T C g(t), g = (1, dt, dt^2/2): what the filter's timing-model error uses.
+
+Red-noise rule (`red_noise=True`, what the closed loop uses): when the fit's chi-square exceeds
+its 99% point (scipy.stats), the white-noise covariance is too small. The ground then estimates
+the density q (s^2/s^3) of random-walk frequency modulation (the red-noise form assumed; its
+level comes from these TOAs only) by the method of moments: E[chi2] = dof + q * tr(W R K1 R^T),
+R the fit's residual projector and K1 the process's TOA covariance at q = 1. It adds q times the
+fitted parameters' exact error covariance under that process (C_red = B K1 B^T F0^2, the
+process seen back from the fit epoch, `_rwfm_covariance_s2`) to C, and uploads q: after the
+fit epoch the flight adds q a^3 / 3 (s^2) for the noise still to come
+(`flightnav.upload_covariance`). Below the 99% point: q = 0 and C is the white-noise one.
 """
 
 from __future__ import annotations
@@ -42,6 +50,8 @@ MSP_TIMING = GroundTiming(cadence_days=14.0, toa_sigma_s=1.0e-6, span_days=365.0
                           latency_days=2.0)
 YOUNG_TIMING = GroundTiming(cadence_days=1.0, toa_sigma_s=20e-6, span_days=30.0,
                             latency_days=1.0)
+# "excess": any chi-square above its dof; "p99": above its 99% point (too late: see docstring)
+RED_NOISE_RULE = "excess"
 GROUND_TIMING = {
     "B1937+21": GroundTiming(14.0, 0.2e-6, 365.0, 2.0),
     "J0437-4715": GroundTiming(14.0, 0.1e-6, 365.0, 2.0),
@@ -66,11 +76,14 @@ class GroundUpload:
     n_toas: int
     reduced_chi2: float
     f0_hz: float
+    red_noise_q: float = 0.0      # s^2/s^3: random-walk FM density estimated from the fit
 
     def phase_variance_cycles2(self, t: MissionTime):
         """Predicted variance of the uploaded model's phase error at epoch(s) t (cycles^2)."""
-        g = _design(np.asarray(t - self.fit_epoch, dtype=np.float64))
-        return np.einsum("...i,ij,...j->...", g, self.covariance, g)
+        age = np.asarray(t - self.fit_epoch, dtype=np.float64)
+        g = _design(age)
+        white = np.einsum("...i,ij,...j->...", g, self.covariance, g)
+        return white + self.red_noise_q * np.maximum(age, 0.0) ** 3 / 3.0 * self.f0_hz ** 2
 
     def phase_sigma_s(self, t: MissionTime):
         return np.sqrt(self.phase_variance_cycles2(t)) / self.f0_hz
@@ -92,8 +105,41 @@ def simulate_toas(truth, fit_epoch: MissionTime, timing: GroundTiming, rng):
     return t + timing.toa_sigma_s * rng.standard_normal(n)
 
 
+def _rwfm_covariance_s2(dt_s):
+    """TOA covariance (s^2) of random-walk FM at q = 1, as seen back from the fit epoch.
+
+    Reversed in time from the fit epoch, delta_t(t_f - s) = delta_t(t_f) - y(t_f) s + w(s), w a
+    random-walk FM started at s = 0 with zero value and rate, independent of the noise after
+    t_f. The first two terms are what the fit estimates, so the fitted parameters' error is the
+    fit of w alone: cov(w(s1), w(s2)) = lo^2 hi / 2 - lo^3 / 6 (lo, hi = min, max of s1, s2).
+    """
+    s = -np.asarray(dt_s, dtype=np.float64)
+    lo, hi = np.minimum.outer(s, s), np.maximum.outer(s, s)
+    return lo * lo * hi / 2.0 - lo ** 3 / 6.0
+
+
+def red_noise_threshold(dof: int) -> float:
+    """Chi-square above which the fit is said to show red noise (RED_NOISE_RULE)."""
+    from scipy import stats
+
+    return float(dof) if RED_NOISE_RULE == "excess" else float(stats.chi2.ppf(0.99, dof))
+
+
+def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof):
+    """(q, C_red at q = 1: cycles^2, Hz^2, ...) of the stated rule; q = 0 below the 99% point."""
+    if chi2 <= red_noise_threshold(dof):
+        return 0.0, np.zeros((3, 3))
+    k = _rwfm_covariance_s2(dt)
+    b = np.linalg.pinv(a * scale) * scale[:, None]        # (3, N): the WLS fit (equal weights)
+    resid_proj = np.eye(len(dt)) - a @ b
+    expected_per_q = float(np.trace(resid_proj @ k @ resid_proj.T)) / toa_sigma_s ** 2
+    q = max(0.0, (chi2 - dof) / expected_per_q)
+    c_red = (b @ k @ b.T) * f0 ** 2          # the fit of w: (phase, dF0, dF1) errors, cycles
+    return q, 0.5 * (c_red + c_red.T)
+
+
 def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: float,
-               scale_by_chi2: bool = False) -> GroundUpload:
+               scale_by_chi2: bool = False, red_noise: bool = False) -> GroundUpload:
     """WLS fit of (phase offset, dF0, dF1) at the last TOA against the catalogue model."""
     ref = pulsar.timing_model
     fit_epoch = toas[len(toas) - 1]
@@ -112,17 +158,28 @@ def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: floa
     dof = max(1, len(resid) - 3)
     if scale_by_chi2:
         cov = cov * max(1.0, chi2 / dof)
+    q = 0.0
+    if red_noise:
+        q, c_red = _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof)
+        cov = cov + q * c_red
+    cov = 0.5 * (cov + cov.T)                 # exactly symmetric: the bits the flight checks
     base = ref.rebased(fit_epoch)
     model = base.with_params(F0=base.par.get_decimal("F0") + Decimal(repr(float(params[1]))),
                              F1=base.par.get_decimal("F1", 0) + Decimal(repr(float(params[2]))))
     model = model.with_phase_offset(float(params[0]))
     return GroundUpload(pulsar.name, model, fit_epoch, fit_epoch + latency_days * DAY_S, cov,
-                        params, len(resid), chi2 / dof, f0)
+                        params, len(resid), chi2 / dof, f0, q)
 
 
 def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming | None = None,
-                scale_by_chi2: bool = False) -> GroundUpload:
+                scale_by_chi2: bool = False, red_noise: bool = False) -> GroundUpload:
     """Simulate the ground TOAs up to `fit_epoch` and fit them: the upload and its covariance."""
     timing = timing or ground_timing(pulsar)
+    start_s = getattr(truth, "t_start_s", None)
+    first_s = float(fit_epoch.to_seconds()) - timing.span_days * DAY_S
+    if start_s is not None and first_s < start_s - 1.0:
+        raise ValueError(f"ground segment: {pulsar.name}: ground TOAs from {first_s:.0f} s but the "
+                         f"truth's realisation starts at {start_s:.0f} s (TDB s since J2000)")
     toas = simulate_toas(truth, fit_epoch, timing, rng)
-    return fit_upload(pulsar, toas, timing.toa_sigma_s, timing.latency_days, scale_by_chi2)
+    return fit_upload(pulsar, toas, timing.toa_sigma_s, timing.latency_days, scale_by_chi2,
+                      red_noise)

@@ -22,10 +22,9 @@ from pathlib import Path
 
 from flightnav.config import NavigatorConfig
 from sim import scenario_limits as lim
-from sim.scenario_limits import in_range as _in, vec_norm_below
-
-from sim.scenario_limits import PULSAR_NAMES, ScenarioError  # noqa: F401 (re-exported)
+from sim.scenario_limits import PULSAR_NAMES, ScenarioError, in_range as _in, vec_norm_below  # noqa: F401
 from sim.scenario_guidance import GUIDANCE_KEYS
+from sim.scenario_ground import GROUND_UPLOAD_KEYS
 
 DEFAULT_SCENARIO = "cruise_to_mars"
 
@@ -215,6 +214,7 @@ SCHEMA: dict[str, dict[str, tuple]] = {
         "validity_days_fd": (float,
             _NAV.timing.validity_fd_s / _DAY_S, _in(lim.MIN_INTERVAL_DAYS, 3650, "day")),
         "fit_latency_days": (float, 0.0, _in(0, 365, "day")),      # age of the fit when uploaded
+        **GROUND_UPLOAD_KEYS,           # sim.scenario_ground: source and the ground programme
         # telecommands: [[uploads.commands]] day = 3.0, command = "suspend_observations"
         # (pulsar = "B1821-24" for clear_suspect / skip_pulsar / unskip_pulsar)
         "commands": ("commands", (), None),

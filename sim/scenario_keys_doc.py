@@ -143,7 +143,27 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
                                  "young pulsars)"),
     "uploads.validity_days_ms": ("day", "validity window of a millisecond-pulsar model"),
     "uploads.validity_days_fd": ("day", "validity window of a fast-decaying model"),
-    "uploads.fit_latency_days": ("day", "age of the ground fit when it is uploaded"),
+    "uploads.fit_latency_days": ("day", "truth_state: age of the ground fit when it is "
+                                 "uploaded (must be 0 with ground_fit)"),
+    "uploads.source": ("-", "`truth_state` (the catalogue model plus the truth's exact noise "
+                       "state at the fit epoch and a 100 ns / 1e-15 fit error; the filter's "
+                       "model error from the catalogue's timing_model_error_s) or `ground_fit` "
+                       "(a weighted least-squares fit of phase, F0, F1 to simulated ground "
+                       "TOAs of the truth; the upload carries the fit's covariance and "
+                       "red-noise density, and the filter's model error comes from them)"),
+    "uploads.ground_cadence_days_ms": ("day", "ground_fit: TOA cadence of the ground's "
+                                       "timing of a millisecond pulsar"),
+    "uploads.ground_cadence_days_fd": ("day", "ground_fit: TOA cadence, young pulsars"),
+    "uploads.ground_span_days_ms": ("day", "ground_fit: span of ground TOAs in one fit, "
+                                    "millisecond pulsars"),
+    "uploads.ground_span_days_fd": ("day", "ground_fit: span of ground TOAs, young pulsars"),
+    "uploads.ground_latency_days_ms": ("day", "ground_fit: last TOA of the fit to delivery "
+                                       "(the contact day), millisecond pulsars"),
+    "uploads.ground_latency_days_fd": ("day", "ground_fit: fit to delivery, young pulsars"),
+    "uploads.ground_toa_sigma_us": ("us", "ground_fit: white TOA noise, one value per "
+                                    "`schedule.pulsars` entry; empty: the stated table "
+                                    "(B1937+21 0.2, J0437-4715 0.1, B1821-24 1.0, other "
+                                    "millisecond pulsars 1.0, young 20)"),
     "uploads.commands": ("day", "telecommands, `[[uploads.commands]]` tables with `day`, "
                          "`command` (suspend_observations, resume_observations, clear_suspect, "
                          "skip_pulsar, unskip_pulsar) and, for the last three, `pulsar`"),

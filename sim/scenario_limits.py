@@ -162,6 +162,9 @@ def check_run(s: dict, given: dict, source: str) -> None:
         fail(f"schedule.min_events: {s['schedule'].min_events} is above "
              f"schedule.dwell_buffer_events = {s['schedule'].dwell_buffer_events}")
     _check_commands(s, fail)
+    from sim.scenario_ground import check_ground
+
+    check_ground(s, fail)
     t0_s = run_start_s(s, source)
     if t0_s is not None:
         _check_window(s, t0_s, fail)

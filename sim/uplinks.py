@@ -14,8 +14,11 @@ from sim.world import World
 def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     """(cycle, item) for every uplink of the run, in delivery order.
 
-    Each pulsar gets a fresh ground fit (`PulsarTruth.ground_model`) at the first upload day and
-    then every interval of its kind; the model is valid from the upload for its window.
+    Each pulsar gets a fresh ground fit at the first upload day and then every interval of its
+    kind; the model is valid from the upload for its window. `[uploads] source`: "truth_state"
+    (`PulsarTruth.ground_model`, no covariance: the filter uses its own model-error function) or
+    "ground_fit" (`sim.ground_segment`: TOAs of the truth up to the contact day minus the
+    latency, fitted; the upload carries the fit's covariance and red-noise density).
     Telecommands of `[uploads] commands` go up on their day (before that day's timing models).
     """
     up = scn.uploads
@@ -28,18 +31,36 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
                     itf.Command(itf.CMD_MANOEUVRE, dv_mps=tuple(dv),
                                 epoch_s=world.t0_s + day * DAY_S)))
     rng = stream(scn.seed, "ground_fits")
-    for name in (scn.schedule.pulsars if up.enabled else ()):
+    for index, name in enumerate(scn.schedule.pulsars if up.enabled else ()):
         kind = world.pulsars[name].kind
         interval = up.interval_days_ms if kind == "ms" else up.interval_days_fd
         validity = up.validity_days_ms if kind == "ms" else up.validity_days_fd
         day = up.first_upload_day
         while day < scn.days:
             epoch = world.t0 + day * DAY_S
-            fit = epoch - up.fit_latency_days * DAY_S
-            model = world.truths[name].ground_model(fit, rng)
-            item = itf.TimingModelUpload(pulsar=name, model=model, fit_epoch=fit,
-                                         valid_from=epoch, valid_until=epoch + validity * DAY_S)
+            if up.source == "ground_fit":
+                item = _earned(scn, world, name, index, epoch, validity, rng)
+            else:
+                fit = epoch - up.fit_latency_days * DAY_S
+                model = world.truths[name].ground_model(fit, rng)
+                item = itf.TimingModelUpload(pulsar=name, model=model, fit_epoch=fit,
+                                             valid_from=epoch, valid_until=epoch + validity * DAY_S)
             out.append((int(np.floor(day * DAY_S / cycle_s + 1e-9)), item))
             day += interval
     out.sort(key=lambda ci: ci[0])
     return out
+
+
+def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng):
+    """The upload the ground segment earns for delivery at `epoch` (its fit ends a latency
+    before)."""
+    from sim.ground_segment import earn_upload
+    from sim.scenario_ground import scenario_timing
+
+    pulsar = world.pulsars[name]
+    timing = scenario_timing(scn.uploads, pulsar, index)
+    up = earn_upload(pulsar, world.truths[name], epoch - timing.latency_days * DAY_S, rng,
+                     timing, red_noise=True)
+    return itf.TimingModelUpload(pulsar=name, model=up.model, fit_epoch=up.fit_epoch,
+                                 valid_from=epoch, valid_until=epoch + validity_days * DAY_S,
+                                 covariance=up.covariance, red_noise_q=up.red_noise_q)

@@ -19,6 +19,7 @@ from ephemeris.frames import ecliptic_to_icrf, sky_basis
 from ephemeris.timescales import MissionTime
 from flightnav import interfaces as itf
 from sim.scenario import Scenario, ScenarioError
+from sim.scenario_ground import ground_history_days
 from sim.seeds import stream
 
 DEFAULT_START_UTC = "2027-01-01T00:00:00"
@@ -229,8 +230,10 @@ def build_world(scn: Scenario) -> World:
         if not tr.proper_motion:       # the old world: directions fixed at POSEPOCH
             true_geometry[name] = dataclasses.replace(true_geometry[name], pm_ra_cosdec_rad_s=0.0,
                                                       pm_dec_rad_s=0.0)
+    history_s = ground_history_days(scn) * DAY_S     # ground_fit: the ground's TOAs need it
     for name, rng in zip(scn.schedule.pulsars, rng_psr.spawn(len(scn.schedule.pulsars))):
-        truths[name] = PulsarTruth(pulsars[name], rng, t0_s - 10 * DAY_S, t_end_s + margin_s,
+        truths[name] = PulsarTruth(pulsars[name], rng, t0_s - 10 * DAY_S - history_s,
+                                   t_end_s + margin_s,
                                    noise_scale=1.0 if tr.pulsar_noise else 0.0,
                                    glitches=bool(tr.pulsar_noise))
         xray[name] = pulsar_inputs(pulsars[name], scn.instrument.xray_inputs)
