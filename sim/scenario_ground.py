@@ -10,9 +10,16 @@ gives one value per `schedule.pulsars` entry.
 from __future__ import annotations
 
 from sim.ground_segment import MSP_TIMING, YOUNG_TIMING, GroundTiming, ground_timing
-from sim.scenario_limits import in_range as _in
 
 UPLOAD_SOURCES = ("truth_state", "ground_fit")
+
+
+def _in(lo, hi, unit):
+    """lo <= v <= hi (sim.scenario_limits calls this module: no import back from it)."""
+    def check(v):
+        return None if lo <= v <= hi else (f"{v!r} is out of range: must be >= {lo:g} {unit} "
+                                           f"and <= {hi:g} {unit}")
+    return check
 
 
 def _source(v):

@@ -157,3 +157,31 @@ def test_ground_fit_run_uploads_are_consistent_with_their_sigma():
     print(f"ground_fit uploads: chi2 {chi2:.1f} for {len(z)}, 99% interval [{lo:.1f}, {hi:.1f}]")
     assert len(z) == 90
     assert lo < chi2 < hi
+
+
+def test_checkpoint_keeps_the_covariance():
+    """The timing table's state through the checkpoint's JSON: the same C, q and F0 back."""
+    from flightnav import checkpoint as ck
+    from flightnav.model_codec import model_from_text, model_to_text
+
+    up, item = _upload()
+    tm = _manager_with(item)
+    state = json.loads(json.dumps(ck.timing_state(tm, model_to_text)))
+    back = TimingModelManager([NAME], ["ms"], TimingConfig(), lambda i, a: 1.0)
+    ck.set_timing_state(back, state, model_from_text)
+    assert back.has_cov[0] and np.array_equal(back.cov[0], up.covariance)
+    assert back.model_error_at(0, 30 * DAY_S) == tm.model_error_at(0, 30 * DAY_S)
+
+
+@pytest.mark.parametrize("uploads, words", [
+    ({"source": "pint"}, "uploads.source: must be one of truth_state, ground_fit"),
+    ({"ground_toa_sigma_us": [0.1, 0.2]}, "2 values for 3 schedule.pulsars"),
+    ({"source": "ground_fit", "fit_latency_days": 1.0}, "uploads.fit_latency_days: truth_state"),
+    ({"ground_span_days_ms": 20.0}, "fewer than 4 TOAs"),
+    ({"ground_latency_days_ms": -1.0}, "ground_latency_days_ms: -1.0 is out of range"),
+])
+def test_bad_ground_keys_are_refused_by_name(uploads, words):
+    from sim import scenario as S
+
+    with pytest.raises(S.ScenarioError, match=words):
+        S.load("cruise_to_mars_ground_fit").replace(uploads=uploads)
