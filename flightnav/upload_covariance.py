@@ -3,8 +3,8 @@
 A ground fit (sim.ground_segment) gives the parameter covariance C of (phase offset [cycles],
 dF0 [Hz], dF1 [Hz/s]) at the fit epoch. The model's phase error at age a then has variance
 g(a)^T C g(a), g = (1, a, a^2/2), in cycles^2; divided by the model's F0^2 it is a time variance.
-When the ground's fit showed red timing noise (its reduced chi-square above its 99% point), the
-upload also carries the noise density `red_noise_q` (s^2/s^3, random-walk frequency modulation)
+When the ground's fit showed red timing noise (its reduced chi-square above 1), the upload also
+carries the noise density `red_noise_q` (s^2/s^3, random-walk frequency modulation)
 and the prediction grows by q a^3 / 3 (s^2) on top:
 
     sigma_s(a)^2 = g(a)^T C g(a) / F0^2 + q a^3 / 3
@@ -28,9 +28,11 @@ class CovarianceError(ValueError):
 
 def checked_covariance(cov, red_noise_q=0.0, where: str = "upload") -> tuple[np.ndarray, float]:
     """(C as a float64 (3, 3) array, q as float), or `CovarianceError` naming the defect."""
-    if isinstance(cov, (list, tuple)) and len(cov) != N_PARAMS:   # before any large copy
+    if isinstance(cov, (list, tuple)) and (len(cov) != N_PARAMS or any(   # before any copy
+            isinstance(r, (list, tuple)) and len(r) != N_PARAMS for r in cov)):
         raise CovarianceError(f"{where}: covariance must be {N_PARAMS}x{N_PARAMS} "
-                              f"(phase, dF0, dF1), got {len(cov)} rows")
+                              f"(phase, dF0, dF1), got {len(cov)} rows of "
+                              f"{[len(r) if isinstance(r, (list, tuple)) else 1 for r in cov][:4]}")
     try:
         c = np.array(cov, dtype=np.float64)
     except (TypeError, ValueError):

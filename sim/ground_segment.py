@@ -13,14 +13,19 @@ delivery epoch (fit epoch + latency). `phase_variance_cycles2(t)` is the model's
 error variance g(t)^T C g(t), g = (1, dt, dt^2/2): what the filter's timing-model error uses.
 
 Red-noise rule (`red_noise=True`, what the closed loop uses): when the fit's chi-square exceeds
-its 99% point (scipy.stats), the white-noise covariance is too small. The ground then estimates
-the density q (s^2/s^3) of random-walk frequency modulation (the red-noise form assumed; its
-level comes from these TOAs only) by the method of moments: E[chi2] = dof + q * tr(W R K1 R^T),
+its dof (reduced chi-square > 1, RED_NOISE_RULE = "excess"), the white-noise covariance is taken
+as too small. The ground then estimates the density q (s^2/s^3) of random-walk frequency
+modulation (the red-noise form assumed; its level comes from these TOAs only, not from the
+truth's noise function) by the method of moments: E[chi2] = dof + q * tr(R K1 R^T) / sigma^2,
 R the fit's residual projector and K1 the process's TOA covariance at q = 1. It adds q times the
 fitted parameters' exact error covariance under that process (C_red = B K1 B^T F0^2, the
 process seen back from the fit epoch, `_rwfm_covariance_s2`) to C, and uploads q: after the
 fit epoch the flight adds q a^3 / 3 (s^2) for the noise still to come
-(`flightnav.upload_covariance`). Below the 99% point: q = 0 and C is the white-noise one.
+(`flightnav.upload_covariance`). At or below the dof: q = 0 and C is the white-noise one.
+Why not the 99% point ("p99"): with one year of 14-day TOAs it misses red noise that matters
+for the prediction; measured on B1821-24 (60 seeds, 27 TOAs of 1 us), the mean squared
+normalised phase error at 90 days was 3.7 with "p99" and 2.2 with "excess" (1.15 with the true
+q): the moment estimate from 24 dof is noisy, so a few uploads still under-state their error.
 """
 
 from __future__ import annotations

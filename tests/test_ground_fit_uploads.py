@@ -99,6 +99,7 @@ def _doc(item, **change):
 @pytest.mark.parametrize("change, words", [
     ({"covariance": [[1.0, 0.0], [0.0, 1.0]]}, "must be 3x3"),
     ({"covariance": [[1.0] * 3] * 4}, "4 rows"),
+    ({"covariance": [[1.0] * 3, [1.0] * 10 ** 5, [1.0] * 3]}, "must be 3x3"),
     ({"covariance": [[1.0, 0.0, 0.0], [0.0, float("nan"), 0.0], [0.0, 0.0, 1.0]]}, "non-finite"),
     ({"covariance": [[1.0, 0.5, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]}, "not symmetric"),
     ({"covariance": [[1.0, 2.0, 0.0], [2.0, 1.0, 0.0], [0.0, 0.0, 1.0]]},
