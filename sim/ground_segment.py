@@ -25,7 +25,7 @@ fit epoch the flight adds q a^3 / 3 (s^2) for the noise still to come
 Why not the 99% point ("p99"): with one year of 14-day TOAs it misses red noise that matters
 for the prediction; measured on B1821-24 (60 seeds, 27 TOAs of 1 us), the mean squared
 normalised phase error at 90 days was 3.7 with "p99" and 2.2 with "excess" (1.15 with the true
-q): the moment estimate from 24 dof is noisy, so a few uploads still under-state their error.
+q, `known_q`, 100 seeds): the moment estimate from 24 dof is noisy, so a few uploads still under-state their error.
 """
 
 from __future__ import annotations
@@ -130,22 +130,24 @@ def red_noise_threshold(dof: int) -> float:
     return float(dof) if RED_NOISE_RULE == "excess" else float(stats.chi2.ppf(0.99, dof))
 
 
-def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof):
-    """(q, C_red at q = 1: cycles^2, Hz^2, ...) of the stated rule; q = 0 below the 99% point."""
-    if chi2 <= red_noise_threshold(dof):
+def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q=None):
+    """(q, C_red at q = 1: cycles^2, Hz^2, ...) of the stated rule (or of a known q)."""
+    if known_q is None and chi2 <= red_noise_threshold(dof):
         return 0.0, np.zeros((3, 3))
     k = _rwfm_covariance_s2(dt)
     b = np.linalg.pinv(a * scale) * scale[:, None]        # (3, N): the WLS fit (equal weights)
     resid_proj = np.eye(len(dt)) - a @ b
     expected_per_q = float(np.trace(resid_proj @ k @ resid_proj.T)) / toa_sigma_s ** 2
-    q = max(0.0, (chi2 - dof) / expected_per_q)
+    q = max(0.0, (chi2 - dof) / expected_per_q) if known_q is None else float(known_q)
     c_red = (b @ k @ b.T) * f0 ** 2          # the fit of w: (phase, dF0, dF1) errors, cycles
     return q, 0.5 * (c_red + c_red.T)
 
 
 def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: float,
-               scale_by_chi2: bool = False, red_noise: bool = False) -> GroundUpload:
-    """WLS fit of (phase offset, dF0, dF1) at the last TOA against the catalogue model."""
+               scale_by_chi2: bool = False, red_noise: bool = False,
+               known_q: float | None = None) -> GroundUpload:
+    """WLS fit of (phase offset, dF0, dF1) at the last TOA against the catalogue model.
+    `known_q`: a red-noise density known beforehand (tests of the C_red algebra)."""
     ref = pulsar.timing_model
     fit_epoch = toas[len(toas) - 1]
     f0 = float(pulsar.f0_hz)
@@ -165,7 +167,7 @@ def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: floa
         cov = cov * max(1.0, chi2 / dof)
     q = 0.0
     if red_noise:
-        q, c_red = _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof)
+        q, c_red = _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q)
         cov = cov + q * c_red
     cov = 0.5 * (cov + cov.T)                 # exactly symmetric: the bits the flight checks
     base = ref.rebased(fit_epoch)
@@ -177,7 +179,8 @@ def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: floa
 
 
 def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming | None = None,
-                scale_by_chi2: bool = False, red_noise: bool = False) -> GroundUpload:
+                scale_by_chi2: bool = False, red_noise: bool = False,
+                known_q: float | None = None) -> GroundUpload:
     """Simulate the ground TOAs up to `fit_epoch` and fit them: the upload and its covariance."""
     timing = timing or ground_timing(pulsar)
     start_s = getattr(truth, "t_start_s", None)
@@ -187,4 +190,4 @@ def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming
                          f"truth's realisation starts at {start_s:.0f} s (TDB s since J2000)")
     toas = simulate_toas(truth, fit_epoch, timing, rng)
     return fit_upload(pulsar, toas, timing.toa_sigma_s, timing.latency_days, scale_by_chi2,
-                      red_noise)
+                      red_noise, known_q)

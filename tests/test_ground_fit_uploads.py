@@ -186,3 +186,26 @@ def test_bad_ground_keys_are_refused_by_name(uploads, words):
 
     with pytest.raises(S.ScenarioError, match=words):
         S.load("cruise_to_mars_ground_fit").replace(uploads=uploads)
+
+
+def test_red_noise_covariance_algebra_with_the_true_density():
+    """Given the truth's own q (known_q), C + q C_red and q a^3/3 describe the uploads' phase
+    errors: over 60 seeds of B1821-24 (random-walk FM drawn by sim.pulsar_truth on its node grid,
+    a discretisation independent of the analytic covariance used by the ground), the sum of
+    squared normalised errors at 0, 30 and 90 days is inside its 99% chi-square interval."""
+    psr = get_pulsar(NAME)
+    t = float(FIT.to_seconds())
+    z = []
+    for seed in range(60):
+        truth = PulsarTruth(psr, np.random.default_rng(seed), t - 400 * DAY_S, t + 120 * DAY_S,
+                            glitches=False)
+        up = gs.earn_upload(psr, truth, FIT, np.random.default_rng(1000 + seed),
+                            red_noise=True, known_q=truth.q)
+        ts = up.fit_epoch + np.array([0.0, 30.0, 90.0]) * DAY_S
+        _, f_up = up.model.phase(ts)
+        _, f_tr = truth.phase(ts)
+        z.append(((f_up - f_tr + 0.5) % 1.0 - 0.5) / psr.f0_hz / up.phase_sigma_s(ts))
+    chi2 = np.sum(np.square(z), axis=0)
+    lo, hi = stats.chi2.ppf([0.005, 0.995], len(z))
+    print(f"known-q chi2 at 0/30/90 d: {np.round(chi2, 1)} for {len(z)} each")
+    assert np.all((lo < chi2) & (chi2 < hi))
