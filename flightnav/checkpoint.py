@@ -31,7 +31,7 @@ import numpy as np
 from flightnav.status import CheckpointStatus
 
 MAGIC = b"XNCK"
-VERSION = 1
+VERSION = 2      # 2: timing-model entries carry the upload covariance and red-noise level
 _HEADER = struct.Struct(">4sHHIII")
 _CRC = struct.Struct(">I")
 
