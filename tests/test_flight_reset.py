@@ -45,7 +45,7 @@ def _stepped(doc, n):
 def test_blob_layout_and_crc_are_standard(doc):
     blob = _stepped(doc, 3).checkpoint()
     magic, version, n_filter, length = struct.unpack_from(">4sHHI", blob, 0)
-    assert magic == b"XNCK" and version == 1
+    assert magic == b"XNCK" and version == 2
     assert len(blob) == 20 + length + 4
     assert struct.unpack(">I", blob[-4:])[0] == binascii.crc32(blob[:-4]) & 0xFFFFFFFF
 
@@ -86,8 +86,9 @@ def _reseal(body: bytes) -> bytes:
 
 def test_other_version_and_other_pulsar_set_are_refused(doc):
     blob = _stepped(doc, 2).checkpoint()
-    v2 = _reseal(blob[:4] + struct.pack(">H", 2) + blob[6:-4])
-    assert make_navigator(doc).restore(v2) == CheckpointStatus.BAD_VERSION
+    for version in (1, 3):     # the format before the upload covariance, and a future one
+        other_version = _reseal(blob[:4] + struct.pack(">H", version) + blob[6:-4])
+        assert make_navigator(doc).restore(other_version) == CheckpointStatus.BAD_VERSION
     other = dict(doc, pulsars=["B1821-24"])
     other["config"] = dict(doc["config"], schedule=dict(doc["config"]["schedule"],
                                                         pulsars=["B1821-24"]))
