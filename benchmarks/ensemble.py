@@ -58,8 +58,10 @@ def main():
     configure_astropy()
     scn = scenario.load(a.scenario).replace(scenario={"days": a.days})
     jobs = engines.ensemble_jobs(scn, range(1, a.seeds + 1))
-    ensemble._ensemble_member(engines.ensemble_jobs(scn.replace(scenario={"days": 0.25}),
-                                                       [0])[0].payload)     # warm the parent
+    # warm the parent with a short member: a quarter day, or one dwell where dwells are longer
+    warm_days = min(a.days, max(0.25, 1.01 * scn.schedule.dwell_s / 86400.0))
+    ensemble._ensemble_member(engines.ensemble_jobs(scn.replace(scenario={"days": warm_days}),
+                                                       [0])[0].payload)
     names = [e for e in a.engines.split(",") if e]
     if "dask" in names and not engines.dask_available():
         names.remove("dask")
