@@ -19,4 +19,6 @@ def test_default_cruise_meets_its_figures():
     assert 0.5 * s["nees_dof"] <= s["nees_mean"] <= 2.0 * s["nees_dof"]
     # all three pulsars contribute; refusals are the faint B1821-24 dwells, not faults
     assert s["measurements_accepted"] >= 350
-    assert set(s["measurements_rejected"]) <= {"toa_failed", "gate"}
+    assert set(s["measurements_rejected"]) <= {"toa_failed", "gate", "template_mismatch"}
+    # the template test's false alarms at its stated 1e-3: about 0.4 of ~420 dwells expected
+    assert s["measurements_rejected"].get("template_mismatch", 0) <= 3

@@ -12,9 +12,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy.stats import binom
 
 from ephemeris.pulsars import get_pulsar
+from flightnav.status import ToaStatus
 from flightnav.toa import PulseTemplate, ToaEstimator
+from flightnav.toa_mismatch import MISMATCH_FALSE_ALARM
 from sim.instrument import FocusingInstrument
 from sim.toa_sim import pulsar_inputs
 
@@ -43,7 +46,7 @@ def test_signed_bias_at_cruise_counts_is_below_3p5_standard_errors(name, trials)
     edges = np.arange(65537) / 65536
     est = ToaEstimator(PulseTemplate.from_profile(psr.profile), max_events=int(3 * (n_src + n_bkg)))
     rng = np.random.default_rng(20261216)
-    u = []
+    u, mismatches = [], 0
     for _ in range(trials):
         theta = rng.uniform(-0.5, 0.5)
         src = np.interp(rng.random(rng.poisson(n_src)), cdf, edges) + theta
@@ -51,8 +54,13 @@ def test_signed_bias_at_cruise_counts_is_below_3p5_standard_errors(name, trials)
         if res.ok:
             d = res.theta_cycles - theta
             u.append((d - math.floor(d + 0.5)) / res.sigma_theta_cycles)
+        else:
+            mismatches += res.status == ToaStatus.TEMPLATE_MISMATCH
     u = np.array(u)
-    assert u.size == trials                          # bright enough: every dwell detected
+    # bright enough: every dwell detected; the only refusals are the template test's false
+    # alarms, at its stated probability (binomial bound at 1e-4, scipy.stats)
+    assert u.size + mismatches == trials
+    assert mismatches <= binom.ppf(1 - 1e-4, trials, MISMATCH_FALSE_ALARM)
     se = np.std(u, ddof=1) / math.sqrt(u.size)
     assert abs(np.mean(u)) < 3.5 * se, f"mean error {np.mean(u):+.4f} sigma +- {se:.4f}"
     assert 0.9 < np.std(u) < 1.1                     # the Fisher sigma is the spread
