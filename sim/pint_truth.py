@@ -16,8 +16,10 @@ used. Measured against PINT at 60 random off-grid epochs per pulsar over a 280-d
 at most 0.15 ns (0.24 ns including PINT's own long-double epoch rounding), tests/test_pint_truth.py.
 Cold build, default cruise (3 pulsars, 280 d): about 4.5 s CPU incl. importing PINT; warm 0.05 s.
 
-Cache: one .npz per (pulsar, span), keyed by a SHA-256 of the PINT par text, the span, the table
-layout and the PINT version, in `$XNAV_CACHE_DIR/truth_phase` (default `~/.cache/xnav`).
+Cache: one .npz per (pulsar, 64-day block aligned on MJD multiples of 64), keyed by a SHA-256 of
+the PINT par text, the block, the table layout and the PINT version, in
+`$XNAV_CACHE_DIR/truth_phase` (default `~/.cache/xnav`); runs of any length over the same dates
+share blocks.
 
 Project-only .par keys (TYPE, DIST_KPC, X*, POSERR_MAS, SIGMAZ) are removed before PINT sees the
 file; any other key PINT does not know is refused by name (file, line, key).
@@ -40,12 +42,13 @@ PROJECT_ONLY_KEYS = ("TYPE", "DIST_KPC", "XFLUX", "XPULSEDFRAC", "XWIDTH_MS", "X
                      "POSERR_MAS", "SIGMAZ")
 # No planetary Shapiro delay and no clock chain: irrelevant at the SSB, and offline.
 PINT_SETTINGS = ("PLANET_SHAPIRO N", "CLOCK TT(TAI)")
-TABLE_FORMAT = 1
+TABLE_FORMAT = 2
 DEGREE = 10
 STEPS_PER_SEGMENT = 16
 DAY_S_INT = 86_400
 MJD_J2000_TDB = 51544.5          # MissionTime zero (J2000.0 TDB) as an MJD
 DIRECTION_STEP_DAYS = 1.0
+BLOCK_DAYS = 64               # cache granule (days, aligned on MJD multiples)
 
 
 class PintParError(ValueError):
@@ -303,32 +306,54 @@ def table_key(par_text: str, mjd0: int, n_seg: int, seg_s: int) -> str:
 
 def truth_phase_table(par_path, t_start: MissionTime, t_end: MissionTime,
                       use_cache: bool = True) -> PintPhaseTable:
-    """The PINT phase table of the pulsar in `par_path` covering [t_start, t_end] (TDB, SSB)."""
+    """The PINT phase table of the pulsar in `par_path` covering [t_start, t_end] (TDB, SSB).
+
+    Built from blocks of BLOCK_DAYS days aligned on MJDs divisible by BLOCK_DAYS, each cached on
+    its own, so runs of any length over the same dates share them."""
     par_text = pint_par_text(par_path)
     name = Path(par_path).stem
     mjd_s, _ = t_start.to_mjd_parts()
     mjd_e, frac_e = t_end.to_mjd_parts()
-    mjd0 = int(mjd_s)
-    n_days = int(mjd_e) - mjd0 + (1 if float(frac_e) > 0 else 0)
-    model = None
+    last_day = int(mjd_e) + (1 if float(frac_e) > 0 else 0)        # exclusive end (MJD)
+    first_block = (int(mjd_s) // BLOCK_DAYS) * BLOCK_DAYS
     seg_s = _segment_from_text(par_text)
-    n_seg = n_days * (DAY_S_INT // seg_s)
-    path = cache_dir() / f"{name}_{table_key(par_text, mjd0, n_seg, seg_s)}.npz"
-    if use_cache and path.is_file():
-        with np.load(path) as data:
-            return PintPhaseTable(name, mjd0, seg_s, dict(data))
-    model = load_pint_model(par_path)
-    if segment_seconds(model) != seg_s:
-        raise RuntimeError(f"{par_path}: segment length from the text {seg_s} s differs from "
-                           f"PINT's PB ({segment_seconds(model)} s)")
-    arrays = build_table_arrays(model, mjd0, n_seg, seg_s)
-    arrays["dir_days"], arrays["dir_icrf"] = _directions(model, mjd0, n_days)
-    if use_cache:
-        path.parent.mkdir(parents=True, exist_ok=True)
-        tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
-        np.savez(tmp, **arrays)
-        os.replace(tmp, path)
-    return PintPhaseTable(name, mjd0, seg_s, arrays)
+    loader = _BlockLoader(par_path, par_text, name, seg_s, use_cache)
+    blocks = [loader.block(m) for m in range(first_block, last_day, BLOCK_DAYS)]
+    arrays = {k: np.concatenate([b[k] for b in blocks])
+              for k in ("int0", "frac0", "freq", "coef", "fit_rms_cycles")}
+    # daily direction nodes: each block has BLOCK_DAYS + 1, the shared ends once
+    arrays["dir_icrf"] = np.concatenate([blocks[0]["dir_icrf"]]
+                                        + [b["dir_icrf"][1:] for b in blocks[1:]])
+    arrays["dir_days"] = np.arange(len(arrays["dir_icrf"]), dtype=np.float64) * DIRECTION_STEP_DAYS
+    return PintPhaseTable(name, first_block, seg_s, arrays)
+
+
+class _BlockLoader:
+    """One pulsar's table blocks: from the cache, or built by PINT (its model loaded once)."""
+
+    def __init__(self, par_path, par_text: str, name: str, seg_s: int, use_cache: bool):
+        self.par_path, self.par_text, self.name = par_path, par_text, name
+        self.seg_s, self.use_cache, self.model = seg_s, use_cache, None
+
+    def block(self, mjd0: int) -> dict:
+        n_seg = BLOCK_DAYS * (DAY_S_INT // self.seg_s)
+        path = cache_dir() / f"{self.name}_{table_key(self.par_text, mjd0, n_seg, self.seg_s)}.npz"
+        if self.use_cache and path.is_file():
+            with np.load(path) as data:
+                return dict(data)
+        if self.model is None:
+            self.model = load_pint_model(self.par_path)
+            if segment_seconds(self.model) != self.seg_s:
+                raise RuntimeError(f"{self.par_path}: segment length from the text {self.seg_s} s "
+                                   f"differs from PINT's PB ({segment_seconds(self.model)} s)")
+        arrays = build_table_arrays(self.model, mjd0, n_seg, self.seg_s)
+        arrays["dir_days"], arrays["dir_icrf"] = _directions(self.model, mjd0, BLOCK_DAYS)
+        if self.use_cache:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp = path.with_suffix(f".tmp{os.getpid()}.npz")
+            np.savez(tmp, **arrays)
+            os.replace(tmp, path)
+        return arrays
 
 
 def _segment_from_text(par_text: str) -> int:
@@ -361,6 +386,14 @@ class NoisyTruth:
     def __init__(self, table: PintPhaseTable, noise):
         self.table = table
         self.noise = noise
+        self.pulsar = noise.pulsar
+        self.t_start_s, self.t_end_s = noise.t_start_s, noise.t_end_s
+
+    def ground_model(self, fit_epoch: MissionTime, rng=None):
+        """A truth-state upload (`[uploads] source = "truth_state"`): the catalogue model with
+        the noise's phase and frequency state at `fit_epoch` (`PulsarTruth.ground_model`); it
+        does not know PINT's departure from the catalogue model (nanoseconds)."""
+        return self.noise.ground_model(fit_epoch, rng)
 
     def phase(self, t: MissionTime):
         cyc, frac = self.table.phase(t)

@@ -69,6 +69,11 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
                             "motion from POSEPOCH (false: fixed at POSEPOCH, the old world)"),
     "truth.pulsar_noise": ("-", "each pulsar's intrinsic timing noise (from the catalogue) on "
                            "or off"),
+    "truth.phase_model": ("-", "the truth's SSB pulse phase (spin, binary) before its noise: "
+                          "`catalogue` (our `ephemeris.timing_model` on the shipped .par) or "
+                          "`pint` (PINT on the same .par files, tabulated and cached per 64-day "
+                          "block in `$XNAV_CACHE_DIR`, default `~/.cache/xnav`; "
+                          "`sim/pint_truth.py`)"),
     "truth.idealised": ("-", "true: the idealised world (truth clock = `[clock]`, catalogue "
                         "distances, DE421, no Jupiter Shapiro delay), whatever the mismatch keys "
                         "below say; false: those mismatches act (`sim/truth_mismatch.py`)"),

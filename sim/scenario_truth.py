@@ -13,6 +13,8 @@ from __future__ import annotations
 from sim import scenario_limits as lim
 from sim.scenario_limits import in_range as _in, vec_norm_below
 
+PHASE_MODELS = ("catalogue", "pint")
+
 TRUTH_KEYS = {
     "cr": (float, 1.3, _in(0, 5)),                   # true radiation-pressure coefficient
     "area_to_mass_m2_kg": (float, 0.01, _in(0, 10, "m^2/kg")),
@@ -26,6 +28,10 @@ TRUTH_KEYS = {
     "astrometric_error": (bool, True, None),
     "proper_motion": (bool, True, None),
     "pulsar_noise": (bool, True, None),
+    # the truth's SSB pulse phase: our catalogue timing model, or PINT on the same .par files
+    # (an independent implementation; `sim.pint_truth`; independent of `idealised`)
+    "phase_model": (str, "catalogue", lambda v: None if v in PHASE_MODELS
+                    else f"must be one of {', '.join(map(repr, PHASE_MODELS))}"),
     # flight TOA templates folded from this many ground counts per pulsar (0: the profile;
     # independent of `idealised`)
     "template_counts": (int, 0, _in(0, lim.MAX_TEMPLATE_COUNTS)),

@@ -224,6 +224,15 @@ def _truth_positions(real):
     return OffsetPositions(default_positions(), real)
 
 
+def _pint_truth(name: str, noise):
+    """PINT's SSB phase of `name` over the noise realisation's span, the noise on top."""
+    from sim.pint_truth import NoisyTruth, catalogue_par_path, truth_phase_table
+
+    table = truth_phase_table(catalogue_par_path(name), MissionTime.from_seconds(noise.t_start_s),
+                              MissionTime.from_seconds(noise.t_end_s))
+    return NoisyTruth(table, noise)
+
+
 def build_world(scn: Scenario) -> World:
     """Truth trajectory, true clock, true pulsars and the instrument of a scenario."""
     from ephemeris.pulsars import load_catalogue
@@ -275,6 +284,8 @@ def build_world(scn: Scenario) -> World:
                                    t_end_s + margin_s,
                                    noise_scale=1.0 if tr.pulsar_noise else 0.0,
                                    glitches=bool(tr.pulsar_noise))
+        if tr.phase_model == "pint":
+            truths[name] = _pint_truth(name, truths[name])
         xray[name] = pulsar_inputs(pulsars[name], scn.instrument.xray_inputs)
     am_on = scn.filter.area_to_mass_m2_kg * scn.filter.cr_apriori
     srp_true = (tr.cr * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0

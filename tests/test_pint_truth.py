@@ -134,3 +134,48 @@ def test_warm_cache_is_fast_and_identical(cache, monkeypatch):
     monkeypatch.setattr(pt, "build_table_arrays", no_pint)
     b = pt.truth_phase_table(par, CRUISE_START, CRUISE_START + 30 * 86400.0)
     assert np.array_equal(a.coef, b.coef) and np.array_equal(a.int0, b.int0)
+
+
+def test_a_shorter_span_reuses_the_cached_blocks_and_the_seams_are_continuous(cache, monkeypatch):
+    """Blocks are cached per 64 days: a sub-span of a built table needs no PINT; across a block
+    seam the phase is continuous with the frequency (PINT's own phase at the seam, both sides)."""
+    par = pt.catalogue_par_path("B1937+21")
+    long = pt.truth_phase_table(par, CRUISE_START, CRUISE_START + 130 * 86400.0)
+
+    def no_pint(*_a, **_k):
+        raise AssertionError("PINT used although the blocks were cached")
+
+    monkeypatch.setattr(pt, "load_pint_model", no_pint)
+    short = pt.truth_phase_table(par, CRUISE_START + 70 * 86400.0, CRUISE_START + 75 * 86400.0)
+    t = CRUISE_START + 72.3 * 86400.0
+    assert np.array_equal(np.stack(long.phase(t)), np.stack(short.phase(t)))
+    seam = long.t0 + float(pt.BLOCK_DAYS * 86400)
+    assert long.t0 < CRUISE_START < seam < long.t_end
+    c1, f1 = long.phase(seam - 1e-3)
+    c2, f2 = long.phase(seam + 1e-3)
+    step = float((c2 - c1) + (f2 - f1))
+    expected = 2e-3 * float(long.frequency_hz(seam))
+    assert abs(step - expected) * 1e9 / float(long.frequency_hz(seam)) < 1.0   # < 1 ns
+
+
+@pytest.mark.slow
+def test_the_worlds_truth_phase_is_pints_for_all_ten_pulsars(cache):
+    """`[truth] phase_model = "pint"`: the phase the photon generator evaluates
+    (`World.truths[name].phase`, noise off) agrees with PINT itself (direct barycentric TOAs) to
+    <= 1 ns at 40 random epochs over a 280-day cruise, for all ten catalogue pulsars."""
+    from sim import scenario
+    from sim.world import build_world
+
+    scn = scenario.load_default().replace(schedule={"pulsars": list(NAMES)},
+                                          truth={"phase_model": "pint", "pulsar_noise": False})
+    world = build_world(scn)
+    start = world.t0
+    for name in NAMES:
+        model = pt.load_pint_model(pt.catalogue_par_path(name))
+        rng = np.random.default_rng(zlib.crc32(name.encode()) + 1)
+        t = start + np.sort(rng.uniform(0.0, CRUISE_DAYS * 86400.0, 40))
+        toas = pt.barycentric_toas(*t.to_mjd_parts())
+        c_pint, f_pint = pt.pint_phase(model, toas)
+        c_w, f_w = world.truths[name].phase(pt.tdbld_to_mission(toas.table["tdbld"]))
+        err_ns = np.abs((c_w - c_pint) + (f_w - f_pint)) / float(model.F0.value) * 1e9
+        assert err_ns.max() <= 1.0, (name, err_ns.max())
