@@ -133,9 +133,9 @@ def red_noise_threshold(dof: int) -> float:
 def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q=None):
     """(q, C_red at q = 1: cycles^2, Hz^2, ...) of the stated rule (or of a known q)."""
     if known_q is None and chi2 <= red_noise_threshold(dof):
-        return 0.0, np.zeros((3, 3))
+        return 0.0, np.zeros((a.shape[1], a.shape[1]))
     k = _rwfm_covariance_s2(dt)
-    b = np.linalg.pinv(a * scale) * scale[:, None]        # (3, N): the WLS fit (equal weights)
+    b = np.linalg.pinv(a * scale) * scale[:, None]        # (p, N): the WLS fit (equal weights)
     resid_proj = np.eye(len(dt)) - a @ b
     expected_per_q = float(np.trace(resid_proj @ k @ resid_proj.T)) / toa_sigma_s ** 2
     q = max(0.0, (chi2 - dof) / expected_per_q) if known_q is None else float(known_q)
@@ -145,8 +145,13 @@ def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q=None):
 
 def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: float,
                scale_by_chi2: bool = False, red_noise: bool = False,
-               known_q: float | None = None) -> GroundUpload:
+               known_q: float | None = None, glitch_epochs_s=()) -> GroundUpload:
     """WLS fit of (phase offset, dF0, dF1) at the last TOA against the catalogue model.
+
+    `glitch_epochs_s`: glitches the ground knows of (TDB s since J2000). One inside the TOAs'
+    span adds a column (t - t_g for TOAs before it, else 0): the frequency step, fitted with the
+    rest and marginalised out of the uploaded covariance, as a timing package fits GLF0. The
+    model uploaded is the post-glitch one (the fit epoch is the last TOA).
     `known_q`: a red-noise density known beforehand (tests of the C_red algebra)."""
     ref = pulsar.timing_model
     fit_epoch = toas[len(toas) - 1]
@@ -155,27 +160,39 @@ def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: floa
     resid = -np.asarray(frac, dtype=np.float64)            # the model must add this phase
     dt = np.asarray(toas - fit_epoch, dtype=np.float64)
     span = max(float(np.max(np.abs(dt))), 1.0)
-    scale = np.array([1.0, 1.0 / span, 1.0 / span ** 2])  # columns of order 1: well conditioned
-    a = _design(dt)
+    a, scale = _design_with_glitches(dt, float(fit_epoch.to_seconds()), glitch_epochs_s, span)
     w = 1.0 / (toa_sigma_s * f0) ** 2
     cov_scaled = np.linalg.inv((a * scale).T @ (a * scale) * w)
     params = scale * (cov_scaled @ ((a * scale).T @ resid) * w)
     cov = cov_scaled * np.outer(scale, scale)
     chi2 = float(np.sum((resid - a @ params) ** 2) * w)
-    dof = max(1, len(resid) - 3)
+    dof = max(1, len(resid) - a.shape[1])
     if scale_by_chi2:
         cov = cov * max(1.0, chi2 / dof)
     q = 0.0
     if red_noise:
         q, c_red = _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q)
         cov = cov + q * c_red
+    cov = cov[:3, :3]                         # glitch steps marginalised out
     cov = 0.5 * (cov + cov.T)                 # exactly symmetric: the bits the flight checks
     base = ref.rebased(fit_epoch)
     model = base.with_params(F0=base.par.get_decimal("F0") + Decimal(repr(float(params[1]))),
                              F1=base.par.get_decimal("F1", 0) + Decimal(repr(float(params[2]))))
     model = model.with_phase_offset(float(params[0]))
     return GroundUpload(pulsar.name, model, fit_epoch, fit_epoch + latency_days * DAY_S, cov,
-                        params, len(resid), chi2 / dof, f0, q)
+                        params[:3], len(resid), chi2 / dof, f0, q)
+
+
+def _design_with_glitches(dt, fit_s: float, glitch_epochs_s, span: float):
+    """Design matrix (N, 3 + glitches in the span) and its column scales."""
+    cols = [_design(dt)]
+    scales = [1.0, 1.0 / span, 1.0 / span ** 2]
+    for tg in sorted(float(g) for g in glitch_epochs_s):
+        rel = tg - fit_s                                  # the glitch epoch relative to the fit
+        if dt[0] < rel < dt[-1] and np.count_nonzero(dt < rel) >= 2:
+            cols.append(np.minimum(dt - rel, 0.0)[:, None])
+            scales.append(1.0 / span)
+    return np.hstack(cols), np.array(scales)
 
 
 def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming | None = None,
@@ -189,5 +206,7 @@ def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming
         raise ValueError(f"ground segment: {pulsar.name}: ground TOAs from {first_s:.0f} s but the "
                          f"truth's realisation starts at {start_s:.0f} s (TDB s since J2000)")
     toas = simulate_toas(truth, fit_epoch, timing, rng)
+    # the ground sees a glitch in its residuals; its epoch is taken as known (stated)
+    glitches = [tg for tg, _ in getattr(truth, "glitches", ())]
     return fit_upload(pulsar, toas, timing.toa_sigma_s, timing.latency_days, scale_by_chi2,
-                      red_noise, known_q)
+                      red_noise, known_q, glitch_epochs_s=glitches)

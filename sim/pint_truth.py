@@ -388,6 +388,7 @@ class NoisyTruth:
         self.noise = noise
         self.pulsar = noise.pulsar
         self.t_start_s, self.t_end_s = noise.t_start_s, noise.t_end_s
+        self.glitches = noise.glitches
 
     def ground_model(self, fit_epoch: MissionTime, rng=None):
         """A truth-state upload (`[uploads] source = "truth_state"`): the catalogue model with

@@ -47,7 +47,39 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
                                              valid_from=epoch, valid_until=epoch + validity * DAY_S)
             out.append((int(np.floor(day * DAY_S / cycle_s + 1e-9)), item))
             day += interval
+    if up.enabled and up.source == "ground_fit":
+        for index, name in enumerate(scn.schedule.pulsars):
+            out += _glitch_response(scn, world, name, index, rng)
     out.sort(key=lambda ci: ci[0])
+    return out
+
+
+def _glitch_response(scn: Scenario, world: World, name: str, index: int, rng):
+    """The ground's answer to a glitch during the run (ground_fit only): its next ground TOA
+    shows it (a step of 1e-12 F0 is 1 us within 14 days: the MSPs' microglitches stand out at
+    once), a glitch notice goes up a latency later (the flight refuses the old model from then),
+    and a fresh fit with the glitch in it (two TOAs after it) a cadence after that. The glitch
+    epoch is taken as known to the ground (stated simplification)."""
+    from sim.scenario_ground import scenario_timing
+
+    timing = scenario_timing(scn.uploads, world.pulsars[name], index)
+    validity = (scn.uploads.validity_days_ms if world.pulsars[name].kind == "ms"
+                else scn.uploads.validity_days_fd)
+    cadence_s, latency_s, cycle_s = (timing.cadence_days * DAY_S, timing.latency_days * DAY_S,
+                                     scn.filter.cycle_s)
+    out = []
+    for t_g, _ in getattr(world.truths[name], "glitches", ()):
+        run_s = t_g - world.t0_s
+        if not 0.0 <= run_s < scn.days * DAY_S:
+            continue
+        seen_s = (np.floor(run_s / cadence_s) + 1.0) * cadence_s   # the next TOA on the grid
+        notice_s, refit_s = seen_s + latency_s, seen_s + cadence_s + latency_s
+        if notice_s < scn.days * DAY_S:
+            out.append((int(np.floor(notice_s / cycle_s + 1e-9)),
+                        itf.GlitchNotice(pulsar=name, epoch=world.t0 + run_s)))
+        if refit_s < scn.days * DAY_S:
+            out.append((int(np.floor(refit_s / cycle_s + 1e-9)),
+                        _earned(scn, world, name, index, world.t0 + refit_s, validity, rng)))
     return out
 
 

@@ -209,3 +209,44 @@ def test_red_noise_covariance_algebra_with_the_true_density():
     lo, hi = stats.chi2.ppf([0.005, 0.995], len(z))
     print(f"known-q chi2 at 0/30/90 d: {np.round(chi2, 1)} for {len(z)} each")
     assert np.all((lo < chi2) & (chi2 < hi))
+
+
+def test_a_glitch_during_the_run_gets_a_notice_and_a_fresh_fit():
+    """A microglitch (dF/F 9.5e-12) put into B1821-24's truth at day 20 of a ground_fit run:
+    the schedule carries a GlitchNotice dated at the glitch, sent after the next ground TOA
+    (14-day cadence) plus the latency, and a fresh fit a cadence later whose fit epoch is after
+    the glitch; that model's phase error against the truth (the glitch's ramp is the truth's own,
+    `PulsarTruth`) 10 days later is within 4 of its uploaded sigmas, while the model uploaded
+    before the glitch is off by more than 5 sigma there (so the notice is needed)."""
+    from sim import scenario as S
+    from sim.uplinks import uplink_schedule
+    from sim.world import build_world
+
+    scn = S.load("cruise_to_mars_ground_fit").replace(scenario={"days": 80.0})
+    world = build_world(scn)
+    truth = world.truths[NAME]
+    t_g = world.t0_s + 20.0 * DAY_S
+    truth.glitches = [(t_g, 9.5e-12)]
+    sched = uplink_schedule(scn, world)
+    notices = [(c, it) for c, it in sched if isinstance(it, itf.GlitchNotice)]
+    assert [it.pulsar for _, it in notices] == [NAME]
+    cycle, notice = notices[0]
+    assert abs(float(notice.epoch.to_seconds()) - t_g) < 1e-3
+    day_sent = cycle * scn.filter.cycle_s / DAY_S
+    assert 20.0 + 2.0 < day_sent <= 20.0 + 14.0 + 2.0 + scn.filter.cycle_s / DAY_S
+    ups = [it for _, it in sched if isinstance(it, itf.TimingModelUpload) and it.pulsar == NAME]
+    fresh = [it for it in ups if float(it.fit_epoch.to_seconds()) > t_g]
+    old = [it for it in ups if float(it.fit_epoch.to_seconds()) < t_g][-1]
+    assert fresh, "no fit after the glitch"
+    t = fresh[0].valid_from + 10.0 * DAY_S
+    _, f_true = truth.phase(t)
+    for item, lim in ((round_trip_upload(fresh[0]), 4.0), (round_trip_upload(old), None)):
+        _, f_up = item.model.phase(t)
+        err_s = ((float(f_up) - float(f_true) + 0.5) % 1.0 - 0.5) / float(item.model.f0_hz)
+        sigma = _manager_with(item).model_error_at(0, float(t - item.fit_epoch))
+        print(f"fit day {(item.fit_epoch - world.t0) / DAY_S:.1f}: error {err_s * 1e6:+.2f} us, "
+              f"sigma {sigma * 1e6:.2f} us")
+        if lim is None:
+            assert abs(err_s) > 5 * sigma
+        else:
+            assert abs(err_s) < lim * sigma

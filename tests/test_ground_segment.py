@@ -77,3 +77,41 @@ def test_upload_is_delivered_after_its_latency(runs):
     assert up.delivered_at - up.fit_epoch == pytest.approx(gs.ground_timing(get_pulsar("B1937+21"))
                                                            .latency_days * DAY_S)
     assert up.n_toas == 27
+
+
+def test_a_glitch_inside_the_ground_span_is_fitted_out(tmp_path, monkeypatch):
+    """A microglitch (dF/F 9.5e-12, B1821-24's size) 200 days before the fit epoch: PINT's phase
+    (independent of the fitted catalogue model) plus the glitch's phase ramp
+    (`PulsarTruth` with that one glitch, no red noise). With the glitch column the uploads'
+    phase errors 30 days after the fit are consistent with their stated sigmas (mean square
+    inside the chi-square(N)/N 99.9 % interval, scipy); without it they are off by far more
+    (the test that fails on a ground fit that ignores glitches)."""
+    from sim.pulsar_truth import PulsarTruth
+
+    monkeypatch.setenv("XNAV_CACHE_DIR", str(tmp_path))
+    psr = get_pulsar("B1821-24")
+    fit = utc_to_mission("2026-11-01T00:00:00")
+    timing = gs.ground_timing(psr)
+    start = fit - (timing.span_days + 2) * DAY_S
+    table = pt.truth_phase_table(pt.catalogue_par_path(psr.name), start, fit + 40 * DAY_S)
+    t_g = float((fit - 200 * DAY_S).to_seconds())
+    glitch = PulsarTruth(psr, np.random.default_rng(0), float(start.to_seconds()),
+                         float((fit + 40 * DAY_S).to_seconds()), noise_scale=0.0,
+                         glitches=[(t_g, 9.5e-12)])
+    truth = pt.NoisyTruth(table, glitch)
+    n = 40
+    z_fit, z_ignored = [], []
+    for seed in range(n):
+        toas = gs.simulate_toas(truth, fit, timing, np.random.default_rng(seed))
+        t = fit + 30 * DAY_S
+        _, f_tr = truth.phase(t)
+        for glitches, out in (([t_g], z_fit), ((), z_ignored)):
+            up = gs.fit_upload(psr, toas, timing.toa_sigma_s, 0.0, glitch_epochs_s=glitches)
+            _, f_up = up.model.phase(t)
+            d = (float(f_up) - float(f_tr) + 0.5) % 1.0 - 0.5
+            out.append(d / np.sqrt(up.phase_variance_cycles2(t)))
+    lo, hi = stats.chi2.ppf([0.0005, 0.9995], n) / n
+    ms_fit, ms_ignored = np.mean(np.square(z_fit)), np.mean(np.square(z_ignored))
+    print(f"mean square normalised error: glitch fitted {ms_fit:.2f}, ignored {ms_ignored:.1f}")
+    assert lo < ms_fit < hi
+    assert ms_ignored > 10 * hi
