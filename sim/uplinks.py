@@ -93,6 +93,9 @@ def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_
     timing = scenario_timing(scn.uploads, pulsar, index)
     up = earn_upload(pulsar, world.truths[name], epoch - timing.latency_days * DAY_S, rng,
                      timing, red_noise=True)
+    # valid from its fit epoch: a dwell that straddles the contact (its mid-epoch before it)
+    # still has a model (the one it replaces may have expired at its own fit epoch + 90 days)
     return itf.TimingModelUpload(pulsar=name, model=up.model, fit_epoch=up.fit_epoch,
-                                 valid_from=epoch, valid_until=epoch + validity_days * DAY_S,
+                                 valid_from=up.fit_epoch,
+                                 valid_until=epoch + validity_days * DAY_S,
                                  covariance=up.covariance, red_noise_q=up.red_noise_q)
