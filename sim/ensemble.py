@@ -28,6 +28,7 @@ def _ensemble_member(args, progress=None):
             "meas_code": rec["meas_code"][meas],
             "nis": rec["meas_nis"][meas], "n_state": int(rec["n_state"][0]),
             "innov": rec["meas_innov_m"][meas] / rec["meas_innov_sigma_m"][meas],
+            "meas_pulsar": rec["meas_pulsar"][meas].astype(np.int64),
             "summary": res.summary}
 
 
@@ -70,11 +71,14 @@ def aggregate(scn: Scenario, out: list) -> dict:
     cycles = np.unique(np.concatenate([o["meas_cycles"] for o in out]))
     nis_all = np.full((len(out), len(cycles)), np.nan)
     innov_all = np.full((len(out), len(cycles)), np.nan)
+    pulsar_all = np.full((len(out), len(cycles)), -1, dtype=np.int64)
     for i, o in enumerate(out):
         idx = np.searchsorted(cycles, o["meas_cycles"])
         ok = o["meas_code"] == itf.MEAS_ACCEPTED
         nis_all[i, idx[ok]] = o["nis"][ok]
         innov_all[i, idx[ok]] = o["innov"][ok]
-    return {"nees": nees_all, "nis": nis_all, "innov": innov_all, "meas_cycles": cycles,
+        pulsar_all[i, idx[ok]] = o["meas_pulsar"][ok]
+    return {"nees": nees_all, "nis": nis_all, "innov": innov_all, "innov_pulsar": pulsar_all,
+            "pulsars": list(scn.schedule.pulsars), "meas_cycles": cycles,
             "n_state": out[0]["n_state"], "cycle_s": float(scn.filter.cycle_s),
             "summaries": [o["summary"] for o in out]}

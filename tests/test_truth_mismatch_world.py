@@ -29,7 +29,8 @@ ALL_OFF = {"idealised": False, "clock_noise_factor_max": 1.0, "distance_error": 
 
 
 def _cruise(days=2.0, pulsars=(J0437,), **truth):
-    return scenario.load_default().replace(scenario={"days": days},
+    """The idealised cruise with these [truth] keys changed (the default cruise is realistic)."""
+    return scenario.load("cruise_to_mars_idealised").replace(scenario={"days": days},
                                            schedule={"pulsars": list(pulsars)}, truth=truth)
 
 

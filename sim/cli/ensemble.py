@@ -91,7 +91,26 @@ def summarise(ens: dict) -> dict:
         "nis_ensemble_mean": float(np.nanmean(nis_mean)),
         "nis_interval_95": list(analysis.chi2_interval(1, len(runs))),
         "nis_fraction_inside": float(nis_frac),
+        "innovation_by_pulsar": innovation_by_pulsar(ens),
     }
+
+
+def innovation_by_pulsar(ens: dict) -> dict:
+    """Per pulsar: count, mean and standard error (std / sqrt(n)) of the accepted dwells'
+    normalised innovations y / sqrt(S) over all runs, and the mean in standard errors (a bias
+    test: |z| <= 3)."""
+    import numpy as np
+
+    out = {}
+    for i, name in enumerate(ens.get("pulsars", ())):
+        u = ens["innov"][ens["innov_pulsar"] == i]
+        u = u[np.isfinite(u)]
+        if u.size < 2:
+            continue
+        se = float(np.std(u, ddof=1) / np.sqrt(u.size))
+        out[name] = {"n": int(u.size), "mean": float(np.mean(u)), "se": se,
+                     "z": float(np.mean(u) / se) if se > 0 else 0.0}
+    return out
 
 
 def format_table(name: str, s: dict) -> str:
@@ -115,6 +134,9 @@ def format_table(name: str, s: dict) -> str:
         f"ensemble NIS: mean {s['nis_ensemble_mean']:.3f}, inside [{nlo:.3f}, {nhi:.3f}] at"
         f" {s['nis_fraction_inside']:.0%} of measurement epochs",
     ]
+    lines += [f"  {name}: mean normalised innovation {b['mean']:+.3f} +- {b['se']:.3f}"
+              f" ({b['z']:+.1f} standard errors, {b['n']} dwells)"
+              for name, b in s.get("innovation_by_pulsar", {}).items()]
     return "\n".join(lines)
 
 
