@@ -85,17 +85,14 @@ def flight_load(scn: Scenario, world: World) -> dict:
 
 def ground_templates(scn: Scenario, world: World):
     """{pulsar: template samples} the ground folds from `truth.template_counts` photons of each
-    pulsar's true profile (`sim.ground_templates`; one child of the "ground_templates" stream
-    per pulsar, in schedule order), or None (0 counts: the flight uses the profiles)."""
-    n_counts = scn.truth.template_counts
-    if n_counts <= 0:
-        return None
-    from sim.ground_templates import ground_template
+    pulsar's true profile (`sim.ground_templates.scenario_ground_templates`), or None (0 counts:
+    the flight uses the profiles)."""
+    from sim.ground_templates import scenario_ground_templates
 
-    names = scn.schedule.pulsars
-    rngs = stream(scn.seed, "ground_templates").spawn(len(names))
-    return {name: ground_template(world.pulsars[name].profile, n_counts, rng).samples
-            for name, rng in zip(names, rngs)}
+    templates = scenario_ground_templates(scn, world)
+    if templates is None:
+        return None
+    return {name: tmpl.samples for name, tmpl in templates.items()}
 
 
 def make_navigator(doc: dict):

@@ -6,7 +6,9 @@ are generated from the truth's phase (anything with `phase(t)` and `frequency_hz
 linearised weighted least squares against the catalogue model (`ephemeris.timing_model`) for a
 phase offset, dF0 and dF1 at the fit epoch (the last TOA); binary and astrometric parameters are
 held at their catalogue values. The TOAs are barycentric: the ground's own barycentring error is
-not simulated.
+not simulated. They are what the ground's TOA template measures: a template whose zero point
+is `template_offset_cycles` (`sim.template_offset`) away from the generating profile's makes
+every pulse look late by that phase, and the fit absorbs it into the model's phase offset.
 
 The upload carries the fitted model, the parameter covariance (cycles, Hz, Hz/s) and the
 delivery epoch (fit epoch + latency). `phase_variance_cycles2(t)` is the model's predicted phase
@@ -180,8 +182,11 @@ def fit_upload(pulsar, toas: MissionTime, toa_sigma_s: float, latency_days: floa
 
 def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming | None = None,
                 scale_by_chi2: bool = False, red_noise: bool = False,
-                known_q: float | None = None) -> GroundUpload:
-    """Simulate the ground TOAs up to `fit_epoch` and fit them: the upload and its covariance."""
+                known_q: float | None = None,
+                template_offset_cycles: float = 0.0) -> GroundUpload:
+    """Simulate the ground TOAs up to `fit_epoch` and fit them: the upload and its covariance.
+    `template_offset_cycles`: the zero point of the ground's TOA template against the true
+    profile (its TOAs are late by that phase)."""
     timing = timing or ground_timing(pulsar)
     start_s = getattr(truth, "t_start_s", None)
     first_s = float(fit_epoch.to_seconds()) - timing.span_days * DAY_S
@@ -189,5 +194,7 @@ def earn_upload(pulsar, truth, fit_epoch: MissionTime, rng, timing: GroundTiming
         raise ValueError(f"ground segment: {pulsar.name}: ground TOAs from {first_s:.0f} s but the "
                          f"truth's realisation starts at {start_s:.0f} s (TDB s since J2000)")
     toas = simulate_toas(truth, fit_epoch, timing, rng)
+    if template_offset_cycles:
+        toas = toas + float(template_offset_cycles) / np.asarray(truth.frequency_hz(toas))
     return fit_upload(pulsar, toas, timing.toa_sigma_s, timing.latency_days, scale_by_chi2,
                       red_noise, known_q)

@@ -86,3 +86,20 @@ def ground_template(profile, n_counts: int, rng, background_share: float = 0.0,
     phases = np.concatenate([draw_profile_phases(profile, n_counts - n_bkg, rng),
                              rng.random(n_bkg)])
     return template_from_phases(phases, n_bkg, z_threshold)
+
+
+def scenario_ground_templates(scn, world) -> dict | None:
+    """{pulsar: GroundTemplate} the ground folds from `scn.truth.template_counts` photons of each
+    pulsar's true profile, one child of the "ground_templates" stream per pulsar in schedule
+    order; None at 0 counts (the flight uses the profiles). The one place they are drawn: the
+    flight's load (`sim.flight_load`) and the ground's uploads (`sim.template_offset`) both
+    call it, so both see the same templates."""
+    from sim.seeds import stream
+
+    n_counts = scn.truth.template_counts
+    if n_counts <= 0:
+        return None
+    names = scn.schedule.pulsars
+    rngs = stream(scn.seed, "ground_templates").spawn(len(names))
+    return {name: ground_template(world.pulsars[name].profile, n_counts, rng)
+            for name, rng in zip(names, rngs)}

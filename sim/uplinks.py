@@ -20,6 +20,9 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     "ground_fit" (`sim.ground_segment`: TOAs of the truth up to the contact day minus the
     latency, fitted; the upload carries the fit's covariance and red-noise density).
     Telecommands of `[uploads] commands` go up on their day (before that day's timing models).
+    With finite ground templates (`truth.template_counts`) the ground times each pulsar with the
+    template it uploads, so both sources carry that template's zero point (`sim.template_offset`:
+    the model's phase is the truth's minus it); at 0 counts nothing is added.
     """
     up = scn.uploads
     cycle_s = scn.filter.cycle_s
@@ -31,6 +34,7 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
                     itf.Command(itf.CMD_MANOEUVRE, dv_mps=tuple(dv),
                                 epoch_s=world.t0_s + day * DAY_S)))
     rng = stream(scn.seed, "ground_fits")
+    offsets = _template_offsets(scn, world) if up.enabled else {}
     for index, name in enumerate(scn.schedule.pulsars if up.enabled else ()):
         kind = world.pulsars[name].kind
         interval = up.interval_days_ms if kind == "ms" else up.interval_days_fd
@@ -39,10 +43,13 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
         while day < scn.days:
             epoch = world.t0 + day * DAY_S
             if up.source == "ground_fit":
-                item = _earned(scn, world, name, index, epoch, validity, rng)
+                item = _earned(scn, world, name, index, epoch, validity, rng,
+                               offsets.get(name, 0.0))
             else:
                 fit = epoch - up.fit_latency_days * DAY_S
                 model = world.truths[name].ground_model(fit, rng)
+                if name in offsets:
+                    model = model.with_phase_offset(-offsets[name])
                 item = itf.TimingModelUpload(pulsar=name, model=model, fit_epoch=fit,
                                              valid_from=epoch, valid_until=epoch + validity * DAY_S)
             out.append((int(np.floor(day * DAY_S / cycle_s + 1e-9)), item))
@@ -51,7 +58,14 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     return out
 
 
-def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng):
+def _template_offsets(scn: Scenario, world: World) -> dict:
+    from sim.template_offset import scenario_template_offsets
+
+    return scenario_template_offsets(scn, world)
+
+
+def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng,
+            template_offset_cycles: float = 0.0):
     """The upload the ground segment earns for delivery at `epoch` (its fit ends a latency
     before)."""
     from sim.ground_segment import earn_upload
@@ -60,7 +74,7 @@ def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_
     pulsar = world.pulsars[name]
     timing = scenario_timing(scn.uploads, pulsar, index)
     up = earn_upload(pulsar, world.truths[name], epoch - timing.latency_days * DAY_S, rng,
-                     timing, red_noise=True)
+                     timing, red_noise=True, template_offset_cycles=template_offset_cycles)
     return itf.TimingModelUpload(pulsar=name, model=up.model, fit_epoch=up.fit_epoch,
                                  valid_from=epoch, valid_until=epoch + validity_days * DAY_S,
                                  covariance=up.covariance, red_noise_q=up.red_noise_q)
