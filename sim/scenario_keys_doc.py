@@ -93,7 +93,9 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
     "truth.template_counts": ("counts", "the flight TOA template of each pulsar is folded on the "
                               "ground from this many photons drawn from its true profile "
                               "(Fourier series with a Rayleigh-power cut, "
-                              "`sim.ground_templates`); 0: the true profile itself"),
+                              "`sim.ground_templates`), and the ground times its uploads "
+                              "with it: each upload carries that template's zero point "
+                              "(`sim.template_offset`); 0: the true profile itself"),
     # [filter]
     "filter.cr_apriori": ("-", "radiation-pressure coefficient the onboard propagator assumes"),
     "filter.area_to_mass_m2_kg": ("m^2/kg", "area-to-mass ratio the onboard propagator assumes"),
