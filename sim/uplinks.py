@@ -65,9 +65,10 @@ def _template_offsets(scn: Scenario, world: World) -> dict:
 
 
 def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng,
-            template_offset_cycles: float = 0.0):
+            template_offset_cycles: float):
     """The upload the ground segment earns for delivery at `epoch` (its fit ends a latency
-    before)."""
+    before), timed with a template of that zero point (cycles; required: every earned upload
+    must carry it, `_template_offsets`)."""
     from sim.ground_segment import earn_upload
     from sim.scenario_ground import scenario_timing
 
