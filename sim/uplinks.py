@@ -20,6 +20,9 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     "ground_fit" (`sim.ground_segment`: TOAs of the truth up to the contact day minus the
     latency, fitted; the upload carries the fit's covariance and red-noise density).
     Telecommands of `[uploads] commands` go up on their day (before that day's timing models).
+    With finite ground templates (`truth.template_counts`) the ground times each pulsar with the
+    template it uploads, so both sources carry that template's zero point (`sim.template_offset`:
+    the model's phase is the truth's minus it); at 0 counts nothing is added.
     """
     up = scn.uploads
     cycle_s = scn.filter.cycle_s
@@ -31,6 +34,7 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
                     itf.Command(itf.CMD_MANOEUVRE, dv_mps=tuple(dv),
                                 epoch_s=world.t0_s + day * DAY_S)))
     rng = stream(scn.seed, "ground_fits")
+    offsets = _template_offsets(scn, world) if up.enabled else {}
     for index, name in enumerate(scn.schedule.pulsars if up.enabled else ()):
         kind = world.pulsars[name].kind
         interval = up.interval_days_ms if kind == "ms" else up.interval_days_fd
@@ -39,22 +43,25 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
         while day < scn.days:
             epoch = world.t0 + day * DAY_S
             if up.source == "ground_fit":
-                item = _earned(scn, world, name, index, epoch, validity, rng)
+                item = _earned(scn, world, name, index, epoch, validity, rng,
+                               offsets.get(name, 0.0))
             else:
                 fit = epoch - up.fit_latency_days * DAY_S
                 model = world.truths[name].ground_model(fit, rng)
+                if name in offsets:
+                    model = model.with_phase_offset(-offsets[name])
                 item = itf.TimingModelUpload(pulsar=name, model=model, fit_epoch=fit,
                                              valid_from=epoch, valid_until=epoch + validity * DAY_S)
             out.append((int(np.floor(day * DAY_S / cycle_s + 1e-9)), item))
             day += interval
     if up.enabled and up.source == "ground_fit":
         for index, name in enumerate(scn.schedule.pulsars):
-            out += _glitch_response(scn, world, name, index, rng)
+            out += _glitch_response(scn, world, name, index, rng, offsets)
     out.sort(key=lambda ci: ci[0])
     return out
 
 
-def _glitch_response(scn: Scenario, world: World, name: str, index: int, rng):
+def _glitch_response(scn: Scenario, world: World, name: str, index: int, rng, offsets: dict):
     """The ground's answer to a glitch during the run (ground_fit only): its next ground TOA
     shows it (a step of 1e-12 F0 is 1 us within 14 days: the MSPs' microglitches stand out at
     once), a glitch notice goes up a latency later (the flight refuses the old model from then),
@@ -79,20 +86,29 @@ def _glitch_response(scn: Scenario, world: World, name: str, index: int, rng):
                         itf.GlitchNotice(pulsar=name, epoch=world.t0 + run_s)))
         if refit_s < scn.days * DAY_S:
             out.append((int(np.floor(refit_s / cycle_s + 1e-9)),
-                        _earned(scn, world, name, index, world.t0 + refit_s, validity, rng)))
+                        _earned(scn, world, name, index, world.t0 + refit_s, validity, rng,
+                                offsets.get(name, 0.0))))
     return out
 
 
-def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng):
+def _template_offsets(scn: Scenario, world: World) -> dict:
+    from sim.template_offset import scenario_template_offsets
+
+    return scenario_template_offsets(scn, world)
+
+
+def _earned(scn: Scenario, world: World, name: str, index: int, epoch, validity_days, rng,
+            template_offset_cycles: float):
     """The upload the ground segment earns for delivery at `epoch` (its fit ends a latency
-    before)."""
+    before), timed with a template of that zero point (cycles; required: every earned upload
+    must carry it, `_template_offsets`)."""
     from sim.ground_segment import earn_upload
     from sim.scenario_ground import scenario_timing
 
     pulsar = world.pulsars[name]
     timing = scenario_timing(scn.uploads, pulsar, index)
     up = earn_upload(pulsar, world.truths[name], epoch - timing.latency_days * DAY_S, rng,
-                     timing, red_noise=True)
+                     timing, red_noise=True, template_offset_cycles=template_offset_cycles)
     # valid from its fit epoch: a dwell that straddles the contact (its mid-epoch before it)
     # still has a model (the one it replaces may have expired at its own fit epoch + 90 days)
     return itf.TimingModelUpload(pulsar=name, model=up.model, fit_epoch=up.fit_epoch,
