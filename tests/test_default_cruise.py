@@ -17,8 +17,11 @@ def test_default_cruise_meets_its_figures():
     lo, hi = s["nis_interval_95"]
     assert lo <= s["nis_mean"] <= hi
     assert 0.5 * s["nees_dof"] <= s["nees_mean"] <= 2.0 * s["nees_dof"]
-    # all three pulsars contribute; refusals are the faint B1821-24 dwells, not faults
+    # all three pulsars contribute; refusals are the faint B1821-24 dwells, not faults, and
+    # (the realistic world) dwells refused between a glitch notice and the ground's fresh fit
     assert s["measurements_accepted"] >= 350
-    assert set(s["measurements_rejected"]) <= {"toa_failed", "gate", "template_mismatch"}
+    assert set(s["measurements_rejected"]) <= {"toa_failed", "gate", "template_mismatch",
+                                               "model_suspect"}
+    assert s["measurements_rejected"].get("model_suspect", 0) <= 20
     # the template test's false alarms at its stated 1e-3: about 0.4 of ~420 dwells expected
     assert s["measurements_rejected"].get("template_mismatch", 0) <= 3
