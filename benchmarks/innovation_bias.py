@@ -22,8 +22,13 @@ errors (std / sqrt(n)), and the TOA error over the estimator's own sigma; per se
 
     python benchmarks/innovation_bias.py [--json] [--seeds 6] [--first-seed 1] [--days D]
                                          [--scenario cruise_to_mars] [--rows FILE]
-                                         [--estimator-trials N]
+                                         [--estimator-trials N] [--bins DAY ...]
+                                         [--set SECTION.KEY=VALUE] [--paired-rows FILE]
 
+`--bins 0 10 20 40` adds the parts per time bin of mid-dwell day (`per_bin`). `--set` changes one
+scenario value for the run (e.g. `--set truth.cr=1.2`: the truth's SRP scale equal to the
+filter's a priori 1). `--paired-rows FILE` (rows of the same seeds written with `--rows`) adds
+the per-dwell difference of u, TOA and prior parts, this run minus FILE (`paired`).
 `--estimator-trials N` adds the TOA chain alone (`estimator_chain`), N dwells per pulsar; with
 `--seeds 0` only that.
 """
@@ -44,6 +49,7 @@ from ephemeris.constants import C_MPS  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 
 PARTS = ("u", "toa", "model", "prior", "prior_nav", "prior_dir", "remainder")
+BIN_PARTS = ("u", "toa", "model", "prior_nav", "prior_dir", "remainder")
 
 
 class Probe:
@@ -130,7 +136,9 @@ class Probe:
         he_dir = float(H[9:] @ e_dir)
         innov = float(rec["meas_innov_m"])
         s_m = float(rec["meas_innov_sigma_m"])
-        return {"pulsar": name, "code": int(code), "z_m": z, "innov_m": innov, "s_m": s_m,
+        day = (float(t_mid.to_seconds()) - w.t0_s) / 86400.0
+        return {"pulsar": name, "code": int(code), "day": day, "z_m": z, "innov_m": innov,
+                "s_m": s_m,
                 "r_m": float(rec["meas_r_sigma_m"]), "sigma_toa_m": sigma_toa_m,
                 "z_true_m": z_true, "model_m": dt_model_m, "prior_nav_m": he_nav,
                 "prior_dir_m": he_dir, "theta_spread_m": C_MPS * float(np.std(theta)) / f_hz,
@@ -245,11 +253,92 @@ def report(rows, summaries):
     return out
 
 
-def _group(p, sel, seeds):
-    g = {k: mean_se(v[sel]) for k, v in p.items()}
-    per_seed = [float(np.mean(p["prior"][sel & (seeds == s)])) for s in sorted(set(seeds[sel]))]
-    g["prior_between_seeds"] = mean_se(per_seed)
+def report_bins(rows, edges_day):
+    """Pooled and per pulsar, the accepted dwells of each time bin [edge_k, edge_k+1) of
+    mid-dwell day (rows written before the day was recorded have none: refused by name)."""
+    from flightnav import interfaces as itf
+
+    if any("day" not in r for r in rows):
+        raise KeyError("rows: no 'day' field (written by an older innovation_bias.py); "
+                       "--bins needs rows from this version")
+    rows = [r for r in rows if r["code"] == itf.MEAS_ACCEPTED and np.isfinite(r["innov_m"])
+            and np.isfinite(r["s_m"])]
+    p = parts(rows)
+    day = np.array([r["day"] for r in rows])
+    seeds = np.array([r["seed"] for r in rows])
+    names = np.array([r["pulsar"] for r in rows])
+    out = {}
+    for lo, hi in zip(edges_day[:-1], edges_day[1:]):
+        in_bin = (day >= lo) & (day < hi)
+        if not np.any(in_bin):
+            continue
+        b = {"pooled": _group(p, in_bin, seeds, BIN_PARTS)}
+        for name in sorted(set(names[in_bin].tolist())):
+            b[name] = _group(p, in_bin & (names == name), seeds, BIN_PARTS)
+        out[f"{lo:g}-{hi:g}"] = b
+    return out
+
+
+def _group(p, sel, seeds, keys=None):
+    """Each part's mean over the selected dwells; u and the prior part (both correlated from
+    dwell to dwell within a run) also from the spread of the per-seed means."""
+    g = {k: mean_se(p[k][sel]) for k in (keys or p)}
+    g["u_between_seeds"] = _between_seeds(p["u"], sel, seeds)
+    g["prior_between_seeds"] = _between_seeds(p["prior"], sel, seeds)
     return g
+
+
+def _between_seeds(x, sel, seeds):
+    """Mean and standard error from the per-seed means (the parts correlated within a run)."""
+    return mean_se([float(np.mean(x[sel & (seeds == s)])) for s in sorted(set(seeds[sel]))])
+
+
+def report_paired(rows, base_rows, edges_day):
+    """Mean per-dwell difference of u, TOA and prior parts (rows minus base_rows) per time bin,
+    pooled and per pulsar, over the dwells accepted in both (matched by seed, pulsar and
+    mid-dwell day to 0.01 d). With the same seeds the photon and noise draws are largely shared,
+    so the difference isolates what the changed setting does; its standard error is from the
+    spread of the per-seed mean differences."""
+    a, b = _by_dwell(rows), _by_dwell(base_rows)
+    keys = sorted(set(a) & set(b))
+    if not keys:
+        raise ValueError("--paired-rows: no dwell matches (other seeds or scenario?)")
+    pa, pb = parts([a[k] for k in keys]), parts([b[k] for k in keys])
+    diff = {k: pa[k] - pb[k] for k in ("u", "toa", "prior")}
+    seeds = np.array([k[0] for k in keys])
+    names = np.array([k[1] for k in keys])
+    day = np.array([a[k]["day"] for k in keys])
+    out = {"matched": len(keys), "unmatched": len(a) + len(b) - 2 * len(keys)}
+    for lo, hi in zip(edges_day[:-1], edges_day[1:]):
+        in_bin = (day >= lo) & (day < hi)
+        b_out = {}
+        for name in ["pooled"] + sorted(set(names[in_bin].tolist())):
+            sel = in_bin & ((names == name) if name != "pooled" else True)
+            b_out[name] = {k: _between_seeds(v, sel, seeds) for k, v in diff.items()}
+        out[f"{lo:g}-{hi:g}"] = b_out
+    return out
+
+
+def _by_dwell(rows):
+    from flightnav import interfaces as itf
+
+    return {(r["seed"], r["pulsar"], round(r["day"], 2)): r for r in rows
+            if r["code"] == itf.MEAS_ACCEPTED and np.isfinite(r["innov_m"])
+            and np.isfinite(r["s_m"])}
+
+
+def _with_settings(scn, settings):
+    """The scenario with each SECTION.KEY=VALUE (VALUE in TOML syntax) applied."""
+    import tomllib
+
+    for item in settings:
+        key, sep, value = item.partition("=")
+        section, dot, name = key.strip().partition(".")
+        if not sep or not dot:
+            raise ValueError(f"--set {item!r}: expected SECTION.KEY=VALUE")
+        parsed = tomllib.loads(f"v = {value.strip()}")["v"]
+        scn = scn.replace(**{section: {name: parsed}})
+    return scn
 
 
 def estimator_chain(names, n_trials, seed=11, tobs_s=2000.0, scale=25.0):
@@ -298,6 +387,13 @@ def main(argv=None):
     ap.add_argument("--rows", default=None, help="also write every dwell's row (JSON) here")
     ap.add_argument("--from-rows", nargs="+", default=None,
                     help="no runs: the report of rows written before with --rows")
+    ap.add_argument("--bins", type=float, nargs="+", default=None, metavar="DAY",
+                    help="also per time bin: edges in days from the start (e.g. 0 10 20 40)")
+    ap.add_argument("--paired-rows", default=None, metavar="FILE",
+                    help="also the per-dwell difference (this run minus FILE's rows, matched by "
+                         "seed, pulsar and day): the same seeds with one setting changed")
+    ap.add_argument("--set", action="append", default=[], metavar="SECTION.KEY=VALUE",
+                    help="change one scenario value for this run (TOML syntax), e.g. truth.cr=1.2")
     ap.add_argument("--estimator-trials", type=int, default=0,
                     help="also the TOA chain alone: this many dwells per pulsar (default 0)")
     a = ap.parse_args(argv)
@@ -307,6 +403,7 @@ def main(argv=None):
     scn = scenario.load(a.scenario)
     if a.days is not None:
         scn = scn.replace(scenario={"days": a.days})
+    scn = _with_settings(scn, a.set)
     rows, summaries = [], {}
     for f in a.from_rows or ():
         rows += json.loads(Path(f).read_text())
@@ -318,6 +415,11 @@ def main(argv=None):
     if a.rows:
         Path(a.rows).write_text(json.dumps(rows))
     out = report(rows, summaries) if rows else {}
+    if rows and a.bins:
+        out["per_bin"] = report_bins(rows, a.bins)
+    if rows and a.paired_rows:
+        out["paired"] = report_paired(rows, json.loads(Path(a.paired_rows).read_text()),
+                                      a.bins or [0.0, math.inf])
     if a.estimator_trials > 0:
         out["estimator_chain"] = estimator_chain(list(scn.schedule.pulsars), a.estimator_trials)
     if a.json:
