@@ -327,7 +327,7 @@ def _by_dwell(rows):
             and np.isfinite(r["s_m"])}
 
 
-def _with_settings(scn, settings):
+def with_settings(scn, settings):
     """The scenario with each SECTION.KEY=VALUE (VALUE in TOML syntax) applied."""
     import tomllib
 
@@ -403,7 +403,7 @@ def main(argv=None):
     scn = scenario.load(a.scenario)
     if a.days is not None:
         scn = scn.replace(scenario={"days": a.days})
-    scn = _with_settings(scn, a.set)
+    scn = with_settings(scn, a.set)
     rows, summaries = [], {}
     for f in a.from_rows or ():
         rows += json.loads(Path(f).read_text())
