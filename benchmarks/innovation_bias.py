@@ -219,7 +219,8 @@ def mean_se(x):
     if n < 2:
         return {"n": int(n), "mean": float(np.mean(x)) if n else float("nan"), "se": float("nan")}
     m, se = float(np.mean(x)), float(np.std(x, ddof=1) / math.sqrt(n))
-    return {"n": int(n), "mean": round(m, 5), "se": round(se, 5), "z": round(m / se, 2)}
+    z = round(m / se, 2) if se > 0 else float("nan")       # identical values: no spread
+    return {"n": int(n), "mean": round(m, 5), "se": round(se, 5), "z": z}
 
 
 def report(rows, summaries):
