@@ -56,6 +56,11 @@ KEY_DOCS: dict[str, tuple[str, str]] = {
     "truth.cr": ("-", "true radiation-pressure coefficient (the filter assumes "
                  "`filter.cr_apriori`)"),
     "truth.area_to_mass_m2_kg": ("m^2/kg", "true area-to-mass ratio for radiation pressure"),
+    "truth.cr_from_prior": ("-", "true: each seed's true radiation-pressure scale (true Cr x "
+                            "area-to-mass over the filter's) is drawn from the filter's prior, "
+                            "N(1, `filter.initial_srp_scale_sigma`), stream \"truth_srp\", and "
+                            "`cr` is not used; an ensemble then samples the prior the filter "
+                            "assumes instead of sharing one SRP error in every run"),
     "truth.unmodelled_accel_sigma_mps2": ("m/s^2", "unmodelled acceleration, first-order "
                                           "Gauss-Markov per axis: steady-state 1 sigma"),
     "truth.unmodelled_accel_tau_s": ("s", "time constant of that Gauss-Markov process"),

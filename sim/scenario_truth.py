@@ -17,6 +17,8 @@ PHASE_MODELS = ("catalogue", "pint")
 
 TRUTH_KEYS = {
     "cr": (float, 1.3, _in(0, 5)),                   # true radiation-pressure coefficient
+    # true: the true SRP scale of each seed is drawn from the filter's prior (`cr` unused)
+    "cr_from_prior": (bool, False, None),
     "area_to_mass_m2_kg": (float, 0.01, _in(0, 10, "m^2/kg")),
     # unmodelled acceleration: Gauss-Markov per axis (sigma, tau) plus a constant bias
     "unmodelled_accel_sigma_mps2": (float, 1.0e-10, _in(0, 1e-4, "m/s^2")),

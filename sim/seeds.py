@@ -25,6 +25,7 @@ STREAMS = {
     "state_uplink": 8,     # the ground's state uplinks (cold start, after a navigation fault)
     "truth_mismatch": 9,   # deliberate truth/filter mismatches (sim.truth_mismatch)
     "ground_templates": 10,  # the ground's folded template photons (one child per pulsar)
+    "truth_srp": 11,       # the true SRP scale drawn from the filter's prior (truth.cr_from_prior)
 }
 
 

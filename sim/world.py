@@ -233,6 +233,17 @@ def _pint_truth(name: str, noise):
     return NoisyTruth(table, noise)
 
 
+def true_cr(scn: Scenario) -> float:
+    """The truth's radiation-pressure coefficient: `truth.cr`, or with `truth.cr_from_prior` the
+    one whose SRP scale (true Cr x area-to-mass over the filter's) is a draw from the filter's
+    prior N(1, initial_srp_scale_sigma) (stream "truth_srp"; a negative draw is clipped to 0)."""
+    tr, flt = scn.truth, scn.filter
+    if not tr.cr_from_prior or tr.area_to_mass_m2_kg <= 0:
+        return tr.cr
+    scale = 1.0 + flt.initial_srp_scale_sigma * float(stream(scn.seed, "truth_srp").standard_normal())
+    return max(scale, 0.0) * flt.cr_apriori * flt.area_to_mass_m2_kg / tr.area_to_mass_m2_kg
+
+
 def build_world(scn: Scenario) -> World:
     """Truth trajectory, true clock, true pulsars and the instrument of a scenario."""
     from ephemeris.pulsars import load_catalogue
@@ -245,9 +256,10 @@ def build_world(scn: Scenario) -> World:
     gm_seq, rng_astro = stream(scn.seed, "accel_noise"), stream(scn.seed, "astrometry")
     tr = scn.truth
     duration_s = scn.days * DAY_S
+    cr_true = true_cr(scn)
     force_args = dict(
-        cr=tr.cr, area_to_mass_m2kg=tr.area_to_mass_m2_kg,
-        srp=tr.cr > 0 and tr.area_to_mass_m2_kg > 0,
+        cr=cr_true, area_to_mass_m2kg=tr.area_to_mass_m2_kg,
+        srp=cr_true > 0 and tr.area_to_mass_m2_kg > 0,
         constant_accel_mps2=tuple(tr.unmodelled_accel_bias_mps2),
         gm_sigma_mps2=tr.unmodelled_accel_sigma_mps2, gm_tau_s=tr.unmodelled_accel_tau_s,
         gm_seed=int(gm_seq.integers(2**31)))
@@ -288,7 +300,7 @@ def build_world(scn: Scenario) -> World:
             truths[name] = _pint_truth(name, truths[name])
         xray[name] = pulsar_inputs(pulsars[name], scn.instrument.xray_inputs)
     am_on = scn.filter.area_to_mass_m2_kg * scn.filter.cr_apriori
-    srp_true = (tr.cr * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
+    srp_true = (cr_true * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
     sun_position, extra_transfer_s = delay_hooks(real)
     return World(t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
                  pulsars=pulsars, truths=truths, xray=xray, srp_scale_true=srp_true,
