@@ -4,9 +4,15 @@ The ground folds `n_counts` photons of a pulsar (pulsed photons drawn from the g
 - an exact von Mises mixture draw - plus `n_background` uniform ones), estimates the Fourier
 coefficients of the pulsed profile from the events (c_k = mean exp(-2 pi i k phi), divided by
 the pulsed share, the background count being known from off-source data), and keeps harmonic k
-only if its Rayleigh power 2 N |c_k|^2 exceeds `z_threshold` (default 16: false-alarm e^-8 per
-harmonic). The template is 1 + 2 Re sum_k c_k e^{2 pi i k phi}, clipped at a small positive
-floor and renormalised: a smoothed, finite-statistics estimate, not the generating profile.
+only if its Rayleigh power 2 N |c_k|^2 exceeds `z_threshold`. The power of a harmonic the
+profile does not have is chi-square with 2 dof, P(> z) = e^(-z/2); the default threshold holds
+the chance that ANY of the N_HARMONICS_MAX harmonics passes on noise alone to
+FAMILY_FALSE_ALARM (z = 2 ln(256 / 1e-3) = 24.9). A per-harmonic e^-8 (z = 16) let one noise
+harmonic through in about 8 % of templates; a spurious high harmonic is a sharp ripple whose
+slope the flight's Fisher sigma believes (J0437-4715, 1e6 counts: TOA sigma 2.2x too small, NIS
+3.7 on that pulsar for a whole cruise). The template is 1 + 2 Re sum_k c_k e^{2 pi i k phi},
+clipped at a small positive floor and renormalised: a smoothed, finite-statistics estimate, not
+the generating profile.
 """
 
 from __future__ import annotations
@@ -15,8 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-Z_THRESHOLD = 16.0
 N_HARMONICS_MAX = 256
+FAMILY_FALSE_ALARM = 1e-3
+Z_THRESHOLD = 2.0 * np.log(N_HARMONICS_MAX / FAMILY_FALSE_ALARM)
 N_SAMPLES = 4096
 FOLD_BINS = 65536
 

@@ -69,3 +69,40 @@ def test_draw_matches_the_profile():
     expect = prof.sample(32) / 32 * ph.size
     chi2 = float(np.sum((counts - expect) ** 2 / expect))
     assert chi2 < stats.chi2.ppf(0.999, 31)
+
+
+@pytest.mark.slow
+def test_noise_alone_keeps_no_harmonic_at_the_stated_family_false_alarm():
+    """Uniform phases (numpy), 1e5 counts (the null distribution does not depend on it), 400 templates: the share that keeps any harmonic is
+    consistent with FAMILY_FALSE_ALARM (1e-3; binomial, at most 3 of 400 at p >= 0.99); with a
+    per-harmonic threshold of 16 about 8 % would (the old rule, a spurious sharp ripple)."""
+    from scipy import stats
+
+    rng = np.random.default_rng(21)
+    n_templates = 400
+    kept = sum(gt.template_from_phases(rng.random(100_000)).n_kept > 0
+               for _ in range(n_templates))
+    limit = stats.binom.ppf(0.99, n_templates, gt.FAMILY_FALSE_ALARM)
+    print(f"{kept} of {n_templates} noise templates kept a harmonic (limit {limit:.0f})")
+    assert kept <= limit
+    old_rule = sum(gt.template_from_phases(rng.random(100_000), z_threshold=16.0).n_kept > 0
+                   for _ in range(100))
+    assert old_rule >= 2                       # 8 % of 100 expected: the old rule does let them in
+
+
+def test_finite_templates_do_not_overstate_the_fisher_information():
+    """J0437-4715 (a smooth profile), 1e6 ground counts, 20 templates: the template's Fisher
+    information at the cruise's pulsed share (0.58) is within 25 % of the generating profile's
+    (analytic, `evaluate(exact=True)`) for every one; a kept noise harmonic made it 3-5x."""
+    prof = get_pulsar("J0437-4715").profile
+    x = np.arange(4096) / 4096
+
+    def info(t, a=0.58):
+        t = t / np.mean(t)
+        return float(np.mean((a * np.gradient(t, x)) ** 2 / ((1 - a) + a * t)))
+
+    ref = info(np.asarray(prof.evaluate(x, exact=True)))
+    rng = np.random.default_rng(5)
+    ratios = [info(gt.ground_template(prof, 1_000_000, rng).samples) / ref for _ in range(20)]
+    print(f"Fisher ratio template / profile: {min(ratios):.3f} .. {max(ratios):.3f}")
+    assert max(ratios) < 1.25
