@@ -2,7 +2,9 @@
 
 `build_world` makes, from a scenario, the craft's true trajectory (the cruise propagated with the
 truth's own forces, or the paper's straight-line static case), the true onboard clock, the
-pulsars' true rotation (their own timing noise) and true directions, and the fake instrument.
+pulsars' true rotation (our catalogue timing model or, `truth.phase_model = "pint"`, PINT's
+phase, with their own timing noise and glitches on top) and true directions, and the fake
+instrument.
 Each part draws from its own named seed stream (`sim.seeds`). The deliberate truth/filter
 mismatches of `[truth]` (`sim.truth_mismatch`: the true clock's noise, the true distances, the
 truth's ephemeris in its gravity and delay model, Jupiter's Shapiro delay) are realised here,
