@@ -15,10 +15,12 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     """(cycle, item) for every uplink of the run, in delivery order.
 
     Each pulsar gets a fresh ground fit at the first upload day and then every interval of its
-    kind; the model is valid from the upload for its window. `[uploads] source`: "truth_state"
-    (`PulsarTruth.ground_model`, no covariance: the filter uses its own model-error function) or
+    kind. `[uploads] source`: "truth_state" (`PulsarTruth.ground_model`, no covariance: the
+    filter uses its own model-error function; valid from the contact for its window) or
     "ground_fit" (`sim.ground_segment`: TOAs of the truth up to the contact day minus the
-    latency, fitted; the upload carries the fit's covariance and red-noise density).
+    latency, fitted; the upload carries the fit's covariance and red-noise density and is valid
+    from its fit epoch; a glitch during the run adds a notice and a fresh fit,
+    `_glitch_response`).
     Telecommands of `[uploads] commands` go up on their day (before that day's timing models).
     With finite ground templates (`truth.template_counts`) the ground times each pulsar with the
     template it uploads, so both sources carry that template's zero point (`sim.template_offset`:
