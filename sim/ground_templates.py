@@ -100,13 +100,18 @@ def scenario_ground_templates(scn, world) -> dict | None:
     pulsar's true profile, one child of the "ground_templates" stream per pulsar in schedule
     order; None at 0 counts (the flight uses the profiles). The one place they are drawn: the
     flight's load (`sim.flight_load`) and the ground's uploads (`sim.template_offset`) both
-    call it, so both see the same templates."""
+    call it, so both see the same templates; drawn once per world (`World.template_cache`,
+    about 1 s for three pulsars at 1e6 counts)."""
     from sim.seeds import stream
 
     n_counts = scn.truth.template_counts
     if n_counts <= 0:
         return None
-    names = scn.schedule.pulsars
-    rngs = stream(scn.seed, "ground_templates").spawn(len(names))
-    return {name: ground_template(world.pulsars[name].profile, n_counts, rng)
-            for name, rng in zip(names, rngs)}
+    names = tuple(scn.schedule.pulsars)
+    key = (scn.seed, n_counts, names)
+    if key not in world.template_cache:
+        rngs = stream(scn.seed, "ground_templates").spawn(len(names))
+        world.template_cache[key] = {name: ground_template(world.pulsars[name].profile,
+                                                           n_counts, rng)
+                                     for name, rng in zip(names, rngs)}
+    return world.template_cache[key]

@@ -14,7 +14,8 @@ least-squares Chebyshev series of degree 10 of the remainder. The node epochs ar
 PINT's own long-double TDB (`tdbld`), so the series fits PINT's phase at exactly the epochs PINT
 used. Measured against PINT at 60 random off-grid epochs per pulsar over a 280-day cruise:
 at most 0.15 ns (0.24 ns including PINT's own long-double epoch rounding), tests/test_pint_truth.py.
-Cold build, default cruise (3 pulsars, 280 d): about 4.5 s CPU incl. importing PINT; warm 0.05 s.
+Cold build, default cruise (3 pulsars, the ground's year of TOAs plus 280 d: 33 blocks): about
+8 s CPU incl. importing PINT (a whole world build: 14 s cold, 4.7 s warm).
 
 Cache: one .npz per (pulsar, 64-day block aligned on MJD multiples of 64), keyed by a SHA-256 of
 the PINT par text, the block, the table layout and the PINT version, in

@@ -82,6 +82,8 @@ class World:
     truth_positions: object = None  # the truth's gravity bodies (None: DE421)
     sun_position: object = None     # the truth's Sun for the solar Shapiro delay (None: DE421)
     extra_transfer_s: object = None  # added to t_SSB - t_craft (minus Jupiter's Shapiro delay)
+    # the ground's finite templates, drawn once per world (sim.ground_templates)
+    template_cache: dict = field(default_factory=dict, repr=False)
 
     @property
     def t0_s(self) -> float:
