@@ -1,6 +1,6 @@
 """The main job's cost: the default closed-loop run, against the previous method in the same run.
 
-Runs `sim.closed_loop.simulate` (no figures, as in an ensemble member) of the scenario twice in
+Runs `sim.loop.closed_loop.simulate` (no figures, as in an ensemble member) of the scenario twice in
 this process, after a short warm-up run that pays the imports and the one-off caches:
 
 - `default`: the code as it is;
@@ -50,8 +50,8 @@ def per_dwell_field_available() -> bool:
 @contextlib.contextmanager
 def previous_method(per_cycle_propagation: bool):
     """The baseline's switches, undone on exit; also counts the photon generator's CPU."""
-    from sim import closed_loop
-    from sim.photons import PhotonSource
+    from sim.loop import closed_loop
+    from sim.truth.photons import PhotonSource
 
     orig_load = closed_loop.flight_load
 
@@ -72,7 +72,7 @@ def previous_method(per_cycle_propagation: bool):
 
 @contextlib.contextmanager
 def photon_cpu_meter(total: list):
-    from sim.photons import PhotonSource
+    from sim.truth.photons import PhotonSource
 
     orig = PhotonSource._generate
 
@@ -91,7 +91,7 @@ def photon_cpu_meter(total: list):
 
 
 def measure(scn) -> tuple[dict, object]:
-    from sim import closed_loop
+    from sim.loop import closed_loop
 
     photon_cpu = [0.0]
     with photon_cpu_meter(photon_cpu):
@@ -125,7 +125,7 @@ def compare(a, b) -> dict:
 
 
 def time_figures(res) -> float:
-    from sim.closed_loop import write_figures
+    from sim.loop.closed_loop import write_figures
 
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
@@ -146,8 +146,9 @@ def main():
     a = ap.parse_args()
     t_start = time.perf_counter()
     configure_astropy()
-    from sim import closed_loop, scenario
+    from sim.loop import closed_loop
 
+    from sim.scenario import schema as scenario
     scn = scenario.load(a.scenario) if a.scenario else scenario.load_default()
     changes = {k: v for k, v in (("days", a.days), ("seed", a.seed)) if v is not None}
     scn = scn.replace(scenario=changes) if changes else scn

@@ -27,7 +27,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 from flightnav.status import RecordFlag  # noqa: E402
-from sim import closed_loop, scenario  # noqa: E402
+from sim.loop import closed_loop  # noqa: E402
+from sim.scenario import schema as scenario
 
 # (owner attribute on the navigator or "" for the navigator itself, method, label)
 WRAPPED = (("model", "step", "state model step (segment read: state, STM, TDB - tau)"),
@@ -96,12 +97,12 @@ class _Host:
 
 def probe(warmup_days: float, probe_days: float) -> dict:
     from flightnav.cycle import run_cycles
-    from sim.driver import SimDriver
-    from sim.flight_load import flight_load, make_navigator
-    from sim.flight_reset import checkpoint_every_cycles
-    from sim.photons import PhotonSource
-    from sim.uplinks import uplink_schedule
-    from sim.world import build_world
+    from sim.loop.instrument_driver import SimDriver
+    from sim.ground.flight_load import flight_load, make_navigator
+    from sim.loop.resets import checkpoint_every_cycles
+    from sim.truth.photons import PhotonSource
+    from sim.ground.uplinks import uplink_schedule
+    from sim.truth.world import build_world
 
     scn = scenario.load_default().replace(scenario={"days": warmup_days + probe_days})
     world = build_world(scn)

@@ -1,6 +1,6 @@
 """Ensemble throughput per engine: an `xnav ensemble`-like run of N seeds on each engine.
 
-Each engine of `sim.engines.map_members` runs the same closed-loop members (scenario, seeds): the
+Each engine of `sim.loop.engines.map_members` runs the same closed-loop members (scenario, seeds): the
 process pool and dask with one worker and with `--workers` (default: the machine's cores), plus
 the serial engine. Per run: wall seconds (dask's include starting its LocalCluster, as
 `xnav ensemble --engine dask` would), members/s, and the speed-up against the same engine with one
@@ -26,7 +26,8 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.offline import configure_astropy  # noqa: E402
-from sim import engines, ensemble, scenario  # noqa: E402
+from sim.loop import engines, ensemble  # noqa: E402
+from sim.scenario import schema as scenario
 
 TIMING_KEYS = ("wall_s", "cycle_cpu_us_p99")
 

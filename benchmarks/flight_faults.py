@@ -31,8 +31,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 from flightnav.status import RecordFlag  # noqa: E402
-from sim import closed_loop, scenario  # noqa: E402
-from sim.world import record_epochs_s  # noqa: E402
+from sim.loop import closed_loop  # noqa: E402
+from sim.scenario import schema as scenario
+from sim.truth.world import record_epochs_s  # noqa: E402
 
 
 def _run(scn):

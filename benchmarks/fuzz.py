@@ -53,7 +53,7 @@ def _mutate_lines(text: str, rng) -> str:
 
 
 def fuzz_scenarios(n, rng) -> Counter:
-    from sim import scenario as sc
+    from sim.scenario import schema as sc
 
     base = sc.packaged_path("cruise_to_mars").read_text(encoding="utf-8")
     static = sc.packaged_path("static_1au_x").read_text(encoding="utf-8")
@@ -150,8 +150,9 @@ def fuzz_packets(n, rng) -> Counter:
 
 def fuzz_recordings(n, rng, workdir: Path) -> Counter:
     from flightnav.load import model_from_text
-    from sim import closed_loop, scenario
-    from sim.record import RecordingError, load_recording
+    from sim.loop import closed_loop
+    from sim.scenario import schema as scenario
+    from sim.loop.record import RecordingError, load_recording
 
     src = workdir / "base.fits"
     scn = scenario.load_default().replace(scenario={"days": 2.0})

@@ -11,7 +11,7 @@ u = innovation / sqrt(S):
                    + remainder           geometry the linear row does not carry
 
 - z_true: the noise-free measurement. For each event of the dwell, the simulator's own true
-  SSB arrival (the photon generator's delay and the truth's phase: `sim.instrument`) against the
+  SSB arrival (the photon generator's delay and the truth's phase: `sim.truth.instrument`) against the
   flight software's predicted phase of the same clock reading (the dwell's context, as the TOA
   chain folds it): theta_true = mean(predicted - true phase), z_true = c theta_true / F.
 - c dt_model: the uploaded model's phase minus the true phase at the events' true SSB times.
@@ -63,11 +63,11 @@ class Probe:
         self.rows = []
 
     def install(self):
-        import sim.closed_loop as cl
+        import sim.loop.closed_loop as cl
         from flightnav.dwell_frame import DwellFrame
         from flightnav.navigator import Navigator
         from flightnav.toa import ToaEstimator
-        from sim.photons import PhotonSource
+        from sim.truth.photons import PhotonSource
 
         probe = self
         saved = [(cl, "build_world", cl.build_world),
@@ -147,7 +147,7 @@ class Probe:
     def true_ssb_epochs(self, name, t_start, x_rel):
         """The photon generator's own true SSB arrival of craft-TDB offsets x_rel."""
         from ephemeris.planets import default_de421
-        from sim.instrument import _true_direction_at, true_ssb_delay_s
+        from sim.truth.light_time import true_direction_at as _true_direction_at, true_ssb_delay_s
 
         w = self.world
         psr = w.true_geometry[name]
@@ -160,7 +160,7 @@ class Probe:
     def prior_error(self, nav, i, name, x_mid, t_mid):
         """True minus estimated state at the snapshot: navigation part, the whole angle-state
         part (zero but pulsar i's), and the update's measurement row."""
-        from sim.instrument import _true_direction_at
+        from sim.truth.light_time import true_direction_at as _true_direction_at
 
         w = self.world
         t_s = np.array([float(t_mid.to_seconds())])
@@ -186,7 +186,7 @@ def _wrap(d):
 
 
 def run_seed(scn, seed):
-    from sim.closed_loop import simulate
+    from sim.loop.closed_loop import simulate
 
     probe = Probe()
     saved = probe.install()
@@ -345,13 +345,13 @@ def with_settings(scn, settings):
 def estimator_chain(names, n_trials, seed=11, tobs_s=2000.0, scale=25.0):
     """The TOA chain alone at the cruise's counts per dwell, without the filter: a static craft,
     flight context = truth (same model, position, clock), events from the fake instrument
-    (`sim.toa_sim._EventsRunner`), flux and background x `scale` in `tobs_s` (the counts of a
+    (`sim.analysis.toa_statistics._EventsRunner`), flux and background x `scale` in `tobs_s` (the counts of a
     5e4 s dwell in 2000 s). z / sigma is the estimator's normalised error; |u| > 5 (a fit on the
     wrong peak, gated in flight) are counted and left out of the mean."""
     from ephemeris.pulsars import get_pulsar
     from flightnav.toa import PulseTemplate, ToaEstimator
-    from sim import toa_sim
-    from sim.instrument import FocusingInstrument
+    from sim.analysis import toa_statistics as toa_sim
+    from sim.truth.instrument import FocusingInstrument
 
     rng = np.random.default_rng(seed)
     out = {}
@@ -399,7 +399,7 @@ def main(argv=None):
                     help="also the TOA chain alone: this many dwells per pulsar (default 0)")
     a = ap.parse_args(argv)
     configure_astropy()
-    from sim import scenario
+    from sim.scenario import schema as scenario
 
     scn = scenario.load(a.scenario)
     if a.days is not None:

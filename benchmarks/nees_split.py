@@ -4,7 +4,7 @@ Per seed the closed loop runs once (serially); per cycle after the a-priori epoc
 and each state's normalised squared error (e_i / sigma_i)^2 (sigma_i from the filter's diagonal;
 a consistent filter gives 1 on average for each). Printed per time bin: the ensemble-mean NEES,
 the fraction of cycles below / inside / above its 95 % interval for the number of runs
-(`sim.analysis.chi2_interval`, scipy.stats.chi2), and per state the mean (e_i / sigma_i)^2 and the
+(`sim.analysis.consistency.chi2_interval`, scipy.stats.chi2), and per state the mean (e_i / sigma_i)^2 and the
 mean e_i / sigma_i over runs (a bias common to every run shows in the latter).
 
 `--srp-from-prior` draws each run's true SRP scale from the filter's own prior N(1,
@@ -35,7 +35,7 @@ STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "clock_bias", "clock_drift", "sr
 
 def run_seed(scn, seed, truth_cr=None):
     """One run: (days of each cycle after the first, NEES, e / sigma per state)."""
-    from sim.closed_loop import simulate
+    from sim.loop.closed_loop import simulate
 
     changes = {"scenario": {"seed": int(seed)}}
     if truth_cr is not None:
@@ -56,7 +56,7 @@ def srp_truth_crs(scn, n_runs, seed):
 
 
 def report(days, nees, ez, edges_day):
-    from sim.analysis import chi2_interval
+    from sim.analysis.consistency import chi2_interval
 
     n_runs, n_state = ez.shape[0], ez.shape[2]
     lo, hi = chi2_interval(n_state, n_runs)
@@ -92,7 +92,7 @@ def main(argv=None):
     a = ap.parse_args(argv)
     configure_astropy()
     from benchmarks.innovation_bias import with_settings
-    from sim import scenario
+    from sim.scenario import schema as scenario
 
     scn = with_settings(scenario.load(a.scenario).replace(scenario={"days": a.days}), a.set)
     seeds = list(range(a.first_seed, a.first_seed + a.seeds))

@@ -6,7 +6,7 @@ each built so that ignoring its feature would move the phase by >= 1 us). For ea
 
 - ours: `ephemeris.parfile.ParFile` + `ephemeris.timing_model.TimingModel`; a TZR reference at
   an observatory / the geocentre / a dispersed radio frequency is first converted on the ground
-  (`sim.cli.par_pint.convert_tzr`, which asks PINT), as the flight upload would be;
+  (`sim.ground.par_pint.convert_tzr`, which asks PINT), as the flight upload would be;
 - SSB phase vs PINT (`get_model`, barycentric TDB TOAs, absolute phase where the file has a
   TZR reference) at 200 epochs over the file's span, error in ns of time;
 - astrometry vs PINT: our flight SSB delay (`flightnav.barycentre.ssb_delay_s`, direction with
@@ -66,7 +66,7 @@ def our_refusal(path: Path):
     from ephemeris.par_astrometry import distance_m, equatorial_astrometry
     from ephemeris.parfile import ParFile, ParFileError
     from ephemeris.timing_model import TimingModel
-    from sim.cli.par_pint import needs_ground_conversion
+    from sim.ground.par_pint import needs_ground_conversion
 
     try:
         par = ParFile.read(path)
@@ -79,7 +79,7 @@ def our_refusal(path: Path):
 
 
 def evaluate_file(path: Path, n_epochs: int = 200, effects: bool = True) -> dict:
-    from sim.cli import par_pint
+    from sim.ground import par_pint
 
     expect, expect_key = expectation(path)
     rec = {"file": path.name, "kind": "probe" if expect else "corpus"}
@@ -143,7 +143,7 @@ def main(argv=None) -> int:
     parser.add_argument("--no-effects", action="store_true",
                         help="skip the probes' feature-effect runs (half the time)")
     args = parser.parse_args(argv)
-    from sim.cli import par_pint
+    from sim.ground import par_pint
 
     par_pint.setup_pint_offline()
     t0 = time.perf_counter()

@@ -2,10 +2,10 @@
 
     python benchmarks/propagation.py [--json] [--table]
 
-Set-up: the default cruise (sim.trajectory, 2026 minimum-C3 transfer), starting at Earth's SOI
+Set-up: the default cruise (sim.truth.cruise_design, 2026 minimum-C3 transfer), starting at Earth's SOI
 exit. Both propagators use the same force model (Sun, planets and Moon from the onboard ephemeris
 product, SRP with Cr 1.2 and A/m 0.01 m^2/kg, 1PN solar term) and the same ephemeris source (the
-onboard product); the truth propagator (sim.truth, separate code, DOP853 at rtol 1e-13) is the
+onboard product); the truth propagator (sim.truth.dynamics, separate code, DOP853 at rtol 1e-13) is the
 reference.
 
 Figures:
@@ -122,12 +122,12 @@ def main(argv=None) -> int:
     from ephemeris.onboard import OnboardEphemeris
     from flightnav.dynamics import Dynamics
     from flightnav.propagator import FixedStepPropagator
-    from sim.trajectory import load_design
-    from sim.truth import TruthForceModel, propagate_truth
+    from sim.truth.cruise_design import load_design
+    from sim.truth.dynamics import TruthForceModel, propagate_truth
 
     design = load_design()
     if design is None:
-        from sim.trajectory import default_cruise
+        from sim.truth.cruise_design import default_cruise
 
         default_cruise()
         design = load_design()

@@ -2,7 +2,7 @@
 
 Two parts:
 
-1. The whole scenario in closed loop (`sim.closed_loop.simulate`): wall time, peak RSS of the
+1. The whole scenario in closed loop (`sim.loop.closed_loop.simulate`): wall time, peak RSS of the
    process (`resource.getrusage`, kB on Linux), records whose 8/9-state covariance fails a
    Cholesky factorisation (numpy) or carry COV_NOT_PD, and per `--window-days` window the mean
    NEES over the navigation states (expected: their count) and the mean NIS of the dwells that
@@ -33,8 +33,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 from flightnav.status import MeasCode, RecordFlag  # noqa: E402
-from sim import closed_loop, scenario  # noqa: E402
-from sim.world import record_epochs_s  # noqa: E402
+from sim.loop import closed_loop  # noqa: E402
+from sim.scenario import schema as scenario
+from sim.truth.world import record_epochs_s  # noqa: E402
 
 
 def _windows(res, window_days):
@@ -101,12 +102,12 @@ class _ProbeHost:
 
 
 def _probe(scn, warmup_days, probe_days):
-    from sim.driver import SimDriver
-    from sim.flight_load import flight_load, make_navigator
-    from sim.flight_reset import checkpoint_every_cycles
-    from sim.photons import PhotonSource
-    from sim.uplinks import uplink_schedule
-    from sim.world import build_world
+    from sim.loop.instrument_driver import SimDriver
+    from sim.ground.flight_load import flight_load, make_navigator
+    from sim.loop.resets import checkpoint_every_cycles
+    from sim.truth.photons import PhotonSource
+    from sim.ground.uplinks import uplink_schedule
+    from sim.truth.world import build_world
     from flightnav.cycle import run_cycles
 
     scn = scn.replace(scenario={"days": warmup_days + probe_days})

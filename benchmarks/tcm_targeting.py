@@ -4,7 +4,7 @@ At each of the typical TCM epochs (L+15 d, L+60 d, E-45 d, E-8 d; L the Lambert 
 design's closest approach) the craft's truth state gets a velocity error of ``--error-mps`` (fixed
 direction); ``flightnav.guidance.BPlaneTargeter`` (onboard ephemeris, Picard propagator with the
 truth's Cr, perfect knowledge) computes the correction aiming at the unperturbed design's B-plane
-at Mars SOI entry; the truth (sim.truth, DOP853) then flies error + correction and its B-plane
+at Mars SOI entry; the truth (sim.truth.dynamics, DOP853) then flies error + correction and its B-plane
 miss (m) and closest-approach time change (s) are reported. ``--cr`` sets the onboard Cr (1.2,
 the flight a-priori, shows the delivery error of an SRP-model error of 0.1 in Cr).
 """
@@ -38,8 +38,8 @@ def main(argv=None):
     from flightnav.dynamics import Dynamics
     from flightnav.guidance import BPlaneTargeter, TargetingConfig
     from flightnav.propagator import FixedStepPropagator
-    from sim.trajectory import load_design
-    from sim.truth import Manoeuvre, TruthForceModel, default_positions, propagate_truth
+    from sim.truth.cruise_design import load_design
+    from sim.truth.dynamics import Manoeuvre, TruthForceModel, default_positions, propagate_truth
 
     d = load_design()
     r0, v0, t0, t_b = np.array(d["r0_m"]), np.array(d["v0_mps"]), d["t_start_s"], d["t_end_s"]

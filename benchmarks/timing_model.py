@@ -53,7 +53,7 @@ def pint_par_text(par) -> str:
 
 def setup_pint_offline():
     """The project's offline PINT set-up, and no warnings in the benchmark's JSON output."""
-    from sim.pint_offline import setup_pint_offline as setup
+    from sim.truth.pint_offline import setup_pint_offline as setup
 
     warnings.filterwarnings("ignore")
     setup()

@@ -72,8 +72,8 @@ def ml_efficiency(psr, rng):
 
 def crab_dwell(psr, rng):
     from flightnav.toa import PulseTemplate, ToaEstimator
-    from sim import toa_sim
-    from sim.instrument import FocusingInstrument
+    from sim.analysis import toa_statistics as toa_sim
+    from sim.truth.instrument import FocusingInstrument
 
     tobs = 5e4
     inst = FocusingInstrument()
@@ -82,7 +82,7 @@ def crab_dwell(psr, rng):
     est = ToaEstimator(tpl, max_events=5_000_000)
     runner = toa_sim._EventsRunner(psr, inst, p, tobs, est)
     runner.trial(np.random.default_rng(1))           # warm caches (DE421 segments, tables)
-    from sim.instrument import generate_dwell
+    from sim.truth.instrument import generate_dwell
     t_a = time.perf_counter()
     dw = generate_dwell(rng, inst, psr, psr.timing_model, runner.traj, runner.t_start, tobs,
                         runner.t_start, runner.clock, p["flux_ph_cm2_s"], p["pulsed_fraction"],

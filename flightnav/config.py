@@ -1,6 +1,6 @@
 """The navigator's configuration: plain frozen dataclasses, the one source of their defaults.
 
-The scenario schema (`sim.scenario.SCHEMA`) takes its filter, schedule, timing, noise and
+The scenario schema (`sim.scenario.schema.SCHEMA`) takes its filter, schedule, timing, noise and
 dynamics defaults from here, and the load document (`flightnav.load`) is written and read field by
 field from these classes. Units are in the names. Defaults are the cruise-to-Mars choices; every value is checked once, at
 construction of the navigator (`NavigatorConfig.check`), and a bad one raises `ConfigError`

@@ -44,7 +44,7 @@ the segment length (``NODE_RULE``): 8 up to a day, 16 to 5 days, 24 to 10, 32 to
 STM through the variational equations at the state's own stages) and ``"rk4"`` remain available.
 
 Position error after 30 days from the 2026 cruise's Earth-SOI exit, against the truth propagator
-(sim.truth, DOP853 rtol 1e-13) with the same forces and ephemeris, and wall time for the 30 days
+(sim.truth.dynamics, DOP853 rtol 1e-13) with the same forces and ephemeris, and wall time for the 30 days
 with STM (2-core machine shared with other jobs, so times are +-50 %):
 
 ======  ========  =====  =================  ===============

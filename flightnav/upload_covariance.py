@@ -1,6 +1,6 @@
 """The timing-model error an upload states for itself: its fit covariance and red-noise allowance.
 
-A ground fit (sim.ground_segment) gives the parameter covariance C of (phase offset [cycles],
+A ground fit (sim.ground.timing_fit) gives the parameter covariance C of (phase offset [cycles],
 dF0 [Hz], dF1 [Hz/s]) at the fit epoch. The model's phase error at age a then has variance
 g(a)^T C g(a), g = (1, a, a^2/2), in cycles^2; divided by the model's F0^2 it is a time variance.
 When the ground's fit showed red timing noise (its reduced chi-square above 1), the upload also

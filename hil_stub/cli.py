@@ -71,8 +71,9 @@ def run(args) -> int:
 
     from hil_stub.faults import parse_spec
     from hil_stub.harness import run_hil
-    from sim import closed_loop, scenario
-    from sim.progress import ProgressBar
+    from sim.loop import closed_loop
+    from sim.scenario import schema as scenario
+    from sim.loop.progress import ProgressBar
 
     spec = parse_spec(args.faults)        # a bad spec fails here, before any process starts
     scn = scenario.load(args.scenario or DEFAULT_SCENARIO)
@@ -187,7 +188,7 @@ def _with_fsw_kill(scn, day, checkpoint):
     import math
 
     from ephemeris.constants import DAY_S
-    from sim.closed_loop import n_cycles_for
+    from sim.loop.closed_loop import n_cycles_for
 
     changes = {} if checkpoint is None else {"reset_checkpoint": checkpoint}
     if day is not None:

@@ -48,7 +48,7 @@ class HilResult:
     records: np.ndarray
     link: dict              # FSW driver + host counters at the end (LINK_STATUS_NAMES)
     instrument: dict        # instrument process summary (packets, events, faults injected)
-    summary: dict           # sim.summary.summarise figures
+    summary: dict           # sim.analysis.summary.summarise figures
     received_cycles: int
     wall_s: float
     world: object
@@ -130,7 +130,7 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
 
     Parameters
     ----------
-    scn : sim.scenario.Scenario
+    scn : sim.scenario.schema.Scenario
     fault_spec : str or faults.FaultSpec or None
         Faults injected on the instrument -> FSW link (`hil_stub.faults`).
     fault_seed : int
@@ -153,11 +153,11 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     process, each followed by a new host that restores the checkpoint file (or cold-starts) and
     goes on (`hil_stub.restart_plan`); `restarts` says what each restart did.
     """
-    from sim.closed_loop import n_cycles_for
-    from sim.flight_load import flight_load
-    from sim.summary import summarise, truth_errors
-    from sim.uplinks import uplink_schedule
-    from sim.world import build_world
+    from sim.loop.closed_loop import n_cycles_for
+    from sim.ground.flight_load import flight_load
+    from sim.analysis.summary import summarise, truth_errors
+    from sim.ground.uplinks import uplink_schedule
+    from sim.truth.world import build_world
 
     if link not in ("pipe", "tcp"):
         raise ValueError(f"run_hil: link {link!r} is not 'pipe' or 'tcp'")

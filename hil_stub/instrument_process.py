@@ -1,9 +1,9 @@
 """Fake instrument process: the simulator's instrument behind a packet link.
 
-It builds the simulated world of a scenario (`sim.world.build_world`: truth trajectory,
+It builds the simulated world of a scenario (`sim.truth.world.build_world`: truth trajectory,
 true clock, pulsars, instrument) and then serves cycle requests from the FSW: for each
 `APID_CYCLE_REQUEST` telecommand (cycle k, target pulsar, window) it takes the events the sim's
-fake instrument produces for that window (`sim.photons.PhotonSource`, the very source the
+fake instrument produces for that window (`sim.truth.photons.PhotonSource`, the very source the
 in-process closed loop uses,
 so with a clean link the FSW receives the same bits), frames them as event packets followed by a
 cycle-end mark (sent `cycle_end_copies` times: the mark is what the host waits for, and one lost
@@ -40,7 +40,7 @@ class InstrumentServer:
 
     Parameters
     ----------
-    scn : sim.scenario.Scenario
+    scn : sim.scenario.schema.Scenario
     out : object with write_all(bytes)
         The instrument -> FSW link (blocking writes).
     injector : faults.FaultInjector or None
@@ -53,8 +53,8 @@ class InstrumentServer:
 
     def __init__(self, scn, out, injector=None, per_packet: int = ep.DEFAULT_EVENTS_PER_PACKET,
                  pace_s: float = 0.0, cycle_end_copies: int = 2):
-        from sim.photons import PhotonSource
-        from sim.world import build_world
+        from sim.truth.photons import PhotonSource
+        from sim.truth.world import build_world
 
         self.scn = scn
         self.world = build_world(scn)
@@ -210,7 +210,7 @@ def main(argv=None) -> int:
     p.add_argument("--summary-fd", type=int, help="write the summary JSON here at the end")
     a = p.parse_args(argv)
     from ephemeris.offline import configure_astropy
-    from sim import scenario as scenario_mod
+    from sim.scenario import schema as scenario_mod
 
     configure_astropy()
     run = json.loads(open(a.config, encoding="utf-8").read())

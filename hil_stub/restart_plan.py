@@ -2,12 +2,12 @@
 
 The scenario's `[faults]` reset days (`faults.reset_days`, or `xnav hil --kill-fsw-at-day D`)
 are, in HIL, SIGKILLs of the flight host process: when the nav-solution record of the cycle
-before a reset cycle (`sim.flight_reset.reset_cycles`) reaches the ground, the harness kills the
+before a reset cycle (`sim.loop.resets.reset_cycles`) reaches the ground, the harness kills the
 host. The host may have run a little further before the signal lands; every record that reached
 the ground is kept. A new host process is then started at the first cycle without a record,
 `k_now`; it restores the checkpoint file the dead host kept (at `faults.checkpoint_every_days`,
-`sim.flight_reset.checkpoint_every_cycles`, as in the closed loop) and carries it to `k_now`, or
-cold-starts from the ground's state uplink (`sim.flight_reset.FaultHost.ground_state`: the truth
+`sim.loop.resets.checkpoint_every_cycles`, as in the closed loop) and carries it to `k_now`, or
+cold-starts from the ground's state uplink (`sim.loop.resets.FaultHost.ground_state`: the truth
 plus a draw of the a priori sigmas). `faults.reset_checkpoint` = "corrupted" flips one byte of
 the file before the restart (as the closed loop flips one of its stored blob), "none" removes
 it. The instrument process lives on; the new host re-syncs its link (`hil_stub.fsw_restart`).
@@ -30,7 +30,7 @@ class RestartPlan:
     """Kill cycles, the checkpoint file, the restart documents of one HIL run."""
 
     def __init__(self, scn, world, doc, n_cycles: int, workdir: Path):
-        from sim.flight_reset import checkpoint_every_cycles, reset_cycles
+        from sim.loop.resets import checkpoint_every_cycles, reset_cycles
 
         self.scn, self.world, self.doc = scn, world, doc
         self.kill_cycles = reset_cycles(scn, n_cycles)
@@ -56,7 +56,7 @@ class RestartPlan:
 
         from flightnav.dwell_frame import CycleGrid
         from flightnav.load import config_from_doc
-        from sim.flight_reset import FaultHost
+        from sim.loop.resets import FaultHost
 
         if self._ground is None:
             self._ground = FaultHost(None, self.scn, self.world)
@@ -69,7 +69,7 @@ class RestartPlan:
 
     def _fault_checkpoint(self) -> bool:
         """Apply `faults.reset_checkpoint` to the file; True when a file was there."""
-        from sim.flight_reset import corrupt
+        from sim.loop.resets import corrupt
 
         path = self.checkpoint_path
         if not path.exists():

@@ -140,7 +140,7 @@ def test_detector_broad_except_and_long_function():
 
 def test_detector_flight_imports_and_relative_resolution():
     src = ("import numpy as np\nimport scipy.linalg\nfrom scipy import stats\n"
-           "from scipy.integrate import _ivp\nimport sim.closed_loop\nfrom . import ekf\n"
+           "from scipy.integrate import _ivp\nimport sim.loop.closed_loop\nfrom . import ekf\n"
            "from ephemeris._private import x\nimport math\nfrom __future__ import annotations\n")
     imps = imports_of(ast.parse(src), "flightnav.navigator", False)
     assert ("flightnav", ["ekf"], 6) in imps

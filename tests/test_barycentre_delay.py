@@ -8,7 +8,7 @@ from hypothesis import strategies as st
 from ephemeris.constants import AU_M, C_MPS, PC_M
 from ephemeris.timescales import MissionTime
 from flightnav import barycentre as bc
-from sim.instrument import true_ssb_delay_s
+from sim.truth.instrument import true_ssb_delay_s
 
 N_HAT = np.array([0.3, -0.5, 0.812403840463596])
 N_HAT = N_HAT / np.linalg.norm(N_HAT)

@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from ephemeris.constants import AU_M, C_MPS
-from flightnav.dop import dilution_of_precision
-from sim.error_budget import (MAS_RAD, BudgetInputError, PulsarTerm, catalogue_terms, propagate,
+from sim.analysis.dop import dilution_of_precision
+from sim.analysis.error_budget import (MAS_RAD, BudgetInputError, PulsarTerm, catalogue_terms, propagate,
                               resolve_pulsars, tangent_basis)
 from test_dop_geometry import _vectors
 

@@ -5,8 +5,10 @@ import json
 import numpy as np
 import pytest
 
-from sim import closed_loop, engines, scenario
-from sim import ensemble as sim_ensemble
+from sim.loop import closed_loop, engines
+
+from sim.scenario import schema as scenario
+from sim.loop import ensemble as sim_ensemble
 from sim.cli import ensemble as cli_ensemble
 from sim.cli import main
 
@@ -126,7 +128,7 @@ def test_progress_bar_moves_by_simulated_days():
     finished yet) and the line counts finished members; without, members (xnav run's use)."""
     import io
 
-    from sim.progress import ProgressBar
+    from sim.loop.progress import ProgressBar
 
     out = io.StringIO()
     bar = ProgressBar("ens", stream=out)

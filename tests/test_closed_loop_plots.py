@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from sim import plots
+from sim.analysis import plots
 
 
 def test_run_figures_written(tmp_path):

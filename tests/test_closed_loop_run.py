@@ -5,7 +5,9 @@ import json
 import numpy as np
 import pytest
 
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
+
+from sim.scenario import schema as scenario
 from sim.cli import main
 
 SUMMARY_KEYS = {"scenario", "seed", "days", "measurements_accepted", "measurements_rejected",

@@ -4,7 +4,7 @@ distributions."""
 import numpy as np
 import pytest
 
-from sim import analysis
+from sim.analysis import consistency as analysis
 
 
 def test_chi2_interval_examples():

@@ -3,7 +3,7 @@
 30 seeds of `cruise_to_mars` (the default scenario: three pulsars round-robin, Sun exclusion,
 proper motion, the 50 cm2 telescope) cut to its first 40 days, each in closed loop against its
 own truth (its own dynamics, clock, pulsar noise and photons). Intervals from scipy.stats.chi2
-(`sim.analysis.chi2_interval`).
+(`sim.analysis.consistency.chi2_interval`).
 
 - NEES (9 states): the ensemble mean per cycle must not exceed its 95 % upper bound for 30 runs at
   more than 5 % of the cycles (the filter is not optimistic), and the two-sided criterion
@@ -24,8 +24,10 @@ import numpy as np
 import pytest
 from scipy.stats import chi2
 
-from sim import analysis, scenario
-from sim.ensemble import run_ensemble
+from sim.analysis import consistency as analysis
+
+from sim.scenario import schema as scenario
+from sim.loop.ensemble import run_ensemble
 
 SEEDS = range(1, 31)
 DAYS = 40.0

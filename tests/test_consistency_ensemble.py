@@ -9,8 +9,10 @@ ensemble-mean NIS must lie inside their 95% chi-square intervals at >= 90% of th
 import numpy as np
 import pytest
 
-from sim import analysis, scenario
-from sim.ensemble import run_ensemble
+from sim.analysis import consistency as analysis
+
+from sim.scenario import schema as scenario
+from sim.loop.ensemble import run_ensemble
 
 SEEDS = range(1, 41)
 

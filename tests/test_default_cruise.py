@@ -3,9 +3,11 @@ closed loop): the whole 280-day cruise to Mars, seed 1, as `make run` runs it.""
 
 import pytest
 
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
 
 
+
+from sim.scenario import schema as scenario
 @pytest.mark.slow
 def test_default_cruise_meets_its_figures():
     scn = scenario.load_default()

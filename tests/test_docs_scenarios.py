@@ -1,11 +1,11 @@
-"""docs/scenarios.md is what `python -m sim.scenario_doc` writes from the schema today.
+"""docs/scenarios.md is what `python -m sim.scenario.doc` writes from the schema today.
 
-Defaults in the document are the values the loader (`sim.scenario.from_dict`) applies to a file
+Defaults in the document are the values the loader (`sim.scenario.schema.from_dict`) applies to a file
 that leaves a key out, so a documented default that differs from the code's default makes the
 regenerated text differ and this test fail. A second, independent reading: each default in the
 committed document is parsed back (as TOML) and compared with what the loader applies, and the
 committed document is parsed for its keys, which must be exactly the schema's.
-Regenerate with: python -m sim.scenario_doc > docs/scenarios.md
+Regenerate with: python -m sim.scenario.doc > docs/scenarios.md
 """
 
 from __future__ import annotations
@@ -14,8 +14,8 @@ import re
 import tomllib
 from pathlib import Path
 
-from sim import scenario_doc
-from sim.scenario import SCHEMA
+from sim.scenario import doc as scenario_doc
+from sim.scenario.schema import SCHEMA
 
 DOC = Path(__file__).resolve().parents[1] / "docs" / "scenarios.md"
 ROW = re.compile(r"^\| `(?P<key>[a-z0-9_]+)` \| [^|]+ \| [^|]+ \| (?P<default>[^|]+) \| .+ \|$")
@@ -42,7 +42,7 @@ def test_every_schema_key_has_a_description_and_no_description_is_stale():
 
 def test_committed_document_equals_the_generated_one():
     assert DOC.read_text(encoding="utf-8") == scenario_doc.render(), (
-        "docs/scenarios.md is out of date: python -m sim.scenario_doc > docs/scenarios.md")
+        "docs/scenarios.md is out of date: python -m sim.scenario.doc > docs/scenarios.md")
 
 
 def test_documented_keys_and_defaults_match_the_loader():

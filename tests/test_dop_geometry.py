@@ -5,7 +5,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from ephemeris.constants import OBLIQUITY_J2000_RAD
-from flightnav.dop import (DOP_OK, DOP_SINGULAR_GEOMETRY, DOP_TOO_FEW_PULSARS,
+from sim.analysis.dop import (DOP_OK, DOP_SINGULAR_GEOMETRY, DOP_TOO_FEW_PULSARS,
                            dilution_of_precision, gdop, pdop)
 
 # ATNF pulsar catalogue (psrcat v1.59; Manchester et al. 2005) J2000 positions, typed in here.

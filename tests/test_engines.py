@@ -1,8 +1,8 @@
-"""sim.engines: the same members give the same bytes on every engine; failures are named by seed.
+"""sim.loop.engines: the same members give the same bytes on every engine; failures are named by seed.
 
 The reference in each comparison is the member function called directly in this process, one job
 after another, with no engine in between (so an engine that reorders, drops, duplicates or alters
-a member cannot pass); the cheap members are sim.engines' test helpers because dask workers
+a member cannot pass); the cheap members are sim.loop.engines' test helpers because dask workers
 import their functions by module and cannot import this test module.
 """
 
@@ -10,8 +10,10 @@ import time
 
 import pytest
 
-from sim import engines, ensemble, scenario
-from sim.engines import EngineError, EnsembleError, Job
+from sim.loop import engines, ensemble
+
+from sim.scenario import schema as scenario
+from sim.loop.engines import EngineError, EnsembleError, Job
 
 TIMING_KEYS = ("wall_s", "cycle_cpu_us_p99")      # the only summary figures that are not seeded
 

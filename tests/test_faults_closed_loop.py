@@ -5,8 +5,9 @@ import pytest
 
 from flightnav import interfaces as itf
 from flightnav.load import model_from_text
-from sim import closed_loop, scenario
-from sim.world import record_epochs_s
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
+from sim.truth.world import record_epochs_s
 from sim.cli import main
 
 DAY = 86_400.0
@@ -100,7 +101,7 @@ def test_invalid_scenario_file_names_the_key(tmp_path, capsys):
 
 def test_suspend_command_coasts_and_is_replayed(tmp_path):
     """A telecommand from the scenario reaches the navigator, is recorded, and replays."""
-    from sim.record import load_recording
+    from sim.loop.record import load_recording
 
     scn = _short(scenario={"days": 3.0, "seed": 14},
                  uploads={"commands": [{"day": 1.0, "command": "suspend_observations"},

@@ -69,7 +69,7 @@ def test_uplink_codec_refuses_unknown_type_and_round_trips_commands():
 def test_named_streams_equal_numpys_positional_spawn():
     """Reference: numpy's own SeedSequence(seed).spawn(7), the positional streams used before
     the names existed; each named stream must give the same bits as its position."""
-    from sim.seeds import STREAMS, stream
+    from sim.truth.seeds import STREAMS, stream
 
     assert sorted(STREAMS.values()) == list(range(len(STREAMS)))     # keys unique
     for seed in (0, 1, 20270101):
@@ -84,8 +84,8 @@ def test_named_streams_equal_numpys_positional_spawn():
 
 def test_scenario_defaults_are_the_navigators_defaults():
     """A scenario that sets nothing maps onto the default NavigatorConfig (except t0)."""
-    from sim import scenario
-    from sim.flight_load import navigator_config
+    from sim.scenario import schema as scenario
+    from sim.ground.flight_load import navigator_config
 
     scn = scenario.loads('[scenario]\nextends = "defaults"\nname = "d"\ndays = 2.0\n[trajectory]\nkind = "static"\n')
     t0 = MissionTime(np.int64(0), 0.0)
@@ -105,8 +105,8 @@ def test_no_import_cycles_and_no_upward_imports():
 
 
 def _templates_world(counts, seed=1):
-    from sim.scenario import load_default
-    from sim.world import build_world
+    from sim.scenario.schema import load_default
+    from sim.truth.world import build_world
 
     scn = load_default().replace(scenario={"days": 2.0, "seed": seed},
                                  truth={"template_counts": counts})
@@ -121,7 +121,7 @@ def test_ground_templates_reach_the_navigator_through_the_load_document():
     components with scipy.special.i0/i1 (|c_1| of a fold of N counts is within 5 / sqrt(N))."""
     from scipy.special import i0e, i1e
 
-    from sim.flight_load import flight_load, make_navigator
+    from sim.ground.flight_load import flight_load, make_navigator
 
     scn0, world0 = _templates_world(0)
     doc0 = json.loads(json.dumps(flight_load(scn0, world0)))
@@ -149,7 +149,7 @@ def test_ground_templates_reach_the_navigator_through_the_load_document():
 
 
 def test_bad_templates_in_a_load_document_are_refused_by_name():
-    from sim.flight_load import flight_load, make_navigator
+    from sim.ground.flight_load import flight_load, make_navigator
 
     scn, world = _templates_world(0)
     doc = json.loads(json.dumps(flight_load(scn, world)))

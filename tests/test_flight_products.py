@@ -12,9 +12,11 @@ import json
 import numpy as np
 from astropy.time import Time
 
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
+
+from sim.scenario import schema as scenario
 from sim.cli import main
-from sim.world import record_epochs_s
+from sim.truth.world import record_epochs_s
 
 J2000_TDB = Time("2000-01-01T12:00:00", scale="tdb")
 

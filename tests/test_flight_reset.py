@@ -18,9 +18,10 @@ import pytest
 
 from ephemeris.constants import DAY_S
 from flightnav.status import CheckpointStatus, RecordFlag
-from sim import closed_loop, scenario
-from sim.flight_load import flight_load, make_navigator
-from sim.world import build_world
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
+from sim.ground.flight_load import flight_load, make_navigator
+from sim.truth.world import build_world
 
 
 @pytest.fixture(scope="module")
@@ -148,7 +149,7 @@ def test_default_cruise_reset_at_day_140_restored_keeps_the_accuracy():
     on one seed the two runs are two draws of the same filter (seed 1 of the realistic world:
     5.87 km after the reset against 3.95 km without, through an excursion to 11 km in days
     220-250 of the reset run, with no refusals behind it)."""
-    from sim.world import record_epochs_s
+    from sim.truth.world import record_epochs_s
 
     sq = np.zeros(2)
     for seed in (1, 2, 3):

@@ -169,8 +169,9 @@ def test_oem_round_trip_through_the_library(tmp_path):
 def test_oem_trajectory_interface_and_interpolation(tmp_path):
     """load_oem_trajectory matches the analytic circular orbit between nodes (< 1 m) and
     carries the Trajectory interface."""
-    from sim.formats.oem import load_oem_trajectory, utc_iso, write_oem
-    from sim.kinematics import Trajectory
+    from sim.formats.oem import utc_iso, write_oem
+    from sim.truth.oem_trajectory import load_oem_trajectory
+    from sim.truth.kinematics import Trajectory
 
     rec, (radius, w) = _records()
     path = tmp_path / "nav.oem"
@@ -228,8 +229,8 @@ def test_template_mismatch_statistic_is_calibrated():
     from flightnav.toa import ToaEstimator
     from sim.formats.ogip_events import read_events
     from sim.formats.templates import read_gauss_template
-    from sim.formats.toa_pipeline import template_mismatch
-    from sim.formats.weighted_toa import estimate_weighted
+    from sim.ground.toa_pipeline import template_mismatch
+    from sim.ground.weighted_toa import estimate_weighted
 
     TRIALS = 60
     g = read_gauss_template(DATA / "templateJ0030.3gauss")

@@ -34,7 +34,7 @@ SPAN_S = {"nicer_bary": 8000.0, "fermi_local": None, "fermi_geo": 365.25 * 86400
 
 
 def _pint_offline():
-    from sim.pint_offline import setup_pint_offline
+    from sim.truth.pint_offline import setup_pint_offline
 
     warnings.filterwarnings("ignore")
     setup_pint_offline()
@@ -65,7 +65,7 @@ def case(request):
 
     from sim.formats.ogip_events import read_events
     from sim.formats.orbit import read_orbit
-    from sim.formats.toa_pipeline import photon_phases
+    from sim.ground.toa_pipeline import photon_phases
 
     name = request.param
     path, par, orbit, weight = CASES[name]
@@ -122,7 +122,7 @@ def test_toas_within_0p1_sigma_of_independent_fit(case):
     maximum of the unbinned likelihood on PINT's phases with the same template."""
     from scipy.optimize import minimize_scalar
 
-    from sim.formats.toa_pipeline import estimate_toas, span_indices
+    from sim.ground.toa_pipeline import estimate_toas, span_indices
 
     name, ours, model, _, pint_frac = case
     tpl = _template_density(name, ours)
@@ -179,7 +179,7 @@ def test_tim_round_trip_through_pint(name, tmp_path):
     from sim.formats.ogip_events import read_events
     from sim.formats.templates import profile_from_phases, read_gauss_template
     from sim.formats.tim import read_tim, write_tim
-    from sim.formats.toa_pipeline import estimate_toas, photon_phases
+    from sim.ground.toa_pipeline import estimate_toas, photon_phases
 
     path, par, orbit, weight = CASES[name]
     phot = photon_phases(read_events(path, weight_column=weight), par)

@@ -22,8 +22,8 @@ from flightnav import interfaces as itf
 from flightnav.config import TimingConfig
 from flightnav.load import LoadError, decode_uplink, encode_uplink, round_trip_upload
 from flightnav.timing_manager import TimingModelManager
-from sim import ground_segment as gs
-from sim.pulsar_truth import PulsarTruth
+from sim.ground import timing_fit as gs
+from sim.truth.pulsars import PulsarTruth
 
 NAME = "B1821-24"
 FIT = utc_to_mission("2027-01-01T00:00:00")
@@ -67,7 +67,7 @@ def test_covariance_reaches_the_timing_manager_unchanged_through_the_codec():
 def test_model_error_sigma_is_the_fit_covariance_at_several_ages():
     """check() returns sqrt(g^T C g / F0^2 + q a^3/3), F0 at the fit epoch from PINT's .par
     values: F0 + F1 (fit - PEPOCH) + the fit's dF0 (rtol 1e-9: F2 and rounding)."""
-    from sim.pint_truth import MJD_J2000_TDB, catalogue_par_path, load_pint_model
+    from sim.truth.pint_phase import MJD_J2000_TDB, catalogue_par_path, load_pint_model
 
     pint_model = load_pint_model(catalogue_par_path(NAME))
     pepoch_s = (float(pint_model.PEPOCH.value) - MJD_J2000_TDB) * DAY_S
@@ -134,9 +134,9 @@ def test_ground_fit_run_uploads_are_consistent_with_their_sigma():
     over its uploaded sigma; the sum of squares is inside the 99% chi-square interval of its
     count. (The uploads share each pulsar's red-noise realisation, so they are not strictly
     independent: an approximate check.)"""
-    from sim import scenario as S
-    from sim.uplinks import uplink_schedule
-    from sim.world import build_world
+    from sim.scenario import schema as S
+    from sim.ground.uplinks import uplink_schedule
+    from sim.truth.world import build_world
 
     scn = S.load("cruise_to_mars_ground_fit").replace(scenario={"days": 60.0},
                                                       uploads={"interval_days_ms": 2.0})
@@ -182,7 +182,7 @@ def test_checkpoint_keeps_the_covariance():
     ({"ground_latency_days_ms": -1.0}, "ground_latency_days_ms: -1.0 is out of range"),
 ])
 def test_bad_ground_keys_are_refused_by_name(uploads, words):
-    from sim import scenario as S
+    from sim.scenario import schema as S
 
     with pytest.raises(S.ScenarioError, match=words):
         S.load("cruise_to_mars_ground_fit").replace(uploads=uploads)
@@ -190,7 +190,7 @@ def test_bad_ground_keys_are_refused_by_name(uploads, words):
 
 def test_red_noise_covariance_algebra_with_the_true_density():
     """Given the truth's own q (known_q), C + q C_red and q a^3/3 describe the uploads' phase
-    errors: over 60 seeds of B1821-24 (random-walk FM drawn by sim.pulsar_truth on its node grid,
+    errors: over 60 seeds of B1821-24 (random-walk FM drawn by sim.truth.pulsars on its node grid,
     a discretisation independent of the analytic covariance used by the ground), the sum of
     squared normalised errors at 0, 30 and 90 days is inside its 99% chi-square interval."""
     psr = get_pulsar(NAME)
@@ -218,9 +218,9 @@ def test_a_glitch_during_the_run_gets_a_notice_and_a_fresh_fit():
     the glitch; that model's phase error against the truth (the glitch's ramp is the truth's own,
     `PulsarTruth`) 10 days later is within 4 of its uploaded sigmas, while the model uploaded
     before the glitch is off by more than 5 sigma there (so the notice is needed)."""
-    from sim import scenario as S
-    from sim.uplinks import uplink_schedule
-    from sim.world import build_world
+    from sim.scenario import schema as S
+    from sim.ground.uplinks import uplink_schedule
+    from sim.truth.world import build_world
 
     scn = S.load("cruise_to_mars_ground_fit").replace(scenario={"days": 80.0})
     world = build_world(scn)

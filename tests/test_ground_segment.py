@@ -1,6 +1,6 @@
-"""Ground segment: WLS-fitted uploads and their covariance (sim/ground_segment.py).
+"""Ground segment: WLS-fitted uploads and their covariance (sim/ground/timing_fit.py).
 
-Truth: PINT's phase table (sim/pint_truth.py, independent of the catalogue model the ground fits
+Truth: PINT's phase table (sim/truth/pint_phase.py, independent of the catalogue model the ground fits
 against), no red noise, so the true parameter offsets are zero to PINT-vs-ours (< 1 ns). The
 checks are statistical over many seeds, with chi-square bounds from scipy.
 """
@@ -14,8 +14,8 @@ pytest.importorskip("pint")
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.pulsars import get_pulsar  # noqa: E402
 from ephemeris.timescales import utc_to_mission  # noqa: E402
-from sim import ground_segment as gs  # noqa: E402
-from sim import pint_truth as pt  # noqa: E402
+from sim.ground import timing_fit as gs  # noqa: E402
+from sim.truth import pint_phase as pt  # noqa: E402
 
 N_SEEDS = 150
 EXTRAP_DAYS = (0.0, 60.0, 180.0)
@@ -86,7 +86,7 @@ def test_a_glitch_inside_the_ground_span_is_fitted_out(tmp_path, monkeypatch):
     phase errors 30 days after the fit are consistent with their stated sigmas (mean square
     inside the chi-square(N)/N 99.9 % interval, scipy); without it they are off by far more
     (the test that fails on a ground fit that ignores glitches)."""
-    from sim.pulsar_truth import PulsarTruth
+    from sim.truth.pulsars import PulsarTruth
 
     monkeypatch.setenv("XNAV_CACHE_DIR", str(tmp_path))
     psr = get_pulsar("B1821-24")

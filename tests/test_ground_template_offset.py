@@ -1,4 +1,4 @@
-"""The zero point of a finite ground template (sim/template_offset.py) and its place in the uploads.
+"""The zero point of a finite ground template (sim/ground/template_offset.py) and its place in the uploads.
 
 References: the generating profiles are written out here with scipy.stats.vonmises from the
 catalogue's component list (not `ephemeris.profiles`); a template that is that profile shifted
@@ -20,8 +20,8 @@ from ephemeris.constants import DAY_S
 from ephemeris.pulsars import get_pulsar
 from flightnav import interfaces as itf
 from flightnav.toa import PulseTemplate, ToaEstimator
-from sim import template_offset as to
-from sim.ground_templates import ground_template
+from sim.ground import template_offset as to
+from sim.ground.templates import ground_template
 
 N_BINS = 16384
 
@@ -132,7 +132,7 @@ def _dwell_residuals(scn, world, nav, name, uploads, rng, n_dwells=40, n_photons
     """The flight estimator's theta (cycles) against the first upload of `name`, for dwells of
     photons from the scipy profile (plus the world's unpulsed share) folded with that model.
     Returns (mean, its sigma, the upload's stated phase sigma)."""
-    from sim.pulsar_truth import FIT_ERROR_TIME_S
+    from sim.truth.pulsars import FIT_ERROR_TIME_S
 
     i = scn.schedule.pulsars.index(name)
     item = next(it for it in uploads if isinstance(it, itf.TimingModelUpload) and it.pulsar == name)
@@ -171,10 +171,10 @@ def test_flight_residuals_against_the_upload_have_no_template_offset(source, mon
     residual is within 4 sigma (its own and the upload's stated phase sigma) of 0; with the
     uploads of before (no offset: `_template_offsets` returning {}) it is off by delta, more
     than 10 of those sigma from 0 and within 4 sigma of delta. (Fails on the code before.)"""
-    from sim import uplinks
-    from sim.flight_load import flight_load, make_navigator
-    from sim.scenario import load_default
-    from sim.world import build_world
+    from sim.ground import uplinks
+    from sim.ground.flight_load import flight_load, make_navigator
+    from sim.scenario.schema import load_default
+    from sim.truth.world import build_world
 
     scn = load_default().replace(scenario={"days": 20.0, "seed": 1},
                                  truth={"template_counts": 20_000}, uploads={"source": source})

@@ -1,4 +1,4 @@
-"""Templates from finite ground counts (sim/ground_templates.py).
+"""Templates from finite ground counts (sim/ground/templates.py).
 
 References: the generating profile's analytic values (`PulseProfile.evaluate(exact=True)`) and
 its Fisher information (physics: sigma = 1/sqrt(I)); photon phases drawn with numpy's von Mises
@@ -10,7 +10,7 @@ import pytest
 
 from ephemeris.pulsars import get_pulsar
 from flightnav.toa import ToaEstimator
-from sim import ground_templates as gt
+from sim.ground import templates as gt
 
 
 def _rms_error(profile, tmpl):

@@ -1,7 +1,7 @@
 """Manoeuvre execution error: flight covariance formula vs the truth's direct sampling.
 
 Independence: flightnav.guidance.execution_covariance is a closed-form covariance; the truth
-(sim.manoeuvre_truth) never uses it: it scales the burn, rotates it with scipy's exact Rodrigues
+(sim.truth.burn_execution) never uses it: it scales the burn, rotates it with scipy's exact Rodrigues
 rotation and adds a fixed vector. The check is statistical: whitened by the flight covariance,
 the sample covariance of N draws must be the identity within 5 standard errors (sqrt(2/N) on the
 diagonal, sqrt(1/N) off it, Gaussian sampling theory); a deliberately wrong covariance must fail
@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from flightnav.guidance import execution_covariance
-from sim.manoeuvre_truth import ExecutionErrorModel, draw_executed_dv
+from sim.truth.burn_execution import ExecutionErrorModel, draw_executed_dv
 
 N_DRAWS = 200_000
 

@@ -1,7 +1,7 @@
 """TCM targeting (flightnav.guidance) on the real 2026 Earth-Mars cruise design.
 
 Independent check: where the craft really arrives is computed with the truth propagator
-(sim.truth: scipy DOP853, rtol 1e-12, full DE421, separate force code), with the commanded delta-v
+(sim.truth.dynamics: scipy DOP853, rtol 1e-12, full DE421, separate force code), with the commanded delta-v
 applied as a truth manoeuvre; the aim point is the B-plane of the unperturbed design flown by the
 same truth, and the closest approach is found on the truth trajectory by scipy's bounded scalar
 minimiser (no conic formulas). The onboard side uses the onboard Chebyshev ephemeris and
@@ -21,8 +21,8 @@ from flightnav.bplane import planet_relative_bplane
 from flightnav.dynamics import Dynamics
 from flightnav.guidance import BPlaneTargeter, TargetingConfig, TargetingStatus
 from flightnav.propagator import FixedStepPropagator
-from sim.trajectory import load_design
-from sim.truth import Manoeuvre, TruthForceModel, default_positions, propagate_truth
+from sim.truth.cruise_design import load_design
+from sim.truth.dynamics import Manoeuvre, TruthForceModel, default_positions, propagate_truth
 
 DAY_S = 86_400.0
 DV_PERTURB_MPS = np.array([0.6, -0.5, 0.6]) / np.linalg.norm([0.6, -0.5, 0.6])   # 1 m/s

@@ -17,7 +17,8 @@ from flightnav.status import CheckpointStatus, RecordFlag
 from hil_stub.fsw_restart import load_checkpoint, store_checkpoint
 from hil_stub.harness import run_hil
 from hil_stub.restart_plan import resets_as_run
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
 from sim.cli import main
 
 DAYS = 2.0

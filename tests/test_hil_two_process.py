@@ -11,8 +11,9 @@ import numpy as np
 import pytest
 
 from hil_stub.harness import run_hil
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
 
+from sim.scenario import schema as scenario
 DAYS = 1.0
 
 

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from flightnav import interfaces as itf
-from sim import scenario
+from sim.scenario import schema as scenario
 
 _spec = importlib.util.spec_from_file_location(
     "bench_innovation_bias",

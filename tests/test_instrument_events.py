@@ -1,4 +1,4 @@
-"""Fake instrument (sim.instrument), onboard clock and LinearTrajectory (sim.kinematics)."""
+"""Fake instrument (sim.truth.instrument), onboard clock and LinearTrajectory (sim.truth.kinematics)."""
 
 import math
 
@@ -8,9 +8,9 @@ import pytest
 from ephemeris.constants import AU_M, C_MPS, L_B
 from ephemeris.pulsars import get_pulsar
 from ephemeris.timescales import utc_to_mission
-from sim.instrument import (EVENT_DTYPE, CollimatedInstrument, FocusingInstrument, OnboardClock,
+from sim.truth.instrument import (EVENT_DTYPE, CollimatedInstrument, FocusingInstrument, TrueClock,
                             generate_dwell, true_ssb_delay_s)
-from sim.kinematics import LinearTrajectory, Trajectory
+from sim.truth.kinematics import LinearTrajectory, Trajectory
 
 
 @pytest.fixture(scope="module")
@@ -39,7 +39,7 @@ def test_backgrounds_follow_the_documented_model():
 def test_dwell_counts_order_and_record_type(setup):
     t_start, traj = setup
     psr = get_pulsar("B1821-24")
-    clock = OnboardClock(np.random.default_rng(1), 40_000.0)
+    clock = TrueClock(np.random.default_rng(1), 40_000.0)
     flux = 5e-3
     n_src, n_bkg = [], []
     for seed in range(20):
@@ -68,7 +68,7 @@ def test_source_photons_arrive_at_the_true_phase(setup):
     t_start, traj = setup
     psr = get_pulsar("B0531+21")
     bias = 3.7e-6
-    clock = OnboardClock(np.random.default_rng(2), 40_000.0, bias0_s=bias, drift0=1e-12)
+    clock = TrueClock(np.random.default_rng(2), 40_000.0, bias0_s=bias, drift0=1e-12)
     dw = generate_dwell(np.random.default_rng(3), FocusingInstrument(), psr, psr.timing_model,
                         traj, t_start, 3000.0, t_start, clock, 0.5, 1.0)
     src = dw.events["clock_ns"][dw.is_source]
@@ -102,7 +102,7 @@ def test_source_photons_arrive_at_the_true_phase(setup):
 def test_dead_time_removes_close_pairs(setup):
     t_start, traj = setup
     psr = get_pulsar("B0531+21")
-    clock = OnboardClock(np.random.default_rng(1), 40_000.0)
+    clock = TrueClock(np.random.default_rng(1), 40_000.0)
     inst = FocusingInstrument(dead_time_ns=200_000)          # exaggerated: 0.2 ms
     dw = generate_dwell(np.random.default_rng(4), inst, psr, psr.timing_model, traj, t_start,
                         500.0, t_start, clock, 1.54, psr.pulsed_fraction)
@@ -116,7 +116,7 @@ def test_clock_noise_follows_allan_coefficients():
     tau = 86_400.0
     b = []
     for seed in range(300):
-        c = OnboardClock(np.random.default_rng(seed), tau, h0=h0, h_minus2=hm2, step_s=3600.0)
+        c = TrueClock(np.random.default_rng(seed), tau, h0=h0, h_minus2=hm2, step_s=3600.0)
         b.append(float(c.bias_s(tau)))
     q1, q2 = h0 / 2, 2 * math.pi ** 2 * hm2
     expect = q1 * tau + q2 * tau ** 3 / 3
@@ -154,7 +154,7 @@ def test_batched_segments_give_the_per_segment_loops_events(setup, name, flux, d
     inst = FocusingInstrument(dead_time_ns=dead_ns)
     out = []
     for per_segment in (False, True):
-        clock = OnboardClock(np.random.default_rng(1), 40_000.0)
+        clock = TrueClock(np.random.default_rng(1), 40_000.0)
         out.append(generate_dwell(np.random.default_rng(7), inst, psr, psr.timing_model, traj,
                                   t_start, dur_s, t_start, clock, flux, psr.pulsed_fraction,
                                   segment_s=seg_s, per_segment=per_segment))

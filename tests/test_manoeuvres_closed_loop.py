@@ -2,8 +2,8 @@
 
 Run A: the ground commands a burn (`[[uploads.manoeuvres]]`, zero execution error); the navigator
 adds dv to its state and the truth is re-propagated from the burn during the run
-(`sim.manoeuvre_loop`: spliced arcs). Run B: the same command reaches the navigator, but the truth
-was propagated before the run with the same impulsive dv in its force model (`sim.truth`'s own
+(`sim.loop.burns`: spliced arcs). Run B: the same command reaches the navigator, but the truth
+was propagated before the run with the same impulsive dv in its force model (`sim.truth.dynamics`'s own
 `Manoeuvre`, one scipy DOP853 integration across the burn) and the run-time executor is off.
 The truth of B is an independent path to the same physics (no splicing, no re-propagation), so
 the innovations of A and B must agree to far below their own sigma, and the truth of A must carry
@@ -15,12 +15,12 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-import sim.closed_loop as cl
+import sim.loop.closed_loop as cl
 from ephemeris.constants import DAY_S
 from flightnav import interfaces as itf
-from sim.closed_loop import simulate
-from sim.manoeuvre_loop import BurnHost
-from sim.scenario import load
+from sim.loop.closed_loop import simulate
+from sim.loop.burns import BurnHost
+from sim.scenario.schema import load
 
 DV = [0.5, -0.2, 0.1]
 NO_ERROR = {"sigma_mag_frac": 0.0, "sigma_point_mrad": 0.0, "sigma_fixed_mps": 0.0}
@@ -72,8 +72,8 @@ def test_scenario_refuses_a_manoeuvre_without_dv_and_guidance_off_the_cruise():
     """Boundary errors name the key: a `manoeuvre` telecommand needs [[uploads.manoeuvres]];
     onboard TCMs need the Mars cruise (its design gives the aim point)."""
     from ephemeris.timescales import MissionTime
-    from sim.flight_load import navigator_config
-    from sim.scenario import ScenarioError, loads
+    from sim.ground.flight_load import navigator_config
+    from sim.scenario.schema import ScenarioError, loads
 
     head = '[scenario]\nextends = "defaults"\nname = "m"\ndays = 2.0\n[trajectory]\nkind = "static"\n'
     with pytest.raises(ScenarioError,

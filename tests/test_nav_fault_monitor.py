@@ -11,8 +11,9 @@ import pytest
 from ephemeris.constants import DAY_S
 from flightnav.nav_fault_monitor import NavFaultMonitor
 from flightnav.status import MeasCode, RecordFlag, SuspectReason
-from sim import closed_loop, scenario
-from sim.world import record_epochs_s
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
+from sim.truth.world import record_epochs_s
 
 G, A, R = MeasCode.GATE, MeasCode.ACCEPTED, MeasCode.CYCLE_AMBIGUITY
 

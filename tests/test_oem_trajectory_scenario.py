@@ -1,6 +1,6 @@
 """`[trajectory] kind = "oem"`: the truth flies the states of a CCSDS OEM file.
 
-Reference: the default cruise's truth trajectory (`sim.truth` propagator, DE421 forces, its own
+Reference: the default cruise's truth trajectory (`sim.truth.dynamics` propagator, DE421 forces, its own
 proper-time integral) is sampled hourly and written as an OEM; the `oem` scenario must give back
 its states to the interpolation error (Lagrange degree 5 on hourly states) and its TDB - tau to
 the quadrature error, and fly a run whose results match the cruise run's.
@@ -11,10 +11,11 @@ import pytest
 
 from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
-from sim import closed_loop, scenario
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
 from sim.formats.oem import write_oem_states
-from sim.scenario import ScenarioError
-from sim.world import build_world
+from sim.scenario.schema import ScenarioError
+from sim.truth.world import build_world
 
 NODE_STEP_S = 3600.0
 

@@ -1,7 +1,7 @@
 """The paper's Tables 2-5 recomputed through Equation 2 and compared with the published cells.
 
-The comparison is computed here from ``sim.paper.compute_cells``; the published numbers are the
-transcription in ``sim.paper``. Inputs: the paper's own Table 1 range errors (``instrument=
+The comparison is computed here from ``sim.analysis.paper.compute_cells``; the published numbers are the
+transcription in ``sim.analysis.paper``. Inputs: the paper's own Table 1 range errors (``instrument=
 'paper'``, so the test checks the propagation, geometry and astrometric terms), and, when the
 photons-to-TOA simulator exists, our simulated range errors end to end.
 """
@@ -9,8 +9,8 @@ photons-to-TOA simulator exists, our simulated range errors end to end.
 import numpy as np
 import pytest
 
-from sim.paper import compute_cells
-from sim.paper_tables import CALIBRATION_CELL, TABLE1, is_calibration_cell, paper_cells
+from sim.analysis.paper import compute_cells
+from sim.analysis.paper_tables import CALIBRATION_CELL, TABLE1, is_calibration_cell, paper_cells
 
 CANNOT_MATCH = "cannot match"
 
@@ -101,11 +101,11 @@ def test_tables_2_to_5_with_our_simulated_toa_errors():
     paper's Table 1 input, or the cell cannot match at all), and the single-pulsar totals must be
     the quadrature sum of the simulated instrument error, the timing model and the direction
     term."""
-    pytest.importorskip("sim.toa_sim")
+    pytest.importorskip("sim.analysis.toa_statistics")
     from ephemeris.constants import C_MPS
     from ephemeris.pulsars import load_catalogue, timing_model_error_s
-    from sim.error_budget import UPDATE_WINDOW_S
-    from sim.paper import SimulatedInstrument
+    from sim.analysis.error_budget import UPDATE_WINDOW_S
+    from sim.analysis.paper import SimulatedInstrument
 
     cells = compute_cells(instrument="simulated", trials=20_000, seed=3, toa_trials=100,
                           simulate_table1=False)

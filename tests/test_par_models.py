@@ -2,7 +2,7 @@
 recordings and the apparent frequency, each against PINT (independent implementation) at
 barycentric TDB TOAs; and the catalogue's distance from the parallax.
 
-PINT runs offline (sim.cli.par_pint.setup_pint_offline: DE421 from the local file)."""
+PINT runs offline (sim.ground.par_pint.setup_pint_offline: DE421 from the local file)."""
 
 import math
 from pathlib import Path
@@ -17,7 +17,7 @@ from ephemeris.timescales import MissionTime
 from ephemeris.timing_model import TimingModel
 
 pytest.importorskip("pint")
-from sim.cli import par_pint  # noqa: E402
+from sim.ground import par_pint  # noqa: E402
 
 PROBES = Path(__file__).parent / "data" / "par_probes"
 
@@ -87,8 +87,8 @@ def test_rebased_upload_keeps_pint_phase(name):
 
 @pytest.mark.parametrize("name", ["glitches.par", "wave.par", "ell1h_h4.par", "fb_orbit.par"])
 def test_recording_round_trip_keeps_the_terms(name):
-    """Recordings store a model as .par text (sim.closed_loop): re-read, it still equals PINT."""
-    from sim.closed_loop import model_from_text, model_to_text
+    """Recordings store a model as .par text (sim.loop.closed_loop): re-read, it still equals PINT."""
+    from sim.loop.closed_loop import model_from_text, model_to_text
 
     path = PROBES / name
     again = model_from_text(model_to_text(TimingModel(ParFile.read(path))))
@@ -137,9 +137,9 @@ def test_catalogue_astrometry_and_phase_agree_with_pint(name):
 
 @pytest.mark.parametrize("dm", [None, "25.0"])
 def test_geocentre_tzr_without_pint_matches_pints_conversion(dm):
-    """sim.tzr (DE421, astropy, flight barycentring formula) against PINT's own TZR TOA
+    """sim.ground.tzr (DE421, astropy, flight barycentring formula) against PINT's own TZR TOA
     phase: the two converted SSB references agree to 1 ns."""
-    from sim.tzr import geocentre_tzr_to_ssb
+    from sim.ground.tzr import geocentre_tzr_to_ssb
 
     text = (PROBES / "tzr_geocentre.par").read_text()
     if dm:

@@ -1,4 +1,4 @@
-"""Truth SSB phase from PINT, tabulated (sim/pint_truth.py).
+"""Truth SSB phase from PINT, tabulated (sim/truth/pint_phase.py).
 
 Independent references: PINT evaluated directly (honest barycentric TOAs from
 `pint.toa.get_TOAs_array`, not the table's grid shortcut) at random off-grid epochs, and
@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("pint")
 
 from ephemeris.timescales import utc_to_mission  # noqa: E402
-from sim import pint_truth as pt  # noqa: E402
+from sim.truth import pint_phase as pt  # noqa: E402
 
 NAMES = ("B0531+21", "B0540-69", "B1509-58", "B1821-24", "B1937+21", "J0030+0451",
          "J0205+6449", "J0218+4232", "J0437-4715", "J1012+5307")
@@ -80,7 +80,7 @@ def test_j0437_direction_in_2027_moved_by_its_proper_motion(cache):
     from astropy.coordinates import SkyCoord
     from astropy.time import Time
 
-    from sim.pint_truth import catalogue_par_path
+    from sim.truth.pint_phase import catalogue_par_path
 
     fields = {}
     for line in catalogue_par_path("J0437-4715").read_text().splitlines():
@@ -163,8 +163,8 @@ def test_the_worlds_truth_phase_is_pints_for_all_ten_pulsars(cache):
     """`[truth] phase_model = "pint"`: the phase the photon generator evaluates
     (`World.truths[name].phase`, noise off) agrees with PINT itself (direct barycentric TOAs) to
     <= 1 ns at 40 random epochs over a 280-day cruise, for all ten catalogue pulsars."""
-    from sim import scenario
-    from sim.world import build_world
+    from sim.scenario import schema as scenario
+    from sim.truth.world import build_world
 
     scn = scenario.load_default().replace(schedule={"pulsars": list(NAMES)},
                                           truth={"phase_model": "pint", "pulsar_noise": False})

@@ -166,8 +166,8 @@ def test_backward_propagation_returns_to_the_start(onboard):
 
 
 def test_agrees_with_the_truth_propagator_over_30_days(onboard):
-    from sim.truth import TruthForceModel, propagate_truth
-    from sim.trajectory import load_design
+    from sim.truth.dynamics import TruthForceModel, propagate_truth
+    from sim.truth.cruise_design import load_design
 
     d = load_design()
     t0 = d["t_start_s"]

@@ -11,9 +11,10 @@ import pytest
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S
 from ephemeris.timescales import MissionTime
-from sim import instrument, scenario
-from sim.photons import PhotonSource
-from sim.world import build_world
+from sim.truth import instrument
+from sim.scenario import schema as scenario
+from sim.truth.photons import PhotonSource
+from sim.truth.world import build_world
 
 J0437 = "J0437-4715"
 
@@ -91,7 +92,7 @@ def test_truth_direction_moves_within_the_dwell_and_switch_restores_posepoch(mon
 
 
 def _short_cruise(days, flight_pm):
-    from sim.closed_loop import simulate
+    from sim.loop.closed_loop import simulate
 
     scn = scenario.load_default().replace(scenario={"days": days},
                                           filter={"proper_motion": flight_pm})

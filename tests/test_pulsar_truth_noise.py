@@ -1,4 +1,4 @@
-"""Pulsar truth (sim.pulsar_truth): red noise level, glitches, ground-station uploads."""
+"""Pulsar truth (sim.truth.pulsars): red noise level, glitches, ground-station uploads."""
 
 import math
 
@@ -8,7 +8,7 @@ import pytest
 from ephemeris.constants import DAY_S
 from ephemeris.pulsars import get_pulsar, timing_model_error_s
 from ephemeris.timescales import MissionTime, utc_to_mission
-from sim.pulsar_truth import PulsarTruth
+from sim.truth.pulsars import PulsarTruth
 
 T0 = float(utc_to_mission("2027-01-01T00:00:00").to_seconds())
 

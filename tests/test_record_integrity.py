@@ -14,8 +14,9 @@ import pytest
 from astropy.io import fits
 
 from flightnav.load import model_from_text
-from sim import closed_loop, scenario
-from sim.record import RecordingError, load_recording
+from sim.loop import closed_loop
+from sim.scenario import schema as scenario
+from sim.loop.record import RecordingError, load_recording
 
 
 @pytest.fixture(scope="module")

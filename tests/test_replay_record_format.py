@@ -8,8 +8,8 @@ from fakes import random_events
 from ephemeris.timescales import MissionTime
 from flightnav.interfaces import (CMD_SKIP_PULSAR, EVENT_DTYPE, Command, EventSource,
                                   GlitchNotice, TimingModelUpload)
-from sim.driver import QueueEventSource, ReplayDriver, SimDriver
-from sim.record import Recorder, RecordingError, load_recording
+from sim.loop.instrument_driver import QueueEventSource, ReplayDriver, SimDriver
+from sim.loop.record import Recorder, RecordingError, load_recording
 
 
 def _events(rng, n, t0_ns=0):

@@ -9,8 +9,8 @@ from __future__ import annotations
 
 import pytest
 
-from sim import scenario as sc
-from sim.scenario import ScenarioError
+from sim.scenario import schema as sc
+from sim.scenario.schema import ScenarioError
 
 BASE = """
 [scenario]

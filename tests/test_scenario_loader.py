@@ -2,8 +2,8 @@
 
 import pytest
 
-from sim import scenario as sc
-from sim.scenario import ScenarioError
+from sim.scenario import schema as sc
+from sim.scenario.schema import ScenarioError
 
 MINIMAL = """
 [scenario]

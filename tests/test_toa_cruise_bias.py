@@ -18,8 +18,8 @@ from ephemeris.pulsars import get_pulsar
 from flightnav.status import ToaStatus
 from flightnav.toa import PulseTemplate, ToaEstimator
 from flightnav.toa_mismatch import MISMATCH_FALSE_ALARM
-from sim.instrument import FocusingInstrument
-from sim.toa_sim import pulsar_inputs
+from sim.truth.instrument import FocusingInstrument
+from sim.truth.xray_sources import pulsar_inputs
 
 DWELL_S = 5.0e4
 

@@ -110,7 +110,7 @@ def crab():
 
 @pytest.fixture(scope="module")
 def static_setup(crab):
-    from sim.kinematics import LinearTrajectory
+    from sim.truth.kinematics import LinearTrajectory
 
     t_start = utc_to_mission("2027-01-01T00:00:00")
     t0s = float(t_start.to_seconds())
@@ -136,9 +136,9 @@ def _context(crab, t_start, traj, r_offset=np.zeros(3), bias_est=0.0, end_ns=2_0
 
 
 def _dwell(crab, t_start, traj, seed, bias=0.0, tobs=2000.0):
-    from sim.instrument import FocusingInstrument, OnboardClock, generate_dwell
+    from sim.truth.instrument import FocusingInstrument, TrueClock, generate_dwell
 
-    clock = OnboardClock(np.random.default_rng(0), 4000.0, bias0_s=bias)
+    clock = TrueClock(np.random.default_rng(0), 4000.0, bias0_s=bias)
     return generate_dwell(np.random.default_rng(seed), FocusingInstrument(), crab,
                           crab.timing_model, traj, t_start, tobs, t_start, clock,
                           crab.flux_ph_cm2_s, crab.pulsed_fraction)
@@ -250,12 +250,12 @@ def test_full_chain_unbiased_for_a_binary_pulsar(static_setup):
     through the flight chain; errors centred on zero with the Fisher spread. The template-
     mismatch test may refuse a dwell at its false-alarm probability 1e-3 (at most 2 of 60:
     binomial probability of more 3e-5)."""
-    from sim.instrument import FocusingInstrument, OnboardClock, generate_dwell
-    from sim.toa_sim import pulsar_inputs
+    from sim.truth.instrument import FocusingInstrument, TrueClock, generate_dwell
+    from sim.truth.xray_sources import pulsar_inputs
 
     t_start, traj = static_setup
     psr = get_pulsar("J0437-4715")
-    clock = OnboardClock(np.random.default_rng(0), 4000.0)
+    clock = TrueClock(np.random.default_rng(0), 4000.0)
     ctx = _context(psr, t_start, traj)
     est = ToaEstimator(PulseTemplate.from_profile(psr.profile), max_events=50_000)
     rng = np.random.default_rng(8)

@@ -18,7 +18,7 @@ from ephemeris.pulsars import get_pulsar
 from flightnav.status import ToaStatus
 from flightnav.toa import PulseTemplate, ToaEstimator
 from flightnav.toa_mismatch import FITTED_PARAMETERS, MIN_EXPECTED
-from sim.ground_templates import draw_profile_phases
+from sim.ground.templates import draw_profile_phases
 
 # (pulsar, mean source counts, mean background counts) of a dwell: the default cruise's
 # three pulsars at the sizes of their 5e4 s dwells (J0437-4715 bright, B1821-24 faint)
@@ -152,7 +152,7 @@ def j0030():
     from ephemeris.parfile import ParFile
     from sim.formats.ogip_events import read_events
     from sim.formats.templates import read_gauss_template
-    from sim.formats.toa_pipeline import photon_phases
+    from sim.ground.toa_pipeline import photon_phases
 
     events = read_events(J0030_EVENTS, weight_column="PSRJ0030+0451", apply_gti=False)
     par = REAL / "J0030+0451_post.par"

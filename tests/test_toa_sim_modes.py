@@ -5,7 +5,7 @@ import json
 import pytest
 
 from sim.cli import main as xnav_main
-from sim.toa_sim import simulate_toa
+from sim.analysis.toa_statistics import simulate_toa
 
 KEYS = {"pulsar", "tobs_s", "trials", "source_counts_mean", "background_counts_mean",
         "range_error_km_simulated", "bias_km", "range_error_km_fisher",

@@ -1,4 +1,4 @@
-"""The paper's Table 1 from `sim.toa_sim` (what `xnav toa` prints).
+"""The paper's Table 1 from `sim.analysis.toa_statistics` (what `xnav toa` prints).
 
 The effective fluxes in sim/data/xray_inputs.toml were inferred from ONE column, the analytic
 focusing one (5e3 s), except J0437-4715's, which are literature values (nothing from the paper).
@@ -17,7 +17,8 @@ import tomllib
 import pytest
 
 from ephemeris.pulsars import get_pulsar
-from sim.toa_sim import INPUTS_PATH, analytic_range_error_km, load_xray_inputs, simulate_toa
+from sim.analysis.toa_statistics import analytic_range_error_km, simulate_toa
+from sim.truth.xray_sources import INPUTS_PATH, load_xray_inputs
 
 INPUTS = load_xray_inputs()
 

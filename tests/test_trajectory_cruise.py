@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from ephemeris.constants import DAY_S, GM_SUN_M3S2
-from sim.lambert import LambertError, lambert
+from sim.truth.lambert import LambertError, lambert
 
 
 def test_lambert_curtis_example_5_2():
@@ -49,7 +49,7 @@ def test_lambert_rejects_degenerate_geometry():
 
 @pytest.fixture(scope="module")
 def cruise():
-    from sim.trajectory import default_cruise
+    from sim.truth.cruise_design import default_cruise
 
     t0 = time.perf_counter()
     c = default_cruise()
@@ -73,7 +73,7 @@ def test_default_cruise_is_a_2026_min_energy_transfer_that_reaches_mars(cruise):
 
 def test_cruise_starts_at_earth_soi_exit_and_ends_at_mars_soi_entry(cruise):
     from ephemeris.planets import default_de421
-    from sim.trajectory import EARTH_SOI_M, MARS_SOI_M
+    from sim.truth.cruise_design import EARTH_SOI_M, MARS_SOI_M
 
     de = default_de421()
     tr = cruise.trajectory
@@ -92,7 +92,7 @@ def test_cruise_starts_at_earth_soi_exit_and_ends_at_mars_soi_entry(cruise):
 
 
 def test_cache_agrees_with_a_fresh_truth_propagation(cruise):
-    from sim.trajectory import CACHE_PATH
+    from sim.truth.cruise_design import CACHE_PATH
 
     data = json.loads(CACHE_PATH.read_text())
     assert data["aim_miss_m"] < 1e3
@@ -114,7 +114,7 @@ def test_cli_json_has_the_documented_keys(tmp_path, capsys):
 
 @pytest.mark.slow
 def test_design_from_scratch_reproduces_the_cache():
-    from sim.trajectory import design_cruise, load_design
+    from sim.truth.cruise_design import design_cruise, load_design
 
     cached = load_design()
     fresh = design_cruise()

@@ -1,4 +1,4 @@
-"""Deliberate truth/filter mismatches (sim/truth_mismatch.py).
+"""Deliberate truth/filter mismatches (sim/truth/mismatch.py).
 
 References: PINT's `SolarSystemShapiro.ss_obj_shapiro_delay` for Jupiter's Shapiro delay (PINT's
 implementation, DE421 Jupiter from jplephem); scipy/numpy statistics for the draws.
@@ -11,7 +11,7 @@ import pytest
 
 from ephemeris.constants import AU_M, DAY_S, GM_M3S2, KPC_M
 from ephemeris.pulsars import get_pulsar
-from sim import truth_mismatch as tm
+from sim.truth import mismatch as tm
 
 FILTER_CLOCK = {"bias_us": 0.0, "drift_ppb": 0.0, "h0_s": 1e-24, "h_minus2_hz": 1e-33}
 PULSARS = [get_pulsar(n) for n in ("B1937+21", "B1821-24", "J0437-4715")]

@@ -15,11 +15,11 @@ import numpy as np
 import pytest
 
 from ephemeris.constants import C_MPS, DAY_S, GM_M3S2, KPC_M
-from sim import scenario
-from sim.photons import PhotonSource
-from sim.scenario import ScenarioError
-from sim.truth_mismatch import PARALLAX_SIGMA_MAS, delay_hooks
-from sim.world import build_world, realise_mismatch
+from sim.scenario import schema as scenario
+from sim.truth.photons import PhotonSource
+from sim.scenario.schema import ScenarioError
+from sim.truth.mismatch import PARALLAX_SIGMA_MAS, delay_hooks
+from sim.truth.world import build_world, realise_mismatch
 
 J0437 = "J0437-4715"
 ALL_OFF = {"idealised": False, "clock_noise_factor_max": 1.0, "distance_error": False,
@@ -56,7 +56,7 @@ def _first_cycle(scn, monkeypatch=None):
             return inner_extra(r, ts, n)
         world.extra_transfer_s = extra_spy
     if monkeypatch is not None:
-        from sim import instrument
+        from sim.truth import instrument
 
         inner_delay = instrument.true_ssb_delay_s
 
@@ -225,8 +225,8 @@ def test_ephemeris_offsets_of_the_truths_sun_and_jupiter_have_the_stated_size():
     sun_ref = kernel[0, 10].compute(2451545.0, ts / DAY_S).T * 1e3
     kernel.close()
     jup_ref = _jupiter_jplephem_m(ts)
-    from sim.truth import default_positions
-    from sim.truth_mismatch import OffsetPositions
+    from sim.truth.dynamics import default_positions
+    from sim.truth.mismatch import OffsetPositions
 
     inner = default_positions()
     ij = list(inner.bodies).index("jupiter")

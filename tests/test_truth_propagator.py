@@ -6,7 +6,7 @@ import pytest
 
 from ephemeris.constants import AU_M, DAY_S
 from ephemeris.planets import GRAVITY_BODIES, default_de421
-from sim.truth import (Manoeuvre, TruthDynamics, TruthForceModel, default_positions,
+from sim.truth.dynamics import (Manoeuvre, TruthDynamics, TruthForceModel, default_positions,
                        propagate_truth)
 
 T0 = 8.5e8          # 2026-12
@@ -142,7 +142,7 @@ def test_bad_arguments_raise(start):
 
 
 def test_gauss_markov_path_has_the_stated_sigma_and_correlation():
-    from sim.truth import _GaussMarkovPath
+    from sim.truth.dynamics import _GaussMarkovPath
 
     tau = 86_400.0
     path = _GaussMarkovPath(0.0, 2000 * tau, 1e-10, tau, tau / 8, seed=11)

@@ -7,8 +7,8 @@ own `srp_scale_true` and truth force model carry the drawn value.
 import numpy as np
 from scipy import stats
 
-from sim import scenario
-from sim.world import build_world, true_cr
+from sim.scenario import schema as scenario
+from sim.truth.world import build_world, true_cr
 
 
 def _scale(scn, cr):

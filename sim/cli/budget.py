@@ -59,9 +59,9 @@ def run(args) -> int:
     import numpy as np
 
     from ephemeris.constants import AU_M
-    from sim.error_budget import BudgetInputError, catalogue_terms, propagate, resolve_pulsars
-    from sim.paper import SimulatedInstrument, instrument_source
-    from sim.paper_tables import EFFECTIVE_POSITION_ERROR_MAS
+    from sim.analysis.error_budget import BudgetInputError, catalogue_terms, propagate, resolve_pulsars
+    from sim.analysis.paper import SimulatedInstrument, instrument_source
+    from sim.analysis.paper_tables import EFFECTIVE_POSITION_ERROR_MAS
 
     names = [n.strip() for n in args.pulsars.split(",") if n.strip()]
     if not names:
@@ -74,9 +74,9 @@ def run(args) -> int:
     source = args.instrument
     if source in ("simulated", "analytic"):
         try:
-            import sim.toa_sim  # noqa: F401
+            import sim.analysis.toa_statistics  # noqa: F401
         except ImportError:
-            raise BudgetInputError(f"--instrument {source} needs sim.toa_sim, which is not "
+            raise BudgetInputError(f"--instrument {source} needs sim.analysis.toa_statistics, which is not "
                                    f"available; use --instrument paper") from None
     instrument = instrument_source(source, trials=args.toa_trials, seed=args.seed)
     terms = catalogue_terms(names, args.tobs, instrument,

@@ -12,7 +12,7 @@ import math
 import os
 from pathlib import Path
 
-from sim.scenario_limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
+from sim.scenario.limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
 
 MAX_TRIALS = 1_000_000         # Monte Carlo trials (budget, paper, toa)
 MAX_SEEDS = 1000               # ensemble members

@@ -68,7 +68,7 @@ def summarise(ens: dict) -> dict:
     """Per-run figures, their spread, and the ensemble NEES / NIS tests."""
     import numpy as np
 
-    from sim import analysis
+    from sim.analysis import consistency as analysis
 
     runs = [{k: s[k] for k in PER_RUN_KEYS} for s in ens["summaries"]]
     pos = np.array([r["pos_err_rms_km"] for r in runs])
@@ -144,8 +144,8 @@ def ensemble_figure(path, ens: dict, s: dict, title: str):
     """Ensemble-mean NEES per cycle and NIS per measurement epoch against their 95% bands."""
     import numpy as np
 
-    from sim import analysis
-    from sim.plots import _pyplot
+    from sim.analysis import consistency as analysis
+    from sim.analysis.plots import _pyplot
 
     plt = _pyplot()
     days_per_cycle = ens["cycle_s"] / 86400.0
@@ -176,10 +176,10 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from sim import scenario
-    from sim.engines import EnsembleError
-    from sim.ensemble import aggregate, run_ensemble
-    from sim.progress import ProgressBar
+    from sim.scenario import schema as scenario
+    from sim.loop.engines import EnsembleError
+    from sim.loop.ensemble import aggregate, run_ensemble
+    from sim.loop.progress import ProgressBar
 
     seeds = parse_seeds(args.seeds)
     if args.processes is not None and args.processes < 1:
@@ -240,8 +240,8 @@ def _write_outputs(args, scn, out, ens: dict, failed_seeds: list) -> None:
 
 
 def _arrival(out, ens, name) -> dict:
-    """Arrival and schedule aggregates (sim.arrival_ensemble), written next to ensemble.json."""
-    from sim.arrival_ensemble import write_arrival_outputs
+    """Arrival and schedule aggregates (sim.analysis.arrival_ensemble), written next to ensemble.json."""
+    from sim.analysis.arrival_ensemble import write_arrival_outputs
 
     return write_arrival_outputs(out, ens, name)
 

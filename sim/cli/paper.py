@@ -39,8 +39,8 @@ def _fmt(value) -> str:
 def run(args) -> int:
     import json
 
-    from sim.error_budget import BudgetInputError
-    from sim.paper import compute_cells
+    from sim.analysis.error_budget import BudgetInputError
+    from sim.analysis.paper import compute_cells
 
     if args.trials < 2:
         raise BudgetInputError(f"--trials must be at least 2, got {args.trials}")
@@ -48,9 +48,9 @@ def run(args) -> int:
     fallback = None
     if instrument == "simulated":
         try:
-            import sim.toa_sim  # noqa: F401
+            import sim.analysis.toa_statistics  # noqa: F401
         except ImportError:
-            instrument, fallback = "paper", ("sim.toa_sim is not available: Tables 2-5 use the "
+            instrument, fallback = "paper", ("sim.analysis.toa_statistics is not available: Tables 2-5 use the "
                                              "paper's own Table 1 range errors")
     cells = compute_cells(instrument=instrument, trials=args.trials, seed=args.seed,
                           toa_trials=args.toa_trials,

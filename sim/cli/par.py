@@ -30,7 +30,7 @@ def add_arguments(parser) -> None:
 def _load(path) -> dict:
     from ephemeris.parfile import ParFile, ParFileError
     from ephemeris.timing_model import TimingModel
-    from sim.cli.par_pint import needs_ground_conversion
+    from sim.ground.par_pint import needs_ground_conversion
 
     from ephemeris.par_astrometry import distance_m, equatorial_astrometry
 
@@ -64,7 +64,7 @@ def check(path, against_pint: bool) -> dict:
                           for ln, k, c, why in rows if c == "refused"]}
     result.update(_load(path))
     if against_pint and result["status"] != "refused":
-        from sim.cli import par_pint
+        from sim.ground import par_pint
 
         phase = par_pint.compare_ssb_phase(path)
         astro = par_pint.compare_astrometry(path)
@@ -108,7 +108,7 @@ def run(args) -> int:
     if args.par_command == "convert":
         from ephemeris.parfile import ParFile
         from ephemeris.timing_model import TimingModel
-        from sim.cli.par_pint import convert_tzr
+        from sim.ground.par_pint import convert_tzr
 
         par = ParFile.read(args.file)
         if "TZRMJD" not in par:

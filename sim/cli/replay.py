@@ -18,8 +18,8 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from sim import closed_loop
-    from sim.progress import ProgressBar
+    from sim.loop import closed_loop
+    from sim.loop.progress import ProgressBar
 
     bar = None if args.quiet else ProgressBar("xnav replay", stream=sys.stderr)
     result = closed_loop.replay_file(args.recording, out_dir=Path(args.out) if args.out else None,

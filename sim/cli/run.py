@@ -24,9 +24,11 @@ def run(args) -> int:
     import sys
     from pathlib import Path
 
-    from sim import closed_loop, scenario
-    from sim.progress import ProgressBar
-    from sim.summary import format_summary
+    from sim.loop import closed_loop
+
+    from sim.scenario import schema as scenario
+    from sim.loop.progress import ProgressBar
+    from sim.analysis.summary import format_summary
 
     scn = scenario.load(args.scenario) if args.scenario else scenario.load_default()
     changes = {}
@@ -46,13 +48,13 @@ def run(args) -> int:
     if args.json:
         import json
 
-        from sim.summary import json_safe
+        from sim.analysis.summary import json_safe
 
         print(json.dumps(json_safe({**result.summary, "out": str(out), **result.outputs})))
     else:
         print(format_summary(result.summary, out))
         if "arrival" in result.summary:
-            from sim.arrival import format_arrival
+            from sim.analysis.arrival import format_arrival
 
             print(format_arrival(result.summary["arrival"]))
     return 0

@@ -1,5 +1,5 @@
 """`xnav toa`: simulated dwells of one pulsar through the flight TOA code (the paper's Table 1),
-or, with --events, TOAs from a real OGIP event file (`sim.formats.realdata_cli`)."""
+or, with --events, TOAs from a real OGIP event file (`sim.cli.toa_real`)."""
 
 from __future__ import annotations
 
@@ -21,7 +21,7 @@ def add_arguments(parser) -> None:
                         help="effective inputs inferred from Table 1's analytic focusing column "
                              "(sim/data/xray_inputs.toml) or the public catalogue values")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    from sim.formats.realdata_cli import add_real_data_arguments
+    from sim.cli.toa_real import add_real_data_arguments
 
     add_real_data_arguments(parser)
 
@@ -31,10 +31,10 @@ def run(args) -> int:
     import math
     import sys
 
-    from sim.toa_sim import progress_printer, simulate_toa
+    from sim.analysis.toa_statistics import progress_printer, simulate_toa
 
     if args.events:
-        from sim.formats.realdata_cli import run_real_data
+        from sim.cli.toa_real import run_real_data
 
         return run_real_data(args)
     if not args.pulsar or args.tobs is None:

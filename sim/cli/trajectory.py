@@ -64,7 +64,7 @@ def plot_cruise(cruise, path) -> str:
 def run(args) -> int:
     import json
 
-    from sim import trajectory as design
+    from sim.truth import cruise_design as design
 
     if args.redesign:
         design.CACHE_PATH.unlink(missing_ok=True)

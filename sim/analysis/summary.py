@@ -1,0 +1,105 @@
+"""Against the truth: state errors, NEES, and the summary.json figures of a run."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ephemeris.constants import C_MPS, DAY_S
+from ephemeris.timescales import MissionTime
+from flightnav import interfaces as itf
+from sim.scenario.schema import Scenario
+from sim.truth.world import record_epochs_s
+
+POS_RMS_SKIP_DAYS = 30.0        # summary: position RMS after the initial convergence
+
+
+def truth_errors(records: np.ndarray, truth_states: np.ndarray):
+    """Errors truth - estimate (N, 9) and the full-state NEES per record (NaN where undefined).
+
+    NEES uses the `n_state` estimated states (8, or 9 with the SRP scale).
+    """
+    from sim.analysis.consistency import nees
+
+    err = truth_states - records["x"]
+    n = int(records["n_state"][0]) if len(records) else 8
+    e = nees(err[:, :n], records["P"][:, :n, :n])
+    return err, e
+
+
+def summarise(scn: Scenario, records: np.ndarray, err: np.ndarray, nees_k: np.ndarray,
+              t0: MissionTime, wall_s: float, cycle_cpu_us: np.ndarray) -> dict:
+    """The summary.json figures (names and definitions as the issue fixes them)."""
+    from sim.analysis.consistency import chi2_interval
+
+    t_days = (record_epochs_s(records) - (float(t0.sec) + float(t0.frac))) / DAY_S
+    pos_err_m = np.linalg.norm(err[:, 0:3], axis=1)
+    vel_err_mps = np.linalg.norm(err[:, 3:6], axis=1)
+    # after the first 30 days (for runs of less than 45 days: after the first half)
+    skip_days = (POS_RMS_SKIP_DAYS if t_days[-1] >= 1.5 * POS_RMS_SKIP_DAYS
+                 else 0.5 * float(t_days[-1]))
+    late = t_days >= skip_days
+    codes = records["meas_code"]
+    meas = codes != itf.MEAS_NONE
+    accepted = codes == itf.MEAS_ACCEPTED
+    rejected = {}
+    for c in np.unique(codes[meas & ~accepted]):
+        rejected[itf.MEAS_REASON_NAMES.get(int(c), f"code_{int(c)}")] = int(np.sum(codes == c))
+    nis_acc = records["meas_nis"][accepted]
+    n_state = int(records["n_state"][0])
+    nees_meas = nees_k[meas & np.isfinite(nees_k)]
+    out = {
+        "scenario": scn.name,
+        "seed": scn.seed,
+        "days": scn.days,
+        "measurements_accepted": int(accepted.sum()),
+        "measurements_rejected": rejected,
+        "pos_err_rms_km": float(np.sqrt(np.mean(pos_err_m[late] ** 2)) / 1e3),
+        "pos_err_max_km": float(np.max(pos_err_m) / 1e3),
+        "vel_err_rms_mps": float(np.sqrt(np.mean(vel_err_mps[late] ** 2))),
+        "clock_err_rms_us": float(np.sqrt(np.mean(err[late, itf.IDX_CLOCK_BIAS] ** 2))
+                                  / C_MPS * 1e6),
+        "nees_mean": float(np.mean(nees_meas)) if nees_meas.size else float("nan"),
+        "nees_dof": n_state,
+        "nis_mean": float(np.mean(nis_acc)) if nis_acc.size else float("nan"),
+        "nis_interval_95": list(chi2_interval(1, int(nis_acc.size))) if nis_acc.size else None,
+        "wall_s": float(wall_s),
+        # None where the cycles were not timed here (the HIL host times its own process)
+        "cycle_cpu_us_p99": float(np.percentile(cycle_cpu_us, 99)) if len(cycle_cpu_us) else None,
+        "cycles": int(len(records)),
+        "pos_err_rms_after_days": skip_days,
+    }
+    return out
+
+
+def format_summary(s: dict, out_dir) -> str:
+    rej = ", ".join(f"{k} {v}" for k, v in sorted(s["measurements_rejected"].items())) or "none"
+    lo_hi = s.get("nis_interval_95") or [float("nan")] * 2
+    p99 = s["cycle_cpu_us_p99"]
+    p99_text = "not timed" if p99 is None else f"{p99:.0f} us"
+    lines = [
+        f"scenario {s['scenario']}  seed {s['seed']}  {s['days']:g} days  "
+        f"({s['cycles']} cycles in {s['wall_s']:.1f} s wall, cycle CPU p99 {p99_text})",
+        f"measurements: {s['measurements_accepted']} accepted; rejected/refused: {rej}",
+        f"position error: RMS {s['pos_err_rms_km']:.2f} km "
+        f"(after day {s['pos_err_rms_after_days']:.4g}),"
+        f" max {s['pos_err_max_km']:.2f} km",
+        f"velocity error RMS {s['vel_err_rms_mps'] * 1e3:.3f} mm/s;"
+        f" clock error RMS {s['clock_err_rms_us']:.3f} us",
+        f"NIS mean {s['nis_mean']:.3f} (95% interval {lo_hi[0]:.3f}..{lo_hi[1]:.3f});"
+        f" NEES mean {s['nees_mean']:.2f} for {s['nees_dof']} states",
+        f"outputs in {out_dir}",
+    ]
+    return "\n".join(lines)
+
+
+
+def json_safe(v):
+    """NaN/inf -> null, so summary.json stays strict JSON (e.g. no accepted measurement)."""
+    if isinstance(v, dict):
+        return {k: json_safe(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [json_safe(x) for x in v]
+    if isinstance(v, float) and not np.isfinite(v):
+        return None
+    return v
+

@@ -1,0 +1,85 @@
+"""The real-data half of `xnav toa`: --events FILE --par FILE [--orbit] [--template] [--span]
+[--tim OUT] [--json]. Heavy imports stay inside `run_real_data` (`xnav --help` stays fast)."""
+
+from __future__ import annotations
+
+
+def add_real_data_arguments(parser) -> None:
+    g = parser.add_argument_group("real event data (instead of simulated dwells)")
+    g.add_argument("--events", metavar="FILE", help="OGIP event file (NICER, RXTE, XMM-Newton, "
+                   "Fermi-LAT FT1)")
+    g.add_argument("--par", metavar="FILE", help="timing model (.par) for --events")
+    g.add_argument("--orbit", metavar="FILE", help="orbit file (Fermi FT2, NICER/RXTE orbit) "
+                   "for TIMEREF LOCAL events")
+    g.add_argument("--template", metavar="FILE", help="Gaussian template (PINT/pygaussfit "
+                   "format); default: a profile from the data itself")
+    g.add_argument("--harmonics", type=int, default=8, help="harmonics of the profile from the "
+                   "data (without --template)")
+    g.add_argument("--span", type=float, metavar="SECONDS", help="one TOA per span of this "
+                   "length (default: one TOA for the whole file)")
+    g.add_argument("--tim", metavar="OUT", help="write the usable TOAs as a Tempo2 .tim file")
+    g.add_argument("--weight-column", metavar="NAME", help="photon weight column (Fermi)")
+    g.add_argument("--min-weight", type=float, default=0.0, help="drop photons below this weight")
+    g.add_argument("--energy-kev", type=float, nargs=2, metavar=("LO", "HI"),
+                   help="energy band cut [LO, HI) keV")
+    g.add_argument("--pi-range", type=int, nargs=2, metavar=("LO", "HI"),
+                   help="PI channel cut [LO, HI)")
+    g.add_argument("--no-gti", action="store_true", help="keep photons outside the GTIs")
+
+
+def run_real_data(args) -> int:
+    import json
+    import math
+
+    from ephemeris.offline import configure_astropy
+
+    configure_astropy()
+    from sim.formats.ogip_events import read_events
+    from sim.formats.orbit import read_orbit
+    from sim.formats.templates import profile_from_phases, read_gauss_template
+    from sim.formats.tim import write_tim
+    from sim.ground.toa_pipeline import estimate_toas, photon_phases
+
+    if not args.par:
+        raise ValueError("--events needs --par FILE (the timing model)")
+    if args.span is not None and not (args.span > 0 and math.isfinite(args.span)):
+        raise ValueError(f"--span must be a positive number of seconds, got {args.span}")
+    events = read_events(args.events, energy_range_kev=args.energy_kev, pi_range=args.pi_range,
+                         weight_column=args.weight_column, min_weight=args.min_weight,
+                         apply_gti=not args.no_gti)
+    if len(events) == 0:
+        raise ValueError(f"{args.events}: no photons left after the GTI/band/weight cuts")
+    orbit = read_orbit(args.orbit) if args.orbit else None
+    phot = photon_phases(events, args.par, orbit)
+    if args.template:
+        template = read_gauss_template(args.template)
+    else:
+        template = profile_from_phases(phot.phase_frac, events.weights, args.harmonics,
+                                       source=f"{args.events} (folded)")
+    toas = estimate_toas(phot, template, span_s=args.span)
+    n_tim = write_tim(args.tim, toas) if args.tim else None
+    summary = {
+        "events_file": args.events, "par": args.par, "orbit": args.orbit,
+        "telescope": events.telescope, "timesys": events.timesys, "timeref": events.timeref,
+        "n_rows": events.n_rows, "n_photons": len(events),
+        "n_outside_gti": events.n_outside_gti, "n_outside_band": events.n_outside_band,
+        "n_below_weight": events.n_below_weight, "weighted": events.weights is not None,
+        "template": template.describe(), "span_s": args.span, "tim": args.tim,
+        "n_tim_toas": n_tim,
+        "toas": [{k: v for k, v in rec.items() if k != "toa"} for rec in toas],
+    }
+    if args.json:
+        print(json.dumps(summary))
+        return 0
+    print(f"{events.telescope} {events.timesys}/{events.timeref}: {len(events)} photons "
+          f"of {events.n_rows} ({args.events})")
+    for i, rec in enumerate(toas):
+        line = f"  span {i}: {rec['n_events']} photons, H = {rec['h_test']:.1f}, {rec['status']}"
+        if "toa_mjd_tdb" in rec:
+            m = rec["mismatch"]
+            line += (f", TOA {rec['toa_mjd_tdb']} TDB +- {rec['sigma_us']:.2f} us, template "
+                     f"chi2 {m['chi2']:.1f}/{m['dof']}")
+        print(line)
+    if args.tim:
+        print(f"  wrote {n_tim} TOAs to {args.tim}")
+    return 0

@@ -1,0 +1,444 @@
+"""Truth propagator (simulator side): the craft's real motion and proper time.
+
+Variable-step scipy DOP853 (rtol 1e-12 by default) on the full DE421 kernel, with force settings of
+its own that the flight software does not know: the true radiation-pressure coefficient, an
+optional unmodelled acceleration (constant and/or first-order Gauss-Markov, seeded) and scheduled
+impulsive manoeuvres. The proper time of the craft is integrated along the way as the extra state
+``TDB - tau`` (docs/physics.md section 2).
+
+The accelerations are written here independently of ``flightnav.dynamics`` (same physics, separate
+code), so that comparing the two propagators also checks the two implementations.
+
+The result, :class:`TruthTrajectory`, implements the ``sim.truth.kinematics.Trajectory`` protocol of
+docs/interfaces.md: ``t_start_s``, ``t_end_s``, ``state(t_s) -> (r_m, v_mps)`` and
+``tdb_minus_tau_s(t_s)``, vectorised over float TDB seconds since J2000. Evaluation uses the
+DOP853 dense output (7th-order polynomials per step, rewritten in the power basis), evaluated by
+one Horner pass per component over all epochs of a step: a million epochs in a dwell take about
+0.2 s. Measured against integrations that end exactly at the epoch (cruise, rtol 1e-12): 2 mm to
+6 cm in position, a few 1e-9 m/s in velocity, 1e-14 s in TDB - tau
+(``tests/test_truth_propagator.py`` holds it below 1 m).
+
+The 1PN term uses the craft's SSB velocity in place of its heliocentric one, as the onboard
+dynamics do (the Sun's 13 m/s changes the 1e-11 m/s^2 term by parts in 1e4).
+"""
+
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ephemeris.constants import AU_M, C_MPS, L_B, SRP_PRESSURE_1AU_NM2
+from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, default_de421
+
+_C2 = C_MPS * C_MPS
+
+
+# ---- fast DE421 positions (same interface as ephemeris.onboard.OnboardEphemeris) ---------------
+
+class DE421Positions:
+    """DE421 Chebyshev evaluator with the onboard product's interface, for the truth and tests.
+
+    ``positions_into(t_s, out)`` evaluates all gravity bodies in one vectorised pass over the SPK
+    segments (about 30 us instead of 13 jplephem calls). Attributes as in docs/interfaces.md:
+    ``bodies``, ``gm_m3s2``, ``start_s``, ``end_s``.
+    """
+
+    def __init__(self, de421: DE421 | None = None, bodies=GRAVITY_BODIES):
+        de = de421 if de421 is not None else default_de421()
+        self.bodies = tuple(bodies)
+        self.gm_m3s2 = np.array([de.gm_m3s2[b] for b in self.bodies])
+        segs = []
+        for b in self.bodies:
+            for key in BODY_CHAINS[b]:
+                if key not in segs:
+                    segs.append(key)
+        self._segments = segs
+        self._chain = np.zeros((len(self.bodies), len(segs)))
+        for i, b in enumerate(self.bodies):
+            for key in BODY_CHAINS[b]:
+                self._chain[i, segs.index(key)] = 1.0
+        ncoef = []
+        inits, intlens, nrec, blocks = [], [], [], []
+        for key in segs:
+            init, intlen, coef = de._kernel[key]._data      # coef: (ncoef, 3, n) highest first
+            coef = np.asarray(coef)[::-1]                    # c0 first
+            ncoef.append(coef.shape[0])
+            inits.append(float(init))
+            intlens.append(float(intlen))
+            nrec.append(coef.shape[2])
+            blocks.append(np.transpose(coef, (2, 1, 0)))    # (n, 3, ncoef)
+        kmax = max(ncoef)
+        self._kmax = kmax
+        total = sum(nrec)
+        self._coef = np.zeros((total, 3, kmax))
+        off = 0
+        offsets = []
+        for blk in blocks:
+            n, _, k = blk.shape
+            self._coef[off:off + n, :, :k] = blk * 1e3          # km -> m
+            offsets.append(off)
+            off += n
+        self._offset = np.array(offsets, dtype=np.int64)
+        self._nrec = np.array(nrec, dtype=np.int64)
+        self._init = np.array(inits)
+        self._intlen = np.array(intlens)
+        self.start_s = float(np.max(self._init))
+        self.end_s = float(np.min(self._init + self._intlen * self._nrec))
+        nseg = len(segs)
+        self._T = np.zeros((kmax, nseg))
+        self._dT = np.zeros((kmax, nseg))
+        self._seg_pos = np.zeros((nseg, 3))
+
+    def _locate(self, t_s):
+        idx = np.floor((t_s - self._init) / self._intlen).astype(np.int64)
+        np.minimum(idx, self._nrec - 1, out=idx)
+        s = 2.0 * (t_s - self._init - idx * self._intlen) / self._intlen - 1.0
+        return idx, s
+
+    def positions_into(self, t_s: float, out) -> int:
+        """SSB positions (m) of ``bodies`` at TDB ``t_s`` into ``out`` (n_bodies, 3); 0 = OK."""
+        if not (self.start_s <= t_s <= self.end_s):
+            return 1
+        idx, s = self._locate(t_s)
+        T = self._T
+        T[0] = 1.0
+        T[1] = s
+        s2 = 2.0 * s
+        for k in range(2, self._kmax):
+            np.multiply(s2, T[k - 1], out=T[k])
+            T[k] -= T[k - 2]
+        c = self._coef[self._offset + idx]                    # (nseg, 3, kmax)
+        np.einsum("sck,ks->sc", c, T, out=self._seg_pos)
+        np.dot(self._chain, self._seg_pos, out=out)
+        return 0
+
+    def posvel_into(self, t_s: float, r_out, v_out) -> int:
+        """Positions (m) and velocities (m/s) of ``bodies`` at TDB ``t_s``; 0 = OK."""
+        if self.positions_into(t_s, r_out) != 0:
+            return 1
+        idx, s = self._locate(t_s)
+        T, dT = self._T, self._dT
+        dT[0] = 0.0
+        dT[1] = 1.0
+        for k in range(2, self._kmax):
+            dT[k] = 2.0 * T[k - 1] + 2.0 * s * dT[k - 1] - dT[k - 2]
+        c = self._coef[self._offset + idx]
+        seg_v = np.einsum("sck,ks->sc", c, dT) * (2.0 / self._intlen)[:, None]
+        np.dot(self._chain, seg_v, out=v_out)
+        return 0
+
+    def positions(self, t_s):
+        """Vectorised (allocating) positions: shape t.shape + (n_bodies, 3)."""
+        t = np.atleast_1d(np.asarray(t_s, dtype=np.float64))
+        out = np.empty(t.shape + (len(self.bodies), 3))
+        for i, ti in np.ndenumerate(t):
+            if self.positions_into(float(ti), out[i]) != 0:
+                raise ValueError(f"epoch {ti} s TDB outside DE421 ({self.start_s}..{self.end_s})")
+        return out.reshape(np.shape(t_s) + (len(self.bodies), 3))
+
+
+@functools.cache
+def default_positions() -> DE421Positions:
+    """A shared :class:`DE421Positions` (built once per process)."""
+    return DE421Positions()
+
+
+# ---- force model -------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class Manoeuvre:
+    """Impulsive velocity change ``dv_mps`` (ICRF, m/s) at TDB ``t_s``."""
+    t_s: float
+    dv_mps: tuple
+
+
+@dataclass(frozen=True)
+class TruthForceModel:
+    """The real forces on the craft (unknown to the flight software).
+
+    ``cr`` differs on purpose from the onboard a-priori (``flightnav`` default 1.2).
+    Gauss-Markov acceleration: each axis ``a(t)`` first-order with time constant ``gm_tau_s`` and
+    steady-state sigma ``gm_sigma_mps2``, sampled exactly on a grid of ``gm_grid_s`` (default
+    ``min(gm_tau_s / 8, 3 h)``) from ``numpy.random.default_rng(gm_seed)`` and joined by a cubic
+    spline: a C2 forcing lets DOP853 keep long steps (a piecewise-linear one, with a kink every
+    node, cost it three times more steps over a cruise at rtol 1e-12).
+    """
+    cr: float = 1.3
+    area_to_mass_m2kg: float = 0.01
+    srp: bool = True
+    relativity: bool = True
+    bodies: tuple = GRAVITY_BODIES
+    constant_accel_mps2: tuple = (0.0, 0.0, 0.0)
+    gm_sigma_mps2: float = 0.0
+    gm_tau_s: float = 86_400.0
+    gm_grid_s: float | None = None
+    gm_seed: int = 0
+    manoeuvres: tuple = field(default_factory=tuple)
+
+
+class _GaussMarkovPath:
+    """A seeded sample path of a 3-axis first-order Gauss-Markov acceleration on a grid."""
+
+    def __init__(self, t0_s, t1_s, sigma, tau_s, grid_s, seed):
+        n = int(np.ceil((t1_s - t0_s) / grid_s)) + 2
+        self.t = t0_s + grid_s * np.arange(n)
+        rng = np.random.default_rng(seed)
+        phi = np.exp(-grid_s / tau_s)
+        w = rng.standard_normal((n, 3))
+        a = np.empty((n, 3))
+        a[0] = sigma * w[0]
+        q = sigma * np.sqrt(1.0 - phi * phi)
+        for k in range(1, n):
+            a[k] = phi * a[k - 1] + q * w[k]
+        self.a = a
+
+        from scipy.interpolate import CubicSpline
+
+        self._spline = CubicSpline(self.t, self.a, axis=0)
+
+    def __call__(self, t_s):
+        return self._spline(t_s)
+
+
+class TruthDynamics:
+    """Right-hand side of the truth ODE, state ``[r(3), v(3), TDB - tau]``, time from ``t_ref_s``."""
+
+    def __init__(self, force: TruthForceModel, ephemeris=None, t_ref_s: float = 0.0,
+                 gm_path: _GaussMarkovPath | None = None):
+        self.force = force
+        self.eph = ephemeris if ephemeris is not None else default_positions()
+        names = tuple(self.eph.bodies)
+        self.gm_all = np.asarray(self.eph.gm_m3s2, dtype=float)
+        self.gm = np.array([g if b in force.bodies else 0.0 for b, g in zip(names, self.gm_all)])
+        self.isun = names.index("sun")
+        self.mu_sun = float(self.gm_all[self.isun])
+        self.k_srp = force.cr * SRP_PRESSURE_1AU_NM2 * force.area_to_mass_m2kg * AU_M**2
+        self.a_const = np.asarray(force.constant_accel_mps2, dtype=float)
+        self.gm_path = gm_path
+        self.t_ref_s = float(t_ref_s)
+        self._P = np.zeros((len(names), 3))
+        self.n_calls = 0
+
+    def acceleration(self, t_s, r, v):
+        """Total acceleration (m/s^2) and dTDB/dtau - 1 at absolute TDB ``t_s``."""
+        if self.eph.positions_into(t_s, self._P) != 0:
+            raise ValueError(f"truth: epoch {t_s} s TDB outside the ephemeris "
+                             f"({self.eph.start_s}..{self.eph.end_s})")
+        d = r - self._P
+        d2 = np.einsum("ij,ij->i", d, d)
+        dn = np.sqrt(d2)
+        a = -(self.gm / (d2 * dn)) @ d
+        ds = d[self.isun]
+        rs = dn[self.isun]
+        if self.force.srp:
+            a = a + (self.k_srp / rs**3) * ds
+        if self.force.relativity:
+            mu = self.mu_sun
+            a = a + (mu / (_C2 * rs**3)) * ((4.0 * mu / rs - v @ v) * ds + 4.0 * (ds @ v) * v)
+        a = a + self.a_const
+        if self.gm_path is not None:
+            a = a + self.gm_path(t_s)
+        w = (self.gm_all @ (1.0 / dn) + 0.5 * (v @ v)) / _C2
+        return a, w - L_B - L_B * w
+
+    def __call__(self, tau, y):
+        self.n_calls += 1
+        a, rate_m1 = self.acceleration(self.t_ref_s + tau, y[0:3], y[3:6])
+        out = np.empty(7)
+        out[0:3] = y[3:6]
+        out[3:6] = a
+        out[6] = rate_m1 / (1.0 + rate_m1)      # d(TDB - tau)/dTDB
+        return out
+
+
+# ---- trajectory with vectorised dense output --------------------------------------------------
+
+class _Segment:
+    """One manoeuvre-free arc: the DOP853 dense output of every step, as power-basis polynomials.
+
+    scipy's ``Dop853DenseOutput`` writes y(x) = y_old + F6 x (1-x) x (1-x) ... (alternating
+    factors x and 1 - x, x the fraction of the step); the same polynomial is rewritten here once as
+    ``sum_k c_k x^k`` so that many epochs in one step cost one Horner pass per component.
+    """
+
+    def __init__(self, sol, t_ref_s):
+        self.t_ref_s = t_ref_s
+        self.ts = np.asarray(sol.ts)                        # step boundaries (relative, increasing)
+        self.t_old = np.array([ip.t_old for ip in sol.interpolants])
+        self.h = np.array([ip.h for ip in sol.interpolants])
+        F = np.array([ip.F for ip in sol.interpolants])     # (n_steps, n_terms, n_comp)
+        n_steps, n_terms, n_comp = F.shape
+        c = np.zeros((n_steps, n_terms + 1, n_comp))        # c[:, k] multiplies x**k
+        for j in range(n_terms):
+            c[:, 0] += F[:, n_terms - 1 - j]
+            shifted = np.zeros_like(c)
+            shifted[:, 1:] = c[:, :-1]
+            c = shifted if j % 2 == 0 else c - shifted      # times x, or times (1 - x)
+        c[:, 0] += np.array([ip.y_old for ip in sol.interpolants])
+        self.c = c
+
+    def evaluate(self, tau, cols, derivative=False):
+        """Components ``cols`` (and their d/dt) at relative times ``tau`` (1-d) in this arc."""
+        order = None
+        if tau.size > 1 and np.any(np.diff(tau) < 0):
+            order = np.argsort(tau, kind="stable")
+            tau = tau[order]
+        i = np.clip(np.searchsorted(self.ts, tau, side="right") - 1, 0, len(self.h) - 1)
+        y = np.empty((tau.size, len(cols)))
+        dy = np.empty_like(y) if derivative else None
+        cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [tau.size]])
+        deg = self.c.shape[1] - 1
+        for a, b in zip(cuts[:-1], cuts[1:]):
+            k = int(i[a])
+            x = (tau[a:b] - self.t_old[k]) / self.h[k]
+            ck = self.c[k]
+            for m, col in enumerate(cols):
+                acc = np.full(b - a, ck[deg, col])
+                for p in range(deg - 1, -1, -1):
+                    acc *= x
+                    acc += ck[p, col]
+                y[a:b, m] = acc
+                if derivative:
+                    acc = np.full(b - a, deg * ck[deg, col])
+                    for p in range(deg - 1, 0, -1):
+                        acc *= x
+                        acc += p * ck[p, col]
+                    dy[a:b, m] = acc / self.h[k]
+        if order is not None:
+            inv = np.empty_like(order)
+            inv[order] = np.arange(order.size)
+            y = y[inv]
+            dy = dy[inv] if derivative else None
+        return y, dy
+
+
+class TruthTrajectory:
+    """Truth trajectory from :func:`propagate_truth` (``sim.truth.kinematics.Trajectory`` protocol)."""
+
+    def __init__(self, t_start_s, t_end_s, segments, seg_starts, n_rhs_calls, force):
+        self.t_start_s = float(t_start_s)
+        self.t_end_s = float(t_end_s)
+        self._segments = segments
+        self._seg_starts = np.asarray(seg_starts, dtype=float)   # absolute TDB s
+        self.n_rhs_calls = n_rhs_calls
+        self.force = force
+
+    def _eval(self, t_s, cols, derivative=False):
+        t = np.asarray(t_s, dtype=np.float64)
+        flat = t.reshape(-1)
+        if not np.all(np.isfinite(flat)):
+            raise ValueError("truth trajectory: non-finite epoch")
+        if flat.size and (np.min(flat) < self.t_start_s - 1e-6 or np.max(flat) > self.t_end_s + 1e-6):
+            raise ValueError(f"truth trajectory: epoch(s) {np.min(flat)}..{np.max(flat)} s TDB "
+                             f"outside {self.t_start_s}..{self.t_end_s}")
+        y = np.empty((flat.size, len(cols)))
+        dy = np.empty_like(y) if derivative else None
+        k = np.clip(np.searchsorted(self._seg_starts, flat, side="right") - 1, 0,
+                    len(self._segments) - 1)
+        if len(self._segments) == 1:
+            seg = self._segments[0]
+            y, dy = seg.evaluate(flat - seg.t_ref_s, cols, derivative)
+        else:
+            for j in np.unique(k):
+                sel = k == j
+                seg = self._segments[j]
+                yj, dj = seg.evaluate(flat[sel] - seg.t_ref_s, cols, derivative)
+                y[sel] = yj
+                if derivative:
+                    dy[sel] = dj
+        return t.shape, y, dy
+
+    def state(self, t_s):
+        """SSB position (m) and velocity (m/s) at TDB ``t_s`` (float s since J2000), shape (..., 3).
+
+        At a manoeuvre epoch the post-manoeuvre state is returned.
+        """
+        shape, y, _ = self._eval(t_s, (0, 1, 2, 3, 4, 5))
+        return y[:, 0:3].reshape(shape + (3,)), y[:, 3:6].reshape(shape + (3,))
+
+    def position(self, t_s):
+        """SSB position (m) only, shape (..., 3)."""
+        shape, y, _ = self._eval(t_s, (0, 1, 2))
+        return y.reshape(shape + (3,))
+
+    def acceleration_mps2(self, t_s):
+        """Acceleration from the dense output's derivative (for checks), shape (..., 3)."""
+        shape, _, dy = self._eval(t_s, (3, 4, 5), derivative=True)
+        return dy.reshape(shape + (3,))
+
+    def tdb_minus_tau_s(self, t_s):
+        """(TDB - t_start) - (tau - tau_start) in seconds at TDB ``t_s``."""
+        shape, y, _ = self._eval(t_s, (6,))
+        return y[:, 0].reshape(shape)
+
+
+def gauss_markov_path(force: TruthForceModel, t0_s: float, t1_s: float):
+    """The seeded Gauss-Markov acceleration path of ``force`` on [t0_s, t1_s] (None if off)."""
+    if not force.gm_sigma_mps2 > 0.0:
+        return None
+    grid = force.gm_grid_s if force.gm_grid_s is not None else min(force.gm_tau_s / 8, 10_800.0)
+    return _GaussMarkovPath(t0_s, t1_s, force.gm_sigma_mps2, force.gm_tau_s, grid, force.gm_seed)
+
+
+def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceModel | None = None,
+                    ephemeris=None, rtol: float = 1e-12, atol_m: float = 1e-4,
+                    atol_mps: float = 1e-10, atol_s: float = 1e-15,
+                    gm_path=None) -> TruthTrajectory:
+    """Integrate the truth from ``(r0, v0)`` at TDB ``t0_s`` to ``t1_s`` (> t0_s).
+
+    Parameters
+    ----------
+    r0_m, v0_mps : array (3,)
+        SSB position and velocity at ``t0_s`` (before any manoeuvre scheduled exactly at t0).
+    force : TruthForceModel
+        Real force settings; manoeuvres outside (t0, t1] are an error.
+    ephemeris
+        Positions source with the onboard interface (default: the full DE421 kernel).
+    rtol, atol_m, atol_mps, atol_s
+        DOP853 tolerances (rtol at most 1e-12 for the truth).
+    gm_path
+        The Gauss-Markov acceleration path to use (`gauss_markov_path`; default: drawn from
+        ``force``'s seed on [t0, t1]). A run re-propagated from a manoeuvre passes its own path
+        so that the truth's unmodelled acceleration does not change at the burn.
+
+    Returns
+    -------
+    TruthTrajectory
+    """
+    from scipy.integrate import solve_ivp
+
+    force = force if force is not None else TruthForceModel()
+    if not (np.isfinite(t0_s) and np.isfinite(t1_s) and t1_s > t0_s):
+        raise ValueError(f"propagate_truth: need finite t0 < t1, got {t0_s}, {t1_s}")
+    y = np.concatenate([np.asarray(r0_m, float), np.asarray(v0_mps, float), [0.0]])
+    if y.shape != (7,) or not np.all(np.isfinite(y)):
+        raise ValueError("propagate_truth: initial state must be 6 finite numbers")
+    mans = sorted(force.manoeuvres, key=lambda m: m.t_s)
+    for m in mans:
+        if not (t0_s <= m.t_s < t1_s):
+            raise ValueError(f"manoeuvre at {m.t_s} s TDB outside the arc {t0_s}..{t1_s}")
+    if gm_path is None:
+        gm_path = gauss_markov_path(force, t0_s, t1_s)
+    atol = np.array([atol_m] * 3 + [atol_mps] * 3 + [atol_s])
+    edges = [t0_s] + [m.t_s for m in mans] + [t1_s]
+    segments, starts = [], []
+    calls = 0
+    for k in range(len(edges) - 1):
+        if k > 0:
+            y = y.copy()
+            y[3:6] += np.asarray(mans[k - 1].dv_mps, float)
+        a, b = edges[k], edges[k + 1]
+        if b <= a:
+            continue
+        rhs = TruthDynamics(force, ephemeris, t_ref_s=a, gm_path=gm_path)
+        sol = solve_ivp(rhs, (0.0, b - a), y, method="DOP853", rtol=rtol, atol=atol,
+                        dense_output=True)
+        if not sol.success:
+            raise RuntimeError(f"truth integration failed on {a}..{b}: {sol.message}")
+        calls += rhs.n_calls
+        segments.append(_Segment(sol.sol, a))
+        starts.append(a)
+        y = sol.y[:, -1]
+    return TruthTrajectory(t0_s, t1_s, segments, starts, calls, force)

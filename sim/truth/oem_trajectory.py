@@ -1,0 +1,91 @@
+"""A CCSDS OEM file flown as the truth: Lagrange interpolation of its states, proper time along them.
+
+The file is read by `sim.formats.oem.read_oem` (SSB or Sun centred, ICRF or EME2000, TDB); this
+module is the truth's use of it, a `sim.truth.kinematics.Trajectory`.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ephemeris.timescales import MissionTime
+from sim.formats import FormatError
+from sim.formats.oem import read_oem
+from sim.truth.kinematics import einstein_rate
+
+
+class OemTrajectory:
+    """A reference trajectory from an OEM file (`sim.truth.kinematics.Trajectory` interface)."""
+
+    def __init__(self, times: MissionTime, states, degree: int = 5, node_step_s: float = 3600.0):
+        self.epoch = times[0]
+        self._t = times - self.epoch                      # float s from the first state
+        self._xv = np.asarray(states, np.float64)
+        self.degree = int(degree)
+        t0 = float(self.epoch.to_seconds())
+        self.t_start_s = t0 + float(self._t[0])
+        self.t_end_s = t0 + float(self._t[-1])
+        self._t0_s = t0
+        self._build_proper_time(node_step_s)
+
+    def _lagrange(self, t_rel, column_slice):
+        n = len(self._t)
+        m = min(self.degree + 1, n)
+        i = np.clip(np.searchsorted(self._t, t_rel) - m // 2, 0, n - m)
+        idx = i[..., None] + np.arange(m)
+        tn = self._t[idx]
+        out = 0.0
+        for j in range(m):
+            lj = np.ones_like(t_rel)
+            for k in range(m):
+                if k != j:
+                    lj = lj * (t_rel - tn[..., k]) / (tn[..., j] - tn[..., k])
+            out = out + lj[..., None] * self._xv[idx[..., j]][..., column_slice]
+        return out
+
+    def _rel(self, t_s):
+        t = np.asarray(t_s, np.float64)
+        if np.any(t < self.t_start_s - 1e-6) or np.any(t > self.t_end_s + 1e-6):
+            raise ValueError(f"OEM trajectory: epoch outside {self.t_start_s}..{self.t_end_s} s")
+        return t - self._t0_s
+
+    def state(self, t_s):
+        x = self._rel(t_s)
+        xv = self._lagrange(np.asarray(x, np.float64), slice(0, 6))
+        return xv[..., :3], xv[..., 3:6]
+
+    def _build_proper_time(self, node_step_s):
+        n = max(2, int(np.ceil((self.t_end_s - self.t_start_s) / node_step_s)) + 1)
+        self._nodes = np.linspace(self.t_start_s, self.t_end_s, n)
+        mid = 0.5 * (self._nodes[1:] + self._nodes[:-1])
+        rate = einstein_rate(*self.state(self._nodes), self._nodes)
+        rate_mid = einstein_rate(*self.state(mid), mid)
+        steps = np.diff(self._nodes) / 6.0 * (rate[:-1] + 4.0 * rate_mid + rate[1:])
+        self._rate = rate
+        self._value = np.concatenate([[0.0], np.cumsum(steps)])
+
+    def tdb_minus_tau_s(self, t_s):
+        t = np.asarray(t_s, np.float64)
+        self._rel(t)
+        i = np.clip(np.searchsorted(self._nodes, t, side="right") - 1, 0, len(self._nodes) - 2)
+        h = self._nodes[i + 1] - self._nodes[i]
+        s = (t - self._nodes[i]) / h
+        y0, y1 = self._value[i], self._value[i + 1]
+        m0, m1 = self._rate[i] * h, self._rate[i + 1] * h
+        return ((2 * s**3 - 3 * s**2 + 1) * y0 + (s**3 - 2 * s**2 + s) * m0
+                + (-2 * s**3 + 3 * s**2) * y1 + (s**3 - s**2) * m1)
+
+
+def load_oem_trajectory(path) -> OemTrajectory:
+    """A `Trajectory` from a CCSDS OEM file (SSB, ICRF, TDB)."""
+    from oem import OrbitEphemerisMessage
+
+    times, xv, _ = read_oem(path)
+    seg = next(iter(OrbitEphemerisMessage.open(str(path)).segments))
+    method = str(seg.metadata["INTERPOLATION"]).upper() if "INTERPOLATION" in seg.metadata \
+        else "LAGRANGE"
+    if method != "LAGRANGE":
+        raise FormatError(f"{path}: INTERPOLATION = {method} not supported (LAGRANGE)")
+    degree = int(seg.metadata["INTERPOLATION_DEGREE"]) if "INTERPOLATION_DEGREE" in \
+        seg.metadata else 5
+    return OemTrajectory(times, xv, degree=degree)
