@@ -1,10 +1,11 @@
-"""docs/scenarios.md is what `python -m sim.scenario.doc` writes from the schema today.
+"""docs/scenarios.md is what `python -m sim.scenario.doc` writes from the key declarations today.
 
 Defaults in the document are the values the loader (`sim.scenario.schema.from_dict`) applies to a file
 that leaves a key out, so a documented default that differs from the code's default makes the
 regenerated text differ and this test fail. A second, independent reading: each default in the
 committed document is parsed back (as TOML) and compared with what the loader applies, and the
-committed document is parsed for its keys, which must be exactly the schema's.
+committed document is parsed for its keys, which must be exactly the schema's. That every key
+declares a unit and a meaning is tests/test_scenario_keys.py's.
 Regenerate with: python -m sim.scenario.doc > docs/scenarios.md
 """
 
@@ -33,11 +34,6 @@ def _documented() -> dict[str, str]:
         if m and section:
             out[f"{section}.{m.group('key')}"] = m.group("default").strip()
     return out
-
-
-def test_every_schema_key_has_a_description_and_no_description_is_stale():
-    assert scenario_doc.missing_descriptions() == []
-    assert scenario_doc.stale_descriptions() == []
 
 
 def test_committed_document_equals_the_generated_one():

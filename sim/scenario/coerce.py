@@ -1,4 +1,4 @@
-"""Coercion of TOML values to the kinds of the scenario schema (`sim.scenario.schema.SCHEMA`).
+"""Coercion of TOML values to the kind a scenario key declares (`sim.scenario.key.Key.kind`).
 
 Each failure raises `ScenarioError` naming the dotted key, the value and what was expected.
 """
@@ -9,7 +9,9 @@ import math
 
 from sim.scenario.limits import MAX_DV_MPS, PULSAR_NAMES, ScenarioError
 
-def _coerce(kind, value, where: str):
+
+def coerce(kind, value, where: str):
+    """`value` as `kind` (a `Key.kind`), or ScenarioError naming `where`."""
     def fail(msg):
         raise ScenarioError(f"{where}: {msg}")
 
@@ -35,11 +37,11 @@ def _coerce(kind, value, where: str):
     if not isinstance(value, (list, tuple)):
         fail(f"must be a list, got {type(value).__name__} {value!r}")
     if kind in ("vec3", "floatlist"):
-        return tuple(_coerce(float, x, where) for x in value)
+        return tuple(coerce(float, x, where) for x in value)
     if kind == "strlist":
-        return tuple(_coerce(str, x, where) for x in value)
+        return tuple(coerce(str, x, where) for x in value)
     if kind == "intlist":
-        return tuple(_coerce(int, x, where) for x in value)
+        return tuple(coerce(int, x, where) for x in value)
     if kind == "manoeuvres":
         out = []
         for i, m in enumerate(value):
@@ -47,8 +49,8 @@ def _coerce(kind, value, where: str):
             if not isinstance(m, dict) or set(m) != {"day", "dv_mps"}:
                 raise ScenarioError(f"{w}: each manoeuvre needs exactly the keys day and dv_mps, "
                                     f"got {m!r}")
-            day = _coerce(float, m["day"], w + ".day")
-            dv = _coerce("vec3", m["dv_mps"], w + ".dv_mps")
+            day = coerce(float, m["day"], w + ".day")
+            dv = coerce("vec3", m["dv_mps"], w + ".dv_mps")
             if day < 0 or len(dv) != 3:
                 raise ScenarioError(f"{w}: day must be >= 0 and dv_mps 3 numbers")
             dv_norm = math.sqrt(sum(x * x for x in dv))
@@ -67,9 +69,9 @@ def _coerce(kind, value, where: str):
                                                                               "pulsar"}:
                 raise ScenarioError(f"{w}: each command needs the keys day and command (and "
                                     f"optionally pulsar), got {m!r}")
-            day = _coerce(float, m["day"], w + ".day")
-            name = _coerce(str, m["command"], w + ".command")
-            pulsar = _coerce(str, m.get("pulsar", ""), w + ".pulsar")
+            day = coerce(float, m["day"], w + ".day")
+            name = coerce(str, m["command"], w + ".command")
+            pulsar = coerce(str, m.get("pulsar", ""), w + ".pulsar")
             if day < 0:
                 raise ScenarioError(f"{w}.day: must be >= 0")
             if name not in COMMAND_NAMES.values():
@@ -88,7 +90,7 @@ def _coerce(kind, value, where: str):
                 fail(f"each gap must be a list [start_day, end_day], got {x!r}")
             if len(x) != 2:
                 fail(f"each gap must be [start_day, end_day], got {len(x)} values")
-            gaps.append(tuple(_coerce(float, y, where) for y in x))
+            gaps.append(tuple(coerce(float, y, where) for y in x))
         return tuple(gaps)
     raise AssertionError(kind)
 

@@ -1,48 +1,14 @@
-"""The ground-segment keys of the scenario's [uploads] section (`sim.ground.timing_fit`).
+"""The ground's timing programme as the scenario's [uploads] keys state it (declared in
+`sim.scenario.uploads_keys`): its cross-key checks, the programme of each pulsar, and how much
+pulsar-noise history the ground's TOAs need.
 
-Same form as `sim.scenario.schema.SCHEMA` (key -> (kind, default, check)); kept apart so that the
-schema module stays small. The per-kind defaults are the stated programmes of
-`sim.ground.timing_fit` (MSP_TIMING, YOUNG_TIMING): the keys override them. The TOA noise is per
-pulsar (the stated GROUND_TIMING table, else its kind's value) unless `ground_toa_sigma_us`
-gives one value per `schedule.pulsars` entry.
+The TOA noise is per pulsar (the stated GROUND_TIMING table of `sim.ground.timing_fit`, else its
+kind's value) unless `ground_toa_sigma_us` gives one value per `schedule.pulsars` entry.
 """
 
 from __future__ import annotations
 
-from sim.ground.timing_fit import MSP_TIMING, YOUNG_TIMING, GroundTiming, ground_timing
-
-UPLOAD_SOURCES = ("truth_state", "ground_fit")
-
-
-def _in(lo, hi, unit):
-    """lo <= v <= hi (sim.scenario.limits calls this module: no import back from it)."""
-    def check(v):
-        return None if lo <= v <= hi else (f"{v!r} is out of range: must be >= {lo:g} {unit} "
-                                           f"and <= {hi:g} {unit}")
-    return check
-
-
-def _source(v):
-    return None if v in UPLOAD_SOURCES else f"must be one of {', '.join(UPLOAD_SOURCES)}"
-
-
-def _sigmas(v):
-    return None if all(0 < x <= 1e6 for x in v) else "every value must be in (0, 1e6] us"
-
-
-GROUND_UPLOAD_KEYS = {
-    # truth_state: catalogue + the truth's noise state at the fit epoch (error from the catalogue
-    # function); ground_fit: fitted to simulated ground TOAs, error from the fit's covariance
-    "source": (str, "truth_state", _source),
-    "ground_cadence_days_ms": (float, MSP_TIMING.cadence_days, _in(0.01, 365, "day")),
-    "ground_cadence_days_fd": (float, YOUNG_TIMING.cadence_days, _in(0.01, 365, "day")),
-    "ground_span_days_ms": (float, MSP_TIMING.span_days, _in(1, 3650, "day")),
-    "ground_span_days_fd": (float, YOUNG_TIMING.span_days, _in(1, 3650, "day")),
-    "ground_latency_days_ms": (float, MSP_TIMING.latency_days, _in(0, 365, "day")),
-    "ground_latency_days_fd": (float, YOUNG_TIMING.latency_days, _in(0, 365, "day")),
-    # one per schedule.pulsars entry; empty: the stated per-pulsar table
-    "ground_toa_sigma_us": ("floatlist", (), _sigmas),
-}
+from sim.ground.timing_fit import GroundTiming, ground_timing
 
 MAX_GROUND_TOAS = 100_000       # per fit: the WLS and red-noise matrices are N x N
 

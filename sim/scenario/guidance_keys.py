@@ -1,42 +1,45 @@
-"""The [guidance] section of the scenario schema (onboard TCMs and burn execution errors).
+"""The [guidance] table: onboard trajectory-correction manoeuvres and burn execution errors.
 
-Same form as `sim.scenario.schema.SCHEMA` (key -> (kind, default, check)); kept apart so that the
-schema module stays small.
+The defaults come from `flightnav.config.GuidanceConfig`, the one source of them.
 """
 
 from __future__ import annotations
 
+from ephemeris.constants import DAY_S
 from flightnav.config import GuidanceConfig
+from sim.scenario.checks import non_negative, positive
+from sim.scenario.key import Key, Section
 
-_G = GuidanceConfig()           # the one source of the defaults
-_DAY_S = 86_400.0
+_G = GuidanceConfig()
 
-
-def _positive(v):
-    return None if v > 0 else "must be > 0"
-
-
-def _non_negative(v):
-    return None if v >= 0 else "must be >= 0"
-
-
-GUIDANCE_KEYS = {
-    # onboard TCMs to the Mars B-plane (trajectory.kind = "cruise_to_mars" only)
-    "enabled": (bool, False, None),
-    # TCM epochs: days after the design's departure (>= 0) or before closest approach (< 0)
-    "tcm_days": ("floatlist", (15.0, 60.0, -45.0, -8.0), None),
-    "aim_from_design": (bool, True, None),      # aim at the design's B-plane, else:
-    "aim_b_t_km": (float, 0.0, None),
-    "aim_b_r_km": (float, 0.0, None),
-    "target_time": (bool, _G.target_time, None),         # also aim at the closest-approach epoch
-    "dv_max_mps": (float, _G.dv_max_mps, _positive),
-    "max_iter": (int, _G.max_iter, _positive),
-    "tol_b_m": (float, _G.tol_b_m, _positive),
-    # targeting propagator's Picard segment
-    "step_days": (float, _G.step_s / _DAY_S, _positive),
-    # execution errors, 1 sigma (truth draws them, the filter adds their covariance)
-    "sigma_mag_frac": (float, _G.sigma_mag_frac, _non_negative),
-    # pointing: per axis normal to the burn
-    "sigma_point_mrad": (float, _G.sigma_point_rad * 1e3, _non_negative),
-    "sigma_fixed_mps": (float, _G.sigma_fixed_mps, _non_negative),    # per axis
-}
+GUIDANCE = Section(
+    "Onboard trajectory-correction manoeuvres (TCMs) to the Mars B-plane, and the execution "
+    "errors of every burn.", {
+        "enabled": Key(bool, False, "-",
+                       meaning="onboard TCMs on (trajectory.kind = cruise_to_mars only)"),
+        "tcm_days": Key("floatlist", (15.0, 60.0, -45.0, -8.0), "day",
+                        meaning="TCM epochs: days after the design's departure (>= 0) or before "
+                                "its closest approach (< 0)"),
+        "aim_from_design": Key(bool, True, "-",
+                               meaning="aim at the design cruise's B-plane (else the two keys "
+                                       "below)"),
+        "aim_b_t_km": Key(float, 0.0, "km", meaning="aimed B.T (ecliptic reference)"),
+        "aim_b_r_km": Key(float, 0.0, "km", meaning="aimed B.R (ecliptic reference)"),
+        "target_time": Key(bool, _G.target_time, "-",
+                           meaning="also aim at the design's closest-approach epoch"),
+        "dv_max_mps": Key(float, _G.dv_max_mps, "m/s", check=positive,
+                          meaning="largest delta-v one TCM may command"),
+        "max_iter": Key(int, _G.max_iter, "-", check=positive,
+                        meaning="differential-correction iterations per TCM"),
+        "tol_b_m": Key(float, _G.tol_b_m, "m", check=positive,
+                       meaning="convergence tolerance on B.T and B.R"),
+        "step_days": Key(float, _G.step_s / DAY_S, "day", check=positive,
+                         meaning="Picard segment of the targeting propagator"),
+        "sigma_mag_frac": Key(float, _G.sigma_mag_frac, "-", check=non_negative,
+                              meaning="execution error, 1 sigma: fraction of the burn magnitude"),
+        "sigma_point_mrad": Key(float, _G.sigma_point_rad * 1e3, "mrad", check=non_negative,
+                                meaning="execution error, 1 sigma: pointing per axis normal to "
+                                        "the burn"),
+        "sigma_fixed_mps": Key(float, _G.sigma_fixed_mps, "m/s", check=non_negative,
+                               meaning="execution error, 1 sigma: fixed, per axis"),
+    })

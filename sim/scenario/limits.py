@@ -1,7 +1,7 @@
 """Limits on scenario values, and the checks of a whole run against the physical world.
 
-Every limit is stated here once, used by the schema (`sim.scenario.schema.SCHEMA`) and printed in the
-error when a value breaks it, so the user reads the key, the value and the limit in one line.
+Every limit is stated here once, used by the key declarations (`sim.scenario.key.Key`) and printed
+in the error when a value breaks it, so the user reads the key, the value and the limit in one line.
 Why these numbers:
 - the run must lie inside both ephemerides for its whole length (start - 0, end + margins):
   the onboard product (2026-01-01 .. 2032-01-01 TDB, `ephemeris.onboard`) is the narrower one;
@@ -19,22 +19,17 @@ from __future__ import annotations
 
 import math
 
-PULSAR_NAMES = ("B1937+21", "B0531+21", "B1821-24", "J0218+4232", "J0205+6449", "J0437-4715",
-                "B0540-69", "J1012+5307", "J0030+0451", "B1509-58")
+from ephemeris.constants import AU_M, DAY_S, JD_J2000
+from ephemeris.pulsars import PULSAR_NAMES  # noqa: F401  (the names a scenario may schedule)
 
 
 class ScenarioError(ValueError):
     """A scenario file that cannot be run: says which file, which key and why."""
 
 
-DAY_S = 86_400.0
-AU_M = 1.495978707e11
-C_KMS = 299_792.458
-
 # Onboard ephemeris product window, JD TDB (see ephemeris/build_onboard.py).
 ONBOARD_START_JD, ONBOARD_END_JD = 2_461_041.5, 2_463_232.5
 DE421_START_JD, DE421_END_JD = 2_414_864.5, 2_471_184.5
-JD_J2000 = 2_451_545.0
 
 MAX_DAYS = 2191.0                 # the onboard window: 6 years
 MAX_SEED = 2**32 - 1
@@ -56,30 +51,6 @@ MAX_DM_DISTANCE_FRAC_SIGMA = 2.0  # log-normal sigma of a DM distance
 BODY_RADII_KM = {"sun": 695_700.0, "mercury": 2_440.5, "venus": 6_051.8, "earth": 6_378.1,
                  "moon": 1_737.4, "mars": 3_396.2, "jupiter": 71_492.0, "saturn": 60_268.0,
                  "uranus": 25_559.0, "neptune": 24_764.0}
-
-
-def in_range(lo, hi, unit="", lo_open=False):
-    """A schema check: lo <= v <= hi (lo < v when lo_open), naming the limits when broken."""
-    u = f" {unit}" if unit else ""
-
-    def check(v):
-        ok = (v > lo if lo_open else v >= lo) and v <= hi
-        if ok:
-            return None
-        left = ">" if lo_open else ">="
-        return f"{v!r} is out of range: must be {left} {lo:g}{u} and <= {hi:g}{u}"
-    return check
-
-
-def vec_norm_below(limit, unit):
-    def check(v):
-        if len(v) != 3:
-            return f"must be a list of 3 numbers, got {len(v)}"
-        n = math.sqrt(sum(x * x for x in v))
-        if n <= limit:
-            return None
-        return f"|{list(v)}| = {n:.6g} {unit} exceeds the limit {limit:g} {unit}"
-    return check
 
 
 def _onboard_window_s():
@@ -113,47 +84,16 @@ def run_start_s(s: dict, source: str):
     return t0_s
 
 
-# trajectory kinds, and the keys a file may give only for some of them (elsewhere refused)
+# trajectory kinds (the keys only some of them use say so: `Key.only_for`)
 TRAJECTORY_KINDS = ("cruise_to_mars", "static", "oem")
-KIND_ALLOWED = {("trajectory", "position_au"): {"static"},
-                ("trajectory", "velocity_kms"): {"static"},
-                ("trajectory", "cruise_offset_days"): {"cruise_to_mars", "oem"},
-                ("trajectory", "oem_file"): {"oem"},
-                ("scenario", "start_utc"): {"static", "oem"}}
 
 
-# Keys a complete file must give only for some trajectory kinds (the others may leave them out).
-_KIND_ONLY = {("trajectory", "position_au"): {"static"},
-              ("trajectory", "velocity_kms"): {"static"},
-              ("trajectory", "cruise_offset_days"): {"cruise_to_mars"},
-              ("trajectory", "oem_file"): {"oem"},
-              ("scenario", "start_utc"): {"static"}}
-_OPTIONAL = {("scenario", "description"), ("truth", "manoeuvres"), ("uploads", "commands"),
-             ("uploads", "manoeuvres")}
-
-
-def required_in_complete_file(data: dict, sec: str, key: str) -> bool:
-    """Whether a complete scenario file (one without `extends`) must give [sec] key."""
-    if (sec, key) in _OPTIONAL:
-        return False
-    kind = data.get("trajectory", {}).get("kind") if isinstance(data.get("trajectory"),
-                                                                  dict) else None
-    need = _KIND_ONLY.get((sec, key))
-    return need is None or kind in need
-
-
-def check_run(s: dict, given: dict, source: str) -> None:
-    """Cross-key checks: mode-specific keys, run size, ephemeris window, bodies, commands."""
+def check_run(s: dict, source: str) -> None:
+    """Cross-key checks: run size, ephemeris window, bodies, commands."""
     def fail(msg):
         raise ScenarioError(f"{source}: {msg}")
 
     kind = s["trajectory"].kind
-    for (sec, key), kinds in KIND_ALLOWED.items():
-        value = getattr(s[sec], key)
-        given_here = key in given.get(sec, ()) and value not in ("", 0.0)
-        if given_here and kind not in kinds:
-            fail(f"{sec}.{key}: given, but trajectory.kind = {kind!r} does not use it "
-                 f"(only {', '.join(sorted(kinds))})")
     days, cycle_s = s["scenario"].days, s["filter"].cycle_s
     n_cycles = days * DAY_S / cycle_s
     if n_cycles > MAX_CYCLES:

@@ -14,221 +14,50 @@ top-level `scenarios/` folder links to the same files.
 from __future__ import annotations
 
 import dataclasses
-import math
 import tomllib
 from dataclasses import dataclass, field
 from importlib import resources
 from pathlib import Path
 
-from flightnav.config import NavigatorConfig
 import sim.scenario.limits as lim
-from sim.scenario.limits import PULSAR_NAMES, ScenarioError, in_range as _in, vec_norm_below  # noqa: F401
-from sim.scenario.guidance_keys import GUIDANCE_KEYS
-from sim.scenario.ground_keys import GROUND_UPLOAD_KEYS
-from sim.scenario.truth_keys import TRUTH_KEYS
+from ephemeris.constants import DAY_S
+from sim.scenario.coerce import coerce
+from sim.scenario.faults_keys import FAULTS
+from sim.scenario.guidance_keys import GUIDANCE
+from sim.scenario.instrument_keys import INSTRUMENT
+from sim.scenario.key import Section
+from sim.scenario.limits import ScenarioError
+from sim.scenario.navigator_keys import CLOCK, FILTER, SCHEDULE
+from sim.scenario.run_keys import OUTPUT, SCENARIO, TRAJECTORY
+from sim.scenario.truth_keys import TRUTH
+from sim.scenario.uploads_keys import UPLOADS
 
 DEFAULT_SCENARIO = "cruise_to_mars"
 
-
-# -- the schema ---------------------------------------------------------------------------------
-# Each field: (type, default, check) where check(value) returns an error string or None.
-_REQUIRED = object()
-
-
-def _positive(v):
-    return None if v > 0 else "must be > 0"
-
-
-def _non_negative(v):
-    return None if v >= 0 else "must be >= 0"
-
-
-def _prob(v):
-    return None if 0.0 < v < 1.0 else "must be in (0, 1)"
-
-
-def _divides_1s(v):
-    return None if v > 0 and 1_000_000_000 % v == 0 else "must be > 0 and divide 1e9 ns exactly"
-
-
-def _one_of(*options):
-    def check(v):
-        return None if v in options else f"must be one of {', '.join(map(repr, options))}"
-    return check
-
-
-def _pulsar_list(v):
-    if not v:
-        return "must name at least one pulsar"
-    bad = [p for p in v if p not in PULSAR_NAMES]
-    if bad:
-        return f"unknown pulsar(s) {bad}; known: {', '.join(PULSAR_NAMES)}"
-    if len(set(v)) != len(v):
-        return "names a pulsar twice"
-    return None
-
-
-def _gaps(v):
-    for g in v:
-        if len(g) != 2 or not (0 <= g[0] < g[1]):
-            return f"each gap must be [start_day, end_day] with 0 <= start < end, got {g}"
-    return None
-
-
-def _non_negative_list(v):
-    return None if all(d >= 0 for d in v) else "days must be >= 0"
-
-def _index_list(v):
-    return None if all(i >= 0 for i in v) else "dwell indices must be >= 0"
-
-
-# The navigator's settings take their defaults from `flightnav.config.NavigatorConfig`, the one
-# source of them (the filter, schedule, timing, noise and dynamics keys below).
-_NAV = NavigatorConfig()
-_DAY_S = 86_400.0
-
-# Section -> key -> (kind, default, check). kind: float, int, str, bool, "vec3", "strlist",
-# "floatlist", "gaplist", "intlist", "table".
-SCHEMA: dict[str, dict[str, tuple]] = {
-    "scenario": {
-        "name": (str, _REQUIRED, None),
-        "description": (str, "", None),
-        "seed": (int, 0, _in(0, lim.MAX_SEED)),
-        "days": (float, _REQUIRED, _in(0, lim.MAX_DAYS, "day", True)),
-        # Start epoch, UTC ISO 8601; empty: the trajectory's own start (cruise) or 2027-01-01.
-        "start_utc": (str, "", None),
-    },
-    "trajectory": {
-        "kind": (str, _REQUIRED, _one_of(*lim.TRAJECTORY_KINDS)),
-        # static: initial state in ecliptic J2000 axes, SSB origin; then straight-line motion
-        "position_au": ("vec3", (1.0, 0.0, 0.0), vec_norm_below(lim.MAX_DISTANCE_AU, "AU")),
-        "velocity_kms": ("vec3", (30.0, 0.0, 0.0), vec_norm_below(lim.MAX_SPEED_KMS, "km/s")),
-        # cruise: days after the trajectory's own launch epoch at which the run starts
-        "cruise_offset_days": (float, 0.0, _in(0, lim.MAX_DAYS, "day")),
-        # oem: CCSDS OEM file the truth flies (path relative to the scenario file)
-        "oem_file": (str, "", None),
-    },
-    "truth": TRUTH_KEYS,                # sim.scenario.truth_keys
-    "filter": {
-        # what the onboard propagator assumes
-        "cr_apriori": (float, _NAV.dynamics.cr_apriori, _in(0, 5)),
-        "area_to_mass_m2_kg": (float, _NAV.dynamics.area_to_mass_m2_kg, _in(0, 10, "m^2/kg")),
-        # 9th state: scale on nominal SRP
-        "estimate_srp_scale": (bool, _NAV.filter.estimate_srp_scale, None),
-        # 1 sigma of that scale (nominal 1)
-        "initial_srp_scale_sigma": (float, 0.2, _in(0, 10, "", True)),
-        # random walk
-        "srp_scale_psd_1_s": (float, _NAV.noise.srp_scale_psd_1_s, _in(0, 1e-6, "1/s")),
-        # initial knowledge: 1-sigma errors (also the initial covariance)
-        "initial_pos_sigma_km": (float, 10.0, _in(0, 1e6, "km", True)),
-        "initial_vel_sigma_mps": (float, 0.01, _in(0, 1e4, "m/s", True)),
-        "initial_clock_bias_sigma_us": (float, 1.0, _in(0, 1e6, "us", True)),
-        # 1e-9 s/s units
-        "initial_clock_drift_sigma_ppb": (float, 1.0e-3, _in(0, 1e4, "ppb", True)),
-        # initial error drawn from the sigmas above (true) or exactly zero (false)
-        "draw_initial_error": (bool, True, None),
-        # state-noise compensation: white acceleration PSD per axis the filter assumes
-        "process_noise_accel_psd_m2_s3": (float,
-            _NAV.noise.accel_psd_m2_s3, _in(0, 1e-6, "m^2/s^3")),
-        "gate_probability": (float, _NAV.filter.gate_probability, _prob),  # chi2(1) NIS gate
-        # n sigma < c P / 2
-        "ambiguity_n_sigma": (float, _NAV.filter.ambiguity_n_sigma, _in(0, 100, "", True)),
-        # pulsar-direction errors: estimated as two constant angle states per pulsar (if the
-        # navigator offers it), else added to R as (|r| POSERR)^2 when direction_error_in_r
-        "direction_error_states": (bool, _NAV.filter.direction_error_states, None),
-        # onboard direction propagated by the catalogue/uploaded proper motion to each dwell
-        "proper_motion": (bool, _NAV.filter.proper_motion, None),
-        "direction_error_in_r": (bool, _NAV.filter.direction_error_in_r, None),
-        # navigator executive cycle
-        "cycle_s": (float, _NAV.cycle_s, _in(lim.MIN_STEP_S, lim.MAX_CYCLE_S, "s")),
-        # propagation step (| cycle)
-        "step_s": (float, _NAV.dynamics.step_s, _in(lim.MIN_STEP_S, lim.MAX_CYCLE_S, "s")),
-        # one propagation per dwell-and-slew interval, read per cycle (false: one per cycle)
-        "propagate_per_dwell": (bool, _NAV.dynamics.propagate_per_dwell, None),
-        # no accepted dwell that long: coast
-        "coast_limit_days": (float, _NAV.filter.coast_limit_s / _DAY_S, _in(0, 3650, "day", True)),
-        # consecutive gate rejections
-        "suspect_after_rejections": (int, _NAV.timing.suspect_after_rejections, _in(1, 10_000)),
-    },
-    "clock": {
-        "bias_us": (float, 0.0, _in(-1e6, 1e6, "us")),
-        "drift_ppb": (float, 0.0, _in(-1e4, 1e4, "ppb")),                     # 1e-9 s/s
-        # the true clock's noise, which the filter also assumes
-        "h0_s": (float, _NAV.noise.clock_h0_s, _in(0, 1e-18, "s")),         # white FM, S_y(f) = h0
-        # RW FM, h_-2 f^-2
-        "h_minus2_hz": (float, _NAV.noise.clock_h_minus2_hz, _in(0, 1e-25, "Hz")),
-    },
-    "instrument": {
-        "kind": (str, "focusing", _one_of("focusing", "collimated")),
-        "area_cm2": (float, 50.0, _in(0, 1e5, "cm^2", True)),
-        "time_resolution_ns": (int, 100, _divides_1s),
-        "dead_time_us": (float, 1.0, _in(0, 1e6, "us")),
-        # extra background scale over the instrument kind's nominal (1 = nominal)
-        "background_scale": (float, 1.0, _in(0, 1e6)),
-        # X-ray flux inputs: "table1" = effective fluxes inferred from the paper's Table 1
-        # (sim/data/xray_inputs.toml), "catalogue" = the public catalogue values
-        "xray_inputs": (str, "table1", _one_of("table1", "catalogue")),
-    },
-    "schedule": {
-        "pulsars": ("strlist", _NAV.schedule.pulsars, _pulsar_list),
-        "dwell_s": (float, _NAV.schedule.dwell_s, _in(0, 1e7, "s", True)),
-        "slew_s": (float, _NAV.schedule.slew_s, _in(0, 1e6, "s")),
-        "order": (str, _NAV.schedule.order, _one_of("round_robin", "information")),
-        # information order: most dwells an observable pulsar may go unobserved
-        "max_holdoff_dwells": (int, _NAV.schedule.max_holdoff_dwells, _in(1, 1000)),
-        "dwell_buffer_events": (int,
-            _NAV.schedule.dwell_buffer_events, _in(1, lim.MAX_BUFFER_EVENTS)),
-        # fewer at dwell end: no TOA
-        "min_events": (int, _NAV.schedule.min_events, _in(1, lim.MAX_BUFFER_EVENTS)),
-        # no dwell on a pulsar closer than this to the Sun seen from the craft (0: no limit)
-        "sun_exclusion_deg": (float, _NAV.schedule.sun_exclusion_deg, _in(0, 90, "deg")),
-    },
-    "uploads": {
-        # ground contacts: a fresh timing model for each pulsar every interval, valid for the window
-        "enabled": (bool, True, None),
-        "first_upload_day": (float, 0.0, _in(0, lim.MAX_DAYS, "day")),
-        # millisecond pulsars
-        "interval_days_ms": (float, 90.0, _in(lim.MIN_INTERVAL_DAYS, lim.MAX_DAYS, "day")),
-        # fast-decaying models (Crab, young)
-        "interval_days_fd": (float, 3.0, _in(lim.MIN_INTERVAL_DAYS, lim.MAX_DAYS, "day")),
-        "validity_days_ms": (float,
-            _NAV.timing.validity_ms_s / _DAY_S, _in(lim.MIN_INTERVAL_DAYS, 3650, "day")),
-        "validity_days_fd": (float,
-            _NAV.timing.validity_fd_s / _DAY_S, _in(lim.MIN_INTERVAL_DAYS, 3650, "day")),
-        "fit_latency_days": (float, 0.0, _in(0, 365, "day")),      # age of the fit when uploaded
-        **GROUND_UPLOAD_KEYS,           # sim.scenario.ground_keys: source and the ground programme
-        # telecommands: [[uploads.commands]] day = 3.0, command = "suspend_observations"
-        # (pulsar = "B1821-24" for clear_suspect / skip_pulsar / unskip_pulsar)
-        "commands": ("commands", (), None),
-        # commanded burns: [[uploads.manoeuvres]] day = 40.0, dv_mps = [dx, dy, dz] (ICRF): the
-        # telecommand goes up on its day, the burn is at the first cycle boundary from that day
-        # (the truth flies it with the execution errors of [guidance])
-        "manoeuvres": ("manoeuvres", (), None),
-    },
-    "faults": {
-        "instrument_gaps_days": ("gaplist", (), _gaps),       # [[start_day, end_day], ...]
-        "outlier_dwells": ("intlist", (), _index_list),       # dwells whose events are shifted
-        "outlier_shift_us": (float, 200.0, _in(-1e6, 1e6, "us")),
-        "reset_days": ("floatlist", (), _non_negative_list),
-        "reset_checkpoint": (str, "last", _one_of("last", "corrupted", "none")),
-        "checkpoint_every_days": (float, 1.0, _in(0.01, lim.MAX_DAYS, "day")),
-        "state_uplink_after_nav_fault_days": (float, 1.0, None),
-    },
-    "guidance": GUIDANCE_KEYS,          # sim.scenario.guidance_keys
-    "output": {
-        "timeline_every_s": (float, 0.0, _in(0, lim.MAX_DAYS * _DAY_S, "s")),
-    },
+# Section name -> its keys (`sim.scenario.key.Key`); this order is the document's and the errors'.
+SCHEMA: dict[str, Section] = {
+    "scenario": SCENARIO,
+    "trajectory": TRAJECTORY,
+    "truth": TRUTH,
+    "filter": FILTER,
+    "clock": CLOCK,
+    "instrument": INSTRUMENT,
+    "schedule": SCHEDULE,
+    "uploads": UPLOADS,
+    "faults": FAULTS,
+    "guidance": GUIDANCE,
+    "output": OUTPUT,
 }
 
 
 # -- the result ---------------------------------------------------------------------------------
 def _section_class(section: str):
     fields = []
-    for key, (kind, default, _check) in SCHEMA[section].items():
-        if default is _REQUIRED:
-            fields.append((key, object))
+    for name, key in SCHEMA[section].items():
+        if key.required:
+            fields.append((name, object))
         else:
-            fields.append((key, object, field(default=default)))
+            fields.append((name, object, field(default=key.default)))
     # required fields first, as dataclasses demand
     fields.sort(key=lambda f: len(f) == 3)
     return dataclasses.make_dataclass(section.capitalize() + "Section", fields, frozen=True)
@@ -278,9 +107,10 @@ class Scenario:
                 raise ScenarioError(f"{self.source}: unknown section [{sec}]")
             data[sec].update(changes)
         kind = data["trajectory"]["kind"]
-        for (sec, key), kinds in lim.KIND_ALLOWED.items():
-            if kind not in kinds and key not in sections.get(sec, {}):
-                data[sec].pop(key, None)
+        for sec, spec in SCHEMA.items():
+            for name, key in spec.items():
+                if not key.applies_to(kind) and name not in sections.get(sec, {}):
+                    data[sec].pop(name, None)
         return from_dict(data, source=self.source)
 
     def to_dict(self) -> dict:
@@ -289,8 +119,8 @@ class Scenario:
         for sec in SCHEMA:
             obj = getattr(self, sec)
             # keys of the other trajectory kind are left out (given, they would be refused)
-            out[sec] = {k: _plain(getattr(obj, k)) for k in SCHEMA[sec]
-                        if self.trajectory.kind in lim.KIND_ALLOWED.get((sec, k), lim.TRAJECTORY_KINDS)}
+            out[sec] = {name: _plain(getattr(obj, name)) for name, key in SCHEMA[sec].items()
+                        if key.applies_to(self.trajectory.kind)}
             if sec == "truth":
                 out[sec]["manoeuvres"] = [{"day": d, "dv_mps": list(dv)}
                                           for d, dv in obj.manoeuvres]
@@ -318,50 +148,62 @@ def from_dict(data: dict, source: str = "<memory>", complete: bool = False) -> S
         message names `source` and the dotted key. With `complete`, every key that applies to
         the trajectory kind must be given (a file; see `loads`), else defaults fill the gaps.
     """
-    from sim.scenario.coerce import _coerce
-
     if not isinstance(data, dict):
         raise ScenarioError(f"{source}: a scenario must be a TOML document of tables")
     unknown = [s for s in data if s not in SCHEMA]
     if unknown:
         raise ScenarioError(f"{source}: unknown section [{unknown[0]}]; "
                             f"known sections: {', '.join(SCHEMA)}")
+    trajectory = data.get("trajectory")
+    file_kind = trajectory.get("kind") if isinstance(trajectory, dict) else None
     sections = {}
     for sec, spec in SCHEMA.items():
         table = data.get(sec, {})
         if not isinstance(table, dict):
             raise ScenarioError(f"{source}: [{sec}] must be a table")
-        for key in table:
-            if key not in spec:
-                close = [k for k in spec if k.split("_")[0] == key.split("_")[0]]
+        for given in table:
+            if given not in spec:
+                close = [k for k in spec if k.split("_")[0] == given.split("_")[0]]
                 hint = f" (did you mean {close[0]!r}?)" if close else ""
-                raise ScenarioError(f"{source}: unknown key {sec}.{key}{hint}; "
+                raise ScenarioError(f"{source}: unknown key {sec}.{given}{hint}; "
                                     f"known keys in [{sec}]: {', '.join(spec)}")
         values = {}
-        for key, (kind, default, check) in spec.items():
-            where = f"{source}: {sec}.{key}"
-            if key not in table:
-                if default is _REQUIRED or (complete and lim.required_in_complete_file(data, sec, key)):
+        for name, key in spec.items():
+            where = f"{source}: {sec}.{name}"
+            if name not in table:
+                if key.required or (complete and key.required_in_file_of(file_kind)):
                     raise ScenarioError(f"{where}: required key missing (a scenario file gives "
                                         f"every key, or says [scenario] extends = \"<base>\")")
-                values[key] = default
+                values[name] = key.default
                 continue
-            value = _coerce(kind, table[key], where)
-            if check is not None:
-                msg = check(value)
-                if msg:
-                    raise ScenarioError(f"{where}: {msg}")
-            values[key] = value
+            value = coerce(key.kind, table[name], where)
+            msg = key.problem(value)
+            if msg:
+                raise ScenarioError(f"{where}: {msg}")
+            values[name] = value
         sections[sec] = SECTION_CLASSES[sec](**values)
     _cross_checks(sections, source)
-    lim.check_run(sections, {sec: set(t) for sec, t in data.items() if isinstance(t, dict)},
-                  source)
+    _check_trajectory_kind_keys(sections, data, source)
+    lim.check_run(sections, source)
     return Scenario(**sections, source=source)
+
+
+def _check_trajectory_kind_keys(s: dict, data: dict, source: str) -> None:
+    """A key that the run's trajectory kind does not use is refused when the file gives it."""
+    kind = s["trajectory"].kind
+    for sec, spec in SCHEMA.items():
+        given = data.get(sec) if isinstance(data.get(sec), dict) else {}
+        for name, key in spec.items():
+            value = getattr(s[sec], name)
+            if name in given and value not in ("", 0.0) and not key.applies_to(kind):
+                raise ScenarioError(f"{source}: {sec}.{name}: given, but trajectory.kind = "
+                                    f"{kind!r} does not use it "
+                                    f"(only {', '.join(sorted(key.only_for))})")
 
 
 def _cross_checks(s: dict, source: str) -> None:
     sched = s["schedule"]
-    if sched.dwell_s > s["scenario"].days * 86_400.0:
+    if sched.dwell_s > s["scenario"].days * DAY_S:
         raise ScenarioError(f"{source}: schedule.dwell_s: one dwell ({sched.dwell_s} s) is longer "
                             f"than the run (scenario.days = {s['scenario'].days})")
     f = s["filter"]

@@ -1,58 +1,104 @@
-"""The [truth] section of the scenario schema: the simulated world's own dynamics and sky, and
-its deliberate, stated mismatches with what the filter assumes (`sim.truth.mismatch`).
+"""The [truth] table: the simulated world's own dynamics and sky, and its deliberate, stated
+mismatches with what the filter assumes (`sim.truth.mismatch`).
 
-Same form as `sim.scenario.schema.SCHEMA` (key -> (kind, default, check)); kept apart so that the
-schema module stays small. `idealised = true` (the default) restores the world of before the
-mismatches existed, bit for bit, whatever the mismatch keys below it say; with
-`idealised = false` each mismatch key acts, and its "off" value (factor 1, false, 0 km) removes
-that one mismatch alone.
+`idealised = true` (the default) restores the world of before the mismatches existed, bit for
+bit, whatever the mismatch keys below it say; with `idealised = false` each mismatch key acts,
+and its "off" value (factor 1, false, 0 km) removes that one mismatch alone.
 """
 
 from __future__ import annotations
 
 import sim.scenario.limits as lim
-from sim.scenario.limits import in_range as _in, vec_norm_below
+from sim.scenario.checks import one_of
+from sim.scenario.key import Key, Section
 
 PHASE_MODELS = ("catalogue", "pint")
 
-TRUTH_KEYS = {
-    "cr": (float, 1.3, _in(0, 5)),                   # true radiation-pressure coefficient
-    # true: the true SRP scale of each seed is drawn from the filter's prior (`cr` unused)
-    "cr_from_prior": (bool, False, None),
-    "area_to_mass_m2_kg": (float, 0.01, _in(0, 10, "m^2/kg")),
-    # unmodelled acceleration: Gauss-Markov per axis (sigma, tau) plus a constant bias
-    "unmodelled_accel_sigma_mps2": (float, 1.0e-10, _in(0, 1e-4, "m/s^2")),
-    "unmodelled_accel_tau_s": (float, 86_400.0, _in(1, 1e10, "s")),
-    "unmodelled_accel_bias_mps2": ("vec3", (0.0, 0.0, 0.0), vec_norm_below(1e-4, "m/s^2")),
-    # impulsive manoeuvres: [[truth.manoeuvres]] day = 40.0, dv_mps = [dx, dy, dz] (ICRF)
-    "manoeuvres": ("manoeuvres", (), None),
-    # true directions: catalogue + a draw from its errors; moved by proper motion; noise
-    "astrometric_error": (bool, True, None),
-    "proper_motion": (bool, True, None),
-    "pulsar_noise": (bool, True, None),
-    # the truth's SSB pulse phase: our catalogue timing model, or PINT on the same .par files
-    # (an independent implementation; `sim.truth.pint_phase`; independent of `idealised`)
-    "phase_model": (str, "catalogue", lambda v: None if v in PHASE_MODELS
-                    else f"must be one of {', '.join(map(repr, PHASE_MODELS))}"),
-    # flight TOA templates folded from this many ground counts per pulsar (0: the profile;
-    # independent of `idealised`)
-    "template_counts": (int, 0, _in(0, lim.MAX_TEMPLATE_COUNTS)),
-    # deliberate mismatches (sim.truth.mismatch); idealised = true switches all of them off
-    "idealised": (bool, True, None),
-    # truth clock h0 / h_-2 = the filter's [clock] ones times a log-uniform factor in [1/f, f]
-    "clock_noise_factor_max": (float, 2.0, _in(1, lim.MAX_CLOCK_NOISE_FACTOR)),
-    # true distances: 1/PX from the parallax sigma (significant PX), else log-normal (DM)
-    "distance_error": (bool, True, None),
-    "dm_distance_frac_sigma": (float, 0.2, _in(0, lim.MAX_DM_DISTANCE_FRAC_SIGMA)),
-    # truth planet/Sun positions = DE421 + a smooth offset per body of this 1-sigma amplitude
-    # (the Moon follows the Earth)
-    "ephemeris_error_sun_km": (float, 0.3, _in(0, lim.MAX_EPHEMERIS_ERROR_KM, "km")),
-    "ephemeris_error_earth_km": (float, 1.0, _in(0, lim.MAX_EPHEMERIS_ERROR_KM, "km")),
-    "ephemeris_error_mars_km": (float, 2.0, _in(0, lim.MAX_EPHEMERIS_ERROR_KM, "km")),
-    "ephemeris_error_jupiter_km": (float, 20.0, _in(0, lim.MAX_EPHEMERIS_ERROR_KM, "km")),
-    # Jupiter's Shapiro delay in the truth's craft-to-SSB transfer (the flight omits it)
-    "jupiter_shapiro": (bool, True, None),
-}
+TRUTH = Section(
+    "The simulated world's own dynamics and sky, which differ from what the filter assumes.", {
+        "cr": Key(float, 1.3, "-", lo=0, hi=5,
+                  meaning="true radiation-pressure coefficient (the filter assumes "
+                          "`filter.cr_apriori`)"),
+        "cr_from_prior": Key(bool, False, "-",
+                             meaning="true: each seed's true radiation-pressure scale (true Cr x "
+                                     "area-to-mass over the filter's) is drawn from the filter's "
+                                     "prior, N(1, `filter.initial_srp_scale_sigma`), stream "
+                                     "\"truth_srp\", and `cr` is not used; an ensemble then "
+                                     "samples the prior the filter assumes instead of sharing one "
+                                     "SRP error in every run"),
+        "area_to_mass_m2_kg": Key(float, 0.01, "m^2/kg", lo=0, hi=10,
+                                  meaning="true area-to-mass ratio for radiation pressure"),
+        "unmodelled_accel_sigma_mps2": Key(float, 1.0e-10, "m/s^2", lo=0, hi=1e-4,
+                                           meaning="unmodelled acceleration, first-order "
+                                                   "Gauss-Markov per axis: steady-state 1 sigma"),
+        "unmodelled_accel_tau_s": Key(float, 86_400.0, "s", lo=1, hi=1e10,
+                                      meaning="time constant of that Gauss-Markov process"),
+        "unmodelled_accel_bias_mps2": Key("vec3", (0.0, 0.0, 0.0), "m/s^2", hi=1e-4,
+                                          meaning="constant unmodelled acceleration per axis "
+                                                  "(outgassing, thermal recoil), ICRF"),
+        "manoeuvres": Key("manoeuvres", (), "day, m/s", required_for=(),
+                          meaning="impulsive manoeuvres, `[[truth.manoeuvres]]` tables with `day` "
+                                  "and `dv_mps = [dx, dy, dz]` (ICRF)"),
+        "astrometric_error": Key(bool, True, "-",
+                                 meaning="true pulsar directions differ from the catalogue's by a "
+                                         "draw from its position errors"),
+        "proper_motion": Key(bool, True, "-",
+                             meaning="true pulsar directions move with their catalogue proper "
+                                     "motion from POSEPOCH (false: fixed at POSEPOCH, the old "
+                                     "world)"),
+        "pulsar_noise": Key(bool, True, "-",
+                            meaning="each pulsar's intrinsic timing noise (from the catalogue) on "
+                                    "or off"),
+        # independent of `idealised`: another implementation of the same model, not a mismatch
+        "phase_model": Key(str, "catalogue", "-", check=one_of(*PHASE_MODELS),
+                           meaning="the truth's SSB pulse phase (spin, binary) before its noise: "
+                                   "`catalogue` (our `ephemeris.timing_model` on the shipped .par) "
+                                   "or `pint` (PINT on the same .par files, tabulated and cached "
+                                   "per 64-day block in `$XNAV_CACHE_DIR`, default "
+                                   "`~/.cache/xnav`; `sim/truth/pint_phase.py`)"),
+        # independent of `idealised`
+        "template_counts": Key(int, 0, "counts", lo=0, hi=lim.MAX_TEMPLATE_COUNTS,
+                               meaning="the flight TOA template of each pulsar is folded on the "
+                                       "ground from this many photons drawn from its true profile "
+                                       "(Fourier series with a Rayleigh-power cut, "
+                                       "`sim.ground.templates`), and the ground times its uploads "
+                                       "with it: each upload carries that template's zero point "
+                                       "(`sim.ground.template_offset`); 0: the true profile "
+                                       "itself"),
+        "idealised": Key(bool, True, "-",
+                         meaning="true: the idealised world (truth clock = `[clock]`, catalogue "
+                                 "distances, DE421, no Jupiter Shapiro delay), whatever the "
+                                 "mismatch keys below say; false: those mismatches act "
+                                 "(`sim/truth/mismatch.py`)"),
+        "clock_noise_factor_max": Key(float, 2.0, "-", lo=1, hi=lim.MAX_CLOCK_NOISE_FACTOR,
+                                      meaning="truth clock `h0_s` and `h_minus2_hz` are the "
+                                              "filter's `[clock]` ones times a factor drawn per "
+                                              "seed, log-uniform in [1/f, f]; 1: equal"),
+        "distance_error": Key(bool, True, "-",
+                              meaning="true pulsar distances drawn per seed: 1/PX from the "
+                                      "parallax 1 sigma when PX is significant, else log-normal "
+                                      "about the catalogue distance (the flight keeps the "
+                                      "catalogue's)"),
+        "dm_distance_frac_sigma": Key(float, 0.2, "-", lo=0, hi=lim.MAX_DM_DISTANCE_FRAC_SIGMA,
+                                      meaning="fractional 1 sigma (log-normal) of a DM or cluster "
+                                              "distance in that draw"),
+        "ephemeris_error_sun_km": Key(float, 0.3, "km", lo=0, hi=lim.MAX_EPHEMERIS_ERROR_KM,
+                                      meaning="truth Sun (SSB-relative) = DE421 + a constant plus "
+                                              "a sinusoid at Jupiter's period, drawn per seed at "
+                                              "this 1 sigma; in the truth's delay model and "
+                                              "gravity (an `oem` truth flies its file: delay model "
+                                              "only)"),
+        "ephemeris_error_earth_km": Key(float, 1.0, "km", lo=0, hi=lim.MAX_EPHEMERIS_ERROR_KM,
+                                        meaning="the same for the Earth (yearly sinusoid); the "
+                                                "Moon takes the Earth's offset"),
+        "ephemeris_error_mars_km": Key(float, 2.0, "km", lo=0, hi=lim.MAX_EPHEMERIS_ERROR_KM,
+                                       meaning="the same for Mars (its 687-day period)"),
+        "ephemeris_error_jupiter_km": Key(float, 20.0, "km", lo=0, hi=lim.MAX_EPHEMERIS_ERROR_KM,
+                                          meaning="the same for Jupiter (its 4332.6-day period)"),
+        "jupiter_shapiro": Key(bool, True, "-",
+                               meaning="Jupiter's Shapiro delay in the truth's craft-to-SSB "
+                                       "transfer (the flight does not model it)"),
+    })
 
 # body of the ephemeris offset -> its [truth] key
 EPHEMERIS_ERROR_KEYS = {"sun": "ephemeris_error_sun_km", "earth": "ephemeris_error_earth_km",
