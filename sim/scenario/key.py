@@ -52,8 +52,14 @@ class Key:
     required_for: tuple[str, ...] | None = None
 
     def __post_init__(self):
-        if (self.lo is None) != (self.hi is None) and self.kind != "vec3":
-            raise ValueError("a range needs both lo and hi")
+        if self.kind == "vec3":
+            ok = self.lo is None
+        elif self.lo is None and self.hi is None:
+            ok = True
+        else:
+            ok = self.kind in (float, int, "floatlist") and None not in (self.lo, self.hi)
+        if not ok:
+            raise ValueError(f"no range of kind {self.kind!r} is lo={self.lo}, hi={self.hi}")
 
     @property
     def required(self) -> bool:
