@@ -227,11 +227,11 @@ def report(rows, summaries):
     """Statistics over the accepted dwells (a gated innovation is a fit on the wrong peak, tens
     to hundreds of sigma: it is listed, not averaged). The prior part is correlated from dwell to
     dwell, so its standard error is also given from the spread of the per-seed means."""
-    from flightnav import interfaces as itf
+    from flightnav.status import MeasCode
 
     rows = [r for r in rows if np.isfinite(r["innov_m"]) and np.isfinite(r["s_m"])]
-    gated = [r for r in rows if r["code"] != itf.MEAS_ACCEPTED]
-    rows = [r for r in rows if r["code"] == itf.MEAS_ACCEPTED]
+    gated = [r for r in rows if r["code"] != MeasCode.ACCEPTED]
+    rows = [r for r in rows if r["code"] == MeasCode.ACCEPTED]
     out = {"n_innovations": len(rows) + len(gated), "n_accepted": len(rows),
            "gated": [{"seed": r["seed"], "pulsar": r["pulsar"],
                       "u": round(r["innov_m"] / r["s_m"], 2)} for r in gated]}
@@ -257,12 +257,12 @@ def report(rows, summaries):
 def report_bins(rows, edges_day):
     """Pooled and per pulsar, the accepted dwells of each time bin [edge_k, edge_k+1) of
     mid-dwell day (rows written before the day was recorded have none: refused by name)."""
-    from flightnav import interfaces as itf
+    from flightnav.status import MeasCode
 
     if any("day" not in r for r in rows):
         raise KeyError("rows: no 'day' field (written by an older innovation_bias.py); "
                        "--bins needs rows from this version")
-    rows = [r for r in rows if r["code"] == itf.MEAS_ACCEPTED and np.isfinite(r["innov_m"])
+    rows = [r for r in rows if r["code"] == MeasCode.ACCEPTED and np.isfinite(r["innov_m"])
             and np.isfinite(r["s_m"])]
     p = parts(rows)
     day = np.array([r["day"] for r in rows])
@@ -321,10 +321,10 @@ def report_paired(rows, base_rows, edges_day):
 
 
 def _by_dwell(rows):
-    from flightnav import interfaces as itf
+    from flightnav.status import MeasCode
 
     return {(r["seed"], r["pulsar"], round(r["day"], 2)): r for r in rows
-            if r["code"] == itf.MEAS_ACCEPTED and np.isfinite(r["innov_m"])
+            if r["code"] == MeasCode.ACCEPTED and np.isfinite(r["innov_m"])
             and np.isfinite(r["s_m"])}
 
 

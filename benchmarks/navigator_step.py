@@ -36,6 +36,7 @@ from flightnav import interfaces as itf  # noqa: E402
 from flightnav.config import (DynamicsConfig, FilterConfig, NavigatorConfig,  # noqa: E402
                               ScheduleConfig)
 from flightnav.navigator import Navigator  # noqa: E402
+from flightnav.status import MeasCode, RecordFlag, name_of  # noqa: E402
 
 NAMES = ("B1937+21", "B1821-24", "J0437-4715")
 T0 = MissionTime(852_076_800, 0.0)
@@ -84,11 +85,11 @@ def measure(n_cycles: int, cycle_s: float, events_per_dwell: int, seed: int = 0,
         t1 = time.perf_counter()
         rec = nav.step(src)
         cost[k] = time.perf_counter() - t1
-        dwell_end[k] = bool(rec["status"] & itf.FLAG_DWELL_END)
+        dwell_end[k] = bool(rec["status"] & RecordFlag.DWELL_END)
     us = cost * 1e6
     codes = {}
     for e in nav.log.latest():
-        name = itf.MEAS_REASON_NAMES[int(e["code"])]
+        name = name_of(MeasCode(int(e["code"])))
         codes[name] = codes.get(name, 0) + 1
     return {
         "benchmark": "navigator_step",

@@ -36,7 +36,8 @@ TRIALS = 1000
 
 
 def ml_efficiency(psr, rng):
-    from flightnav.toa import STATUS_OK, PulseTemplate, ToaEstimator
+    from flightnav.status import ToaStatus
+    from flightnav.toa import PulseTemplate, ToaEstimator
 
     tpl = PulseTemplate(psr.profile.evaluate(np.arange(4096) / 4096.0))
     est = ToaEstimator(tpl, max_events=N_SOURCE + N_BACKGROUND + 10)
@@ -52,7 +53,7 @@ def ml_efficiency(psr, rng):
         ph = np.concatenate([src, rng.random(N_BACKGROUND)])
         rng.shuffle(ph)
         res = est.estimate_phases(ph)
-        if res.status == STATUS_OK:
+        if res.status == ToaStatus.OK:
             d = res.theta_cycles - theta
             errs.append(d - math.floor(d + 0.5))
     errs = np.array(errs)

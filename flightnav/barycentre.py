@@ -26,10 +26,6 @@ import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, T_SUN_S
 from ephemeris.timescales import MissionTime
-from flightnav.status import BarycentreStatus
-
-STATUS_OK = BarycentreStatus.OK
-STATUS_BAD_INPUT = BarycentreStatus.BAD_INPUT
 
 
 def chebyshev_nodes(span_s: float, n: int) -> np.ndarray:

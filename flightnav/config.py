@@ -28,8 +28,8 @@ class FilterConfig:
     estimate_srp_scale: bool = False         # 9th state, else the scale is held at srp_scale_apriori
     ambiguity_n_sigma: float = 3.0           # guard: n_sigma * sigma_pred < c P / 2
     reject_log_capacity: int = 64            # ring buffer of rejected / refused measurements
-    coast_limit_s: float = 10.0 * DAY_S      # no accepted measurement for longer -> HEALTH_COASTING
-    degraded_pos_sigma_m: float = 1.0e5      # 1-sigma 3D position above this -> HEALTH_DEGRADED
+    coast_limit_s: float = 10.0 * DAY_S      # no accepted measurement for longer -> Health.COASTING
+    degraded_pos_sigma_m: float = 1.0e5      # 1-sigma 3D position above this -> Health.DEGRADED
     # pulsar-direction errors (catalogue POSERR_MAS): estimated as two constant angle states per
     # pulsar (default; exact for a fixed catalogue error), or, when those states are off, added
     # to R as (|r| POSERR)^2 (white-noise approximation) if direction_error_in_r
@@ -75,7 +75,7 @@ class ScheduleConfig:
     # information order: largest number of dwells an observable pulsar may go unobserved
     max_holdoff_dwells: int = 4
     dwell_buffer_events: int = 65536         # preallocated event capacity of one dwell
-    min_events: int = 8                      # fewer events at dwell end -> MEAS_TOO_FEW_EVENTS
+    min_events: int = 8                      # fewer events at dwell end -> MeasCode.TOO_FEW_EVENTS
     # no dwell on a pulsar closer than this to the Sun as seen from the craft (deg; 0: no limit):
     # its turn passes to the next pulsar of the round robin, or the cycle idles
     sun_exclusion_deg: float = 0.0

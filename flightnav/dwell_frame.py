@@ -26,7 +26,7 @@ from flightnav import barycentre as bc
 from flightnav import clock as clk
 from flightnav import interfaces as itf
 from flightnav.phase_prediction import DwellContext
-from flightnav.status import RecordFlag
+from flightnav.status import EventFlag, RecordFlag
 
 SCRATCH_EVENTS = 8192
 MAX_READS_PER_CYCLE = 4096      # bound on read_events calls per cycle (33M events)
@@ -120,7 +120,7 @@ class DwellFrame:
         """Good events' clock readings into `clock`, time ordered; returns their number."""
         n = self.n_events
         ev = self.events[:n]
-        good = (ev["flags"] & itf.EVENT_FLAG_BAD) == 0
+        good = (ev["flags"] & np.uint8(EventFlag.BAD)) == 0     # a uint8 mask keeps uint8 work
         m = int(np.count_nonzero(good))
         if m < n:
             self.n_bad_events += n - m

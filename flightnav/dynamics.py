@@ -30,11 +30,6 @@ import numpy as np
 from ephemeris.constants import AU_M, C_MPS, L_B, SRP_PRESSURE_1AU_NM2
 from flightnav.status import DynamicsStatus
 
-# status codes: flightnav.status.DynamicsStatus (values shared with PropagationStatus)
-STATUS_OK = DynamicsStatus.OK
-STATUS_EPHEMERIS_WINDOW = DynamicsStatus.EPHEMERIS_WINDOW
-STATUS_INSIDE_BODY = DynamicsStatus.INSIDE_BODY
-
 # Mean radii (m): a craft closer than this to a body's centre has hit it (point-mass gravity is
 # then meaningless and a fixed-step integrator would return nonsense without noticing).
 BODY_RADIUS_M = {"sun": 6.957e8, "mercury": 2.440e6, "venus": 6.052e6, "earth": 6.371e6,
@@ -168,13 +163,13 @@ class Dynamics:
             ``dTDB/dtau - 1`` when ``want_potential`` (else 0.0).
         """
         if self.ephemeris.positions_into(t_s, self.body_positions) != 0:
-            return STATUS_EPHEMERIS_WINDOW, 0.0
+            return DynamicsStatus.EPHEMERIS_WINDOW, 0.0
         d = self._d
         np.subtract(r, self.body_positions, out=d)
         d2 = np.einsum("ij,ij->i", d, d)
         dn = np.sqrt(d2)
         if np.any(dn < self.radius_m):
-            return STATUS_INSIDE_BODY, 0.0
+            return DynamicsStatus.INSIDE_BODY, 0.0
         inv_d3 = self.gm / (d2 * dn)
         np.dot(inv_d3, d, out=a_out)
         np.negative(a_out, out=a_out)
@@ -205,7 +200,7 @@ class Dynamics:
             dadcr_out[...] = 0.0
         if self.relativity:
             self._add_1pn(ds, dsn, v, a_out, dadr_out, dadv_out)
-        return STATUS_OK, rate
+        return DynamicsStatus.OK, rate
 
     def _add_1pn(self, d, dn, w, a_out, dadr_out, dadv_out):
         mu = self.gm_sun
@@ -232,9 +227,10 @@ class Dynamics:
         a = np.zeros(3)
         status, _ = self.evaluate(float(t_s), np.asarray(r, float), np.asarray(v, float),
                                   self.cr if cr is None else float(cr), a)
-        if status != STATUS_OK:
+        if status != DynamicsStatus.OK:
             raise ValueError(f"dynamics at {t_s} s TDB: "
-                             + ("epoch outside the ephemeris window" if status == STATUS_EPHEMERIS_WINDOW
+                             + ("epoch outside the ephemeris window"
+                                if status == DynamicsStatus.EPHEMERIS_WINDOW
                                 else "position inside a body"))
         return a
 
@@ -246,7 +242,7 @@ class Dynamics:
         dadcr = np.zeros(3)
         status, _ = self.evaluate(float(t_s), np.asarray(r, float), np.asarray(v, float),
                                   self.cr if cr is None else float(cr), a, dadr, dadv, dadcr)
-        if status != STATUS_OK:
+        if status != DynamicsStatus.OK:
             raise ValueError(f"dynamics at {t_s} s TDB: status {status} (2: outside the ephemeris "
                              "window, 3: inside a body)")
         return a, dadr, dadv, dadcr
@@ -280,23 +276,24 @@ class NodeDynamics:
         if one is outside the ephemeris. Later calls use that many nodes."""
         m = len(t_nodes_s)
         if m > self.m:
-            return STATUS_EPHEMERIS_WINDOW
+            return DynamicsStatus.EPHEMERIS_WINDOW
         self._mu = m
         if self._nodes_eval is not None:
             if self._nodes_eval.positions_into(np.asarray(t_nodes_s, dtype=np.float64),
                                                self.P) != 0:
-                return STATUS_EPHEMERIS_WINDOW
-            return STATUS_OK
+                return DynamicsStatus.EPHEMERIS_WINDOW
+            return DynamicsStatus.OK
         eph = self.dyn.ephemeris
         for j in range(m):
             if eph.positions_into(float(t_nodes_s[j]), self.P[j]) != 0:
-                return STATUS_EPHEMERIS_WINDOW
-        return STATUS_OK
+                return DynamicsStatus.EPHEMERIS_WINDOW
+        return DynamicsStatus.OK
 
     def accelerations(self, R, V, cr: float, a_out) -> int:
         """Accelerations (m, 3) at node positions ``R`` and velocities ``V`` (m, 3) into ``a_out``.
 
-        Returns 0, or ``STATUS_INSIDE_BODY`` when a node lies inside a body (``a_out`` undefined).
+        Returns 0, or ``DynamicsStatus.INSIDE_BODY`` when a node lies inside a body (``a_out``
+        undefined).
         """
         dyn = self.dyn
         m = R.shape[0]
@@ -308,7 +305,7 @@ class NodeDynamics:
         np.einsum("mbi,mbi->mb", d, d, out=d2)
         np.sqrt(d2, out=dn)
         if np.any(dn < self.dyn.radius_m):
-            return STATUS_INSIDE_BODY
+            return DynamicsStatus.INSIDE_BODY
         np.multiply(d2, dn, out=inv_d3)
         np.divide(dyn.gm, inv_d3, out=inv_d3)
         np.einsum("mb,mbi->mi", inv_d3, d, out=a_out)
@@ -327,7 +324,7 @@ class NodeDynamics:
             f = 4.0 * mu / (ds3 * dsn) - w2 / ds3
             g = 4.0 * dw / ds3
             a_out += (mu / _C2) * (f[:, None] * ds + g[:, None] * V)
-        return STATUS_OK
+        return DynamicsStatus.OK
 
     def partials(self, R, V, cr: float, dadr_out, dadv_out=None, dadcr_out=None):
         """``da/dr`` (M,3,3), ``da/dv`` (M,3,3, 1PN only) and ``da/dCr`` (M,3) at the nodes.

@@ -39,14 +39,6 @@ from ephemeris.timescales import MissionTime
 from flightnav import chi2
 from flightnav.status import EkfStatus, MeasCode
 
-# EKF status codes (returned by predict/update): flightnav.status.EkfStatus
-EKF_OK = EkfStatus.OK
-EKF_PROPAGATION_FAILED = EkfStatus.PROPAGATION_FAILED
-EKF_NOT_PD = EkfStatus.NOT_PD              # covariance failed Cholesky: prior kept
-EKF_REJECTED_GATE = EkfStatus.REJECTED_GATE
-EKF_S_NOT_PD = EkfStatus.S_NOT_PD          # innovation covariance not positive definite
-EKF_BAD_INPUT = EkfStatus.BAD_INPUT        # non-finite z, H or R
-
 
 REJECTION_DTYPE = np.dtype([
     ("t_sec", np.int64), ("t_frac", np.float64),   # measurement epoch (TDB)
@@ -158,20 +150,20 @@ class NavEKF(ExtendedKalmanFilter):
 
     # -- set-up -----------------------------------------------------------------------------
     def initialise(self, x0, P0) -> int:
-        """Set the state and covariance; EKF_NOT_PD if P0 is not symmetric positive definite."""
+        """Set the state and covariance; EkfStatus.NOT_PD if P0 is not symmetric positive definite."""
         x0 = np.asarray(x0, dtype=np.float64)
         P0 = np.asarray(P0, dtype=np.float64)
         if x0.shape != self.x.shape or P0.shape != self.P.shape:
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(P0))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self.x[:] = x0
         self.P[:] = 0.5 * (P0 + P0.T)
         if not is_positive_definite(self.P):
-            return EKF_NOT_PD
+            return EkfStatus.NOT_PD
         self._save_prior()
         self._save_post()
-        return EKF_OK
+        return EkfStatus.OK
 
     def _save_prior(self):
         np.copyto(self.x_prior, self.x)
@@ -185,7 +177,7 @@ class NavEKF(ExtendedKalmanFilter):
     def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:  # noqa: D401 (filterpy name)
         """Propagate x and P from TDB `t_s` over `dt_s`: x = f(x), P = F P F' + Q.
 
-        Returns EKF_OK, EKF_PROPAGATION_FAILED (state and covariance unchanged) or EKF_NOT_PD
+        Returns EkfStatus.OK, EkfStatus.PROPAGATION_FAILED (state and covariance unchanged) or EkfStatus.NOT_PD
         (the propagated covariance failed Cholesky; state advanced, covariance repaired by
         `repair_covariance`).
         """
@@ -197,7 +189,7 @@ class NavEKF(ExtendedKalmanFilter):
         over `dt_s`): the executive propagates through its state model, which also returns the
         clock's TDB - tau increment. Same returns as `predict`."""
         if status != 0 or not np.all(np.isfinite(x_new)) or not np.all(np.isfinite(phi)):
-            return EKF_PROPAGATION_FAILED
+            return EkfStatus.PROPAGATION_FAILED
         np.copyto(self.F, phi)
         np.copyto(self.Q, self.process_noise(dt_s))
         np.copyto(self.x, x_new)
@@ -205,10 +197,10 @@ class NavEKF(ExtendedKalmanFilter):
         np.matmul(self._tmp, self.F.T, out=self.P)
         self.P += self.Q
         _symmetrise(self.P, self._tmp)
-        status = EKF_OK
+        status = EkfStatus.OK
         if not is_positive_definite(self.P):
             self.repair_covariance()
-            status = EKF_NOT_PD
+            status = EkfStatus.NOT_PD
         self._save_prior()
         return status
 
@@ -257,7 +249,7 @@ class NavEKF(ExtendedKalmanFilter):
         Returns
         -------
         int
-            EKF_OK, EKF_REJECTED_GATE, EKF_S_NOT_PD, EKF_NOT_PD (prior kept) or EKF_BAD_INPUT.
+            EkfStatus.OK, EkfStatus.REJECTED_GATE, EkfStatus.S_NOT_PD, EkfStatus.NOT_PD (prior kept) or EkfStatus.BAD_INPUT.
             `self.nis`, `self.y`, `self.S` hold the innovation statistics in every case where
             they could be formed.
         """
@@ -269,7 +261,7 @@ class NavEKF(ExtendedKalmanFilter):
             status = self._update_vector(np.asarray(z, dtype=np.float64), H,
                                          np.asarray(R, dtype=np.float64),
                                          np.asarray(hx, dtype=np.float64), gate, P_ref, Phi)
-        if status == EKF_REJECTED_GATE and epoch is not None:
+        if status == EkfStatus.REJECTED_GATE and epoch is not None:
             m = 1 if H.ndim == 1 else H.shape[0]
             self.log.record(epoch, pulsar, MeasCode.GATE,
                             self.nis / self._gate[min(m, len(self._gate)) - 1], self.nis,
@@ -280,7 +272,7 @@ class NavEKF(ExtendedKalmanFilter):
         self.nis = np.nan
         if not (np.isfinite(z) and np.isfinite(r) and r >= 0.0 and np.isfinite(hx)
                 and np.all(np.isfinite(h)) and h.shape == self.x.shape):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self._save_prior()
         Pm = self.P if P_ref is None else P_ref
         np.matmul(Pm, h, out=self._pht)                 # P_m H'
@@ -291,11 +283,11 @@ class NavEKF(ExtendedKalmanFilter):
         self.y[0] = y
         self.S[0, 0] = s
         if not s > 0.0:
-            return EKF_S_NOT_PD
+            return EkfStatus.S_NOT_PD
         self.SI[0, 0] = 1.0 / s
         self.nis = y * y / s
         if gate and self.nis > self.gate_threshold:
-            return EKF_REJECTED_GATE
+            return EkfStatus.REJECTED_GATE
         # gain at the measurement epoch: K_m = P_m H' / S
         np.divide(self._pht, s, out=self._k)
         # Joseph form at the measurement epoch: (I - K H) P_m (I - K H)' + K R K'
@@ -326,10 +318,10 @@ class NavEKF(ExtendedKalmanFilter):
         m = H.shape[0]
         if (H.shape[1] != self.x.shape[0] or z.shape != (m,) or R.shape != (m, m)
                 or hx.shape not in ((), (m,))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         if not (np.all(np.isfinite(z)) and np.all(np.isfinite(H)) and np.all(np.isfinite(R))
                 and np.all(np.isfinite(hx))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self._save_prior()
         Pm = self.P if P_ref is None else P_ref
         PHT = Pm @ H.T
@@ -340,10 +332,10 @@ class NavEKF(ExtendedKalmanFilter):
         try:
             cf = scipy.linalg.cho_factor(S, lower=True, check_finite=False)
         except np.linalg.LinAlgError:
-            return EKF_S_NOT_PD
+            return EkfStatus.S_NOT_PD
         self.nis = float(y @ scipy.linalg.cho_solve(cf, y, check_finite=False))
         if gate and self.nis > self._gate[min(m, len(self._gate)) - 1]:
-            return EKF_REJECTED_GATE
+            return EkfStatus.REJECTED_GATE
         K_m = scipy.linalg.cho_solve(cf, PHT.T, check_finite=False).T      # P_m H' S^-1
         ikh = self._I - K_m @ H
         pm_post = ikh @ Pm @ ikh.T + K_m @ R @ K_m.T
@@ -363,9 +355,9 @@ class NavEKF(ExtendedKalmanFilter):
         if not is_positive_definite(self.P):
             np.copyto(self.x, self.x_prior)
             np.copyto(self.P, self.P_prior)
-            return EKF_NOT_PD
+            return EkfStatus.NOT_PD
         self._save_post()
-        return EKF_OK
+        return EkfStatus.OK
 
 
 def _symmetrise(P, work):

@@ -32,16 +32,13 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from ephemeris.timescales import MissionTime
-from flightnav.status import (TOA_NOT_RUN, CommandKind, EventFlag, Health, MeasCode, RecordFlag,
-                              UplinkCode, alias_getattr, names)
+from flightnav.status import TOA_NOT_RUN
 
 # ---- photon events ------------------------------------------------------------------------------
 
 EVENT_DTYPE = np.dtype([("clock_ns", np.int64), ("energy_kev", np.float32), ("flags", np.uint8)])
 """Event record (driver -> navigator): onboard clock reading (int64 ns since the scenario start,
 see docs/interfaces.md "Time"), energy, flags (bit 0 set = bad event, ignored by the navigator)."""
-
-EVENT_FLAG_BAD = np.uint8(EventFlag.BAD)
 
 
 @runtime_checkable
@@ -90,33 +87,20 @@ class GlitchNotice:
     epoch: MissionTime
 
 
-# Command kinds: flightnav.status.CommandKind
-COMMAND_NAMES = names(CommandKind)
-# CMD_* (CommandKind), UPLINK_* (UplinkCode), HEALTH_* (Health), FLAG_* (RecordFlag) and MEAS_*
-# (MeasCode): the old names of the members, served by the enums (`FLAG_IDLE` is RecordFlag.IDLE)
-__getattr__ = alias_getattr(__name__, {"CMD_": CommandKind, "UPLINK_": UplinkCode,
-                                       "HEALTH_": Health, "FLAG_": RecordFlag,
-                                       "MEAS_": MeasCode})
-
-
 @dataclass(frozen=True)
 class Command:
     """A telecommand to the navigator; takes effect at the next cycle."""
 
-    kind: int
+    kind: int                           # flightnav.status.CommandKind
     pulsar: str = ""
-    dv_mps: tuple = ()                  # CMD_MANOEUVRE: delta-v (ICRF, m/s)
-    epoch_s: float = 0.0                # CMD_MANOEUVRE: burn epoch, TDB s (next cycle boundary)
+    dv_mps: tuple = ()                  # CommandKind.MANOEUVRE: delta-v (ICRF, m/s)
+    epoch_s: float = 0.0                # CommandKind.MANOEUVRE: burn epoch, TDB s (next cycle boundary)
 
 
-# ---- measurement outcome (one per dwell): flightnav.status.MeasCode (MEAS_*) ------------------
-
-MEAS_REASON_NAMES = names(MeasCode)
-
-# Filter health, one per cycle: flightnav.status.Health (HEALTH_*). Per-cycle status bits in
-# NAV_SOLUTION_DTYPE["status"]: flightnav.status.RecordFlag (FLAG_*). Uplink return codes of
-# Navigator.uplink: flightnav.status.UplinkCode (UPLINK_*).
-HEALTH_NAMES = names(Health)
+# ---- codes: flightnav.status ---------------------------------------------------------------------
+# Measurement outcome, one per dwell: MeasCode. Filter health, one per cycle: Health. Per-cycle
+# status bits in NAV_SOLUTION_DTYPE["status"]: RecordFlag. Return codes of Navigator.uplink:
+# UplinkCode. Telemetry names of any of them: status.name_of / status.names.
 
 # ---- state layout -------------------------------------------------------------------------------------
 
@@ -137,12 +121,12 @@ NAV_SOLUTION_DTYPE = np.dtype([
     ("sigma", np.float64, (NAV_STATE_DIM,)),        # sqrt(diag P)
     ("P", np.float64, (NAV_STATE_DIM, NAV_STATE_DIM)),  # full covariance (zero rows if not estimated)
     ("n_state", np.uint8),            # number of estimated states (8 or 9)
-    ("status", np.uint32),            # FLAG_* bits
-    ("health", np.uint8),             # HEALTH_*
+    ("status", np.uint32),            # RecordFlag bits
+    ("health", np.uint8),             # Health
     ("target", np.int16),             # pulsar index observed this cycle (Navigator.pulsar_names), -1 none
     ("dwell_events", np.int32),       # events in the dwell buffer so far (or at dwell end)
     ("dwell_overflow", np.int32),     # events dropped in the current dwell
-    ("meas_code", np.uint8),          # MEAS_* of the dwell that ended this cycle (MEAS_NONE if none)
+    ("meas_code", np.uint8),          # MeasCode of the dwell that ended this cycle (NONE if none)
     ("meas_pulsar", np.int16),        # its pulsar index, -1 none
     ("meas_t_sec", np.int64),         # measurement epoch (dwell reference, TDB)
     ("meas_t_frac", np.float64),

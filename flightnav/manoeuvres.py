@@ -9,7 +9,7 @@ burn then changes it,
 so the filter's next propagation carries the execution uncertainty. A dwell running at the burn
 is abandoned (its trajectory and mid-dwell snapshot would straddle the velocity step).
 
-* Commanded (telecommand CMD_MANOEUVRE: dv_mps, epoch_s): queued in a fixed table.
+* Commanded (telecommand CommandKind.MANOEUVRE: dv_mps, epoch_s): queued in a fixed table.
 * Onboard TCM (GuidanceConfig.tcm_epochs_s): at its epoch `flightnav.guidance.BPlaneTargeter`
   solves, from the navigation estimate, the dv that puts the predicted Mars B-plane (at
   GuidanceConfig.t_bplane_s) on the aim point. Bounded iterations; on failure the status is

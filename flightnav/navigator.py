@@ -47,7 +47,8 @@ from flightnav.manoeuvres import Manoeuvres
 from flightnav.reset_restore import ResetRestoreMixin
 from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW, Scheduler  # noqa: F401
 from flightnav.state_model import InjectedStateModel, StateModel
-from flightnav.status import CommandKind, Health, MeasCode, RecordFlag, ToaStatus, UplinkCode
+from flightnav.status import (CommandKind, EkfStatus, Health, MeasCode, RecordFlag, ToaStatus,
+                              UplinkCode)
 from flightnav.telemetry import fill_record
 from flightnav.timing_manager import TimingModelManager
 from flightnav.toa import ToaResult
@@ -177,7 +178,7 @@ class Navigator(ResetRestoreMixin):
         Pf = np.zeros((n, n))
         Pf[:ns, :ns] = P0[:ns, :ns]
         self.directions.set_prior(Pf)
-        if self.ekf.initialise(xf, Pf) != E.EKF_OK:
+        if self.ekf.initialise(xf, Pf) != EkfStatus.OK:
             raise ConfigError("navigator: P0 is not symmetric positive definite (or x0/P0 not finite)")
 
     def _build_timing(self, model_error_s):
@@ -351,11 +352,11 @@ class Navigator(ResetRestoreMixin):
         status, x_new, phi, d_tdb_minus_tau_s = self.model.step(self.ekf.x,
                                                                 self._grid_s(self.k_state), dt)
         st = self.ekf.apply_prediction(status, x_new, phi, dt)
-        if st == E.EKF_PROPAGATION_FAILED:
+        if st == EkfStatus.PROPAGATION_FAILED:
             self._cycle_status |= RecordFlag.PROPAGATION_FAILED
             self._cov_fault = True
             return
-        if st == E.EKF_NOT_PD:
+        if st == EkfStatus.NOT_PD:
             self._cycle_status |= RecordFlag.COV_NOT_PD
             self._cov_fault = True
         self.k_state = k + 1
@@ -465,12 +466,12 @@ class Navigator(ResetRestoreMixin):
             rec["meas_innov_m"] = float(self.ekf.y[0])
             rec["meas_innov_sigma_m"] = math.sqrt(float(self.ekf.S[0, 0]))
             rec["meas_nis"] = self.ekf.nis
-        if st == E.EKF_OK:
+        if st == EkfStatus.OK:
             self.model.invalidate()       # the state jumped: the propagated segment is stale
             return MeasCode.ACCEPTED
-        if st == E.EKF_REJECTED_GATE:
+        if st == EkfStatus.REJECTED_GATE:
             return MeasCode.GATE          # logged by the EKF
-        if st in (E.EKF_NOT_PD, E.EKF_S_NOT_PD):
+        if st in (EkfStatus.NOT_PD, EkfStatus.S_NOT_PD):
             self._cov_fault = True
             return self._refuse(MeasCode.COVARIANCE_NOT_PD, i, t_mid)
         return self._refuse(MeasCode.TOA_FAILED, i, t_mid)

@@ -3,7 +3,7 @@ delay) and the per-segment phase series ("polyco") evaluated per event.
 
 Part of the TOA chain (`flightnav.toa`). Uploaded timing models and estimated trajectories are
 data: what they cannot provide (an exception named in `MODEL_ERRORS` from the model or the
-ephemeris, a non-finite value, an overlong dwell) becomes STATUS_BAD_MODEL with a reason.
+ephemeris, a non-finite value, an overlong dwell) becomes ToaStatus.BAD_MODEL with a reason.
 """
 
 from __future__ import annotations
@@ -15,9 +15,6 @@ import numpy as np
 from ephemeris.timescales import MissionTime
 from flightnav import barycentre as bc
 from flightnav.status import ToaStatus
-
-STATUS_OK = ToaStatus.OK
-STATUS_BAD_MODEL = ToaStatus.BAD_MODEL
 
 # What evaluating uploaded data may raise: a model missing a method or with a wrong type
 # (AttributeError, TypeError), bad values or an epoch outside a table's span (ValueError,
@@ -73,14 +70,14 @@ class PhasePredictor:
     Attributes
     ----------
     status, reason : int, str
-        STATUS_OK, or STATUS_BAD_MODEL if the model could not be evaluated.
+        ToaStatus.OK, or ToaStatus.BAD_MODEL if the model could not be evaluated.
     max_fit_error_cycles : float
         Largest series residual at check points between the nodes.
     """
 
     def __init__(self, timing_model, delay, t_ref: MissionTime, span_s: float,
                  segment_s: float = 2000.0, degree: int = 8):
-        self.status = STATUS_OK
+        self.status = ToaStatus.OK
         self.reason = ""
         self.t_ref = t_ref
         self.span_s = float(span_s)
@@ -99,7 +96,7 @@ class PhasePredictor:
         except MODEL_ERRORS as exc:  # the model is uploaded data: refuse it, do not crash
             reason = f"{type(exc).__name__}: {exc}"
         if reason:
-            self.status = STATUS_BAD_MODEL
+            self.status = ToaStatus.BAD_MODEL
             self.reason = f"timing model evaluation failed: {reason}"
 
     def _ssb_epochs(self, delay, x):
@@ -207,7 +204,7 @@ class DwellContext:
                  tdb_minus_tau_start_s, einstein_rate, positions, n_hat, distance_m,
                  timing_model, n_delay_nodes=16, segment_s=2000.0, degree=8,
                  max_span_s=1.0e6):
-        self.status = STATUS_OK
+        self.status = ToaStatus.OK
         self.reason = ""
         self.start_clock_ns = int(start_clock_ns)
         self.end_clock_ns = int(end_clock_ns)
@@ -222,9 +219,9 @@ class DwellContext:
         except MODEL_ERRORS as exc:  # bad uploads or estimates: a status, never a crash
             reason = f"{type(exc).__name__}: {exc}"
         if reason:
-            self.status = STATUS_BAD_MODEL
+            self.status = ToaStatus.BAD_MODEL
             self.reason = f"dwell set-up failed: {reason}"
-        elif self.predictor.status != STATUS_OK:
+        elif self.predictor.status != ToaStatus.OK:
             self.status, self.reason = self.predictor.status, self.predictor.reason
 
     def _set_up(self, t0, clock_bias_s, tdb_minus_tau_start_s, positions, timing_model,

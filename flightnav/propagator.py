@@ -11,7 +11,8 @@ API (used by the EKF)
   (build the dynamics with ``cr=1`` to make the 7th state Cr itself).
 * ``t0_s``: TDB seconds since J2000 (float); ``dt_s`` may be negative (backward propagation).
 * steps: with ``n_steps=None`` the configured ``step_s`` must divide ``dt_s`` (to 1e-9 relative);
-  otherwise the call returns ``STATUS_STEP_DOES_NOT_DIVIDE`` and leaves the outputs untouched.
+  otherwise the call returns ``PropagationStatus.STEP_DOES_NOT_DIVIDE`` and leaves the outputs
+  untouched.
   Pass ``n_steps=prop.n_steps_for(dt_s)`` to split any interval into equal steps no longer than
   ``step_s`` instead: the step is then ``dt_s / n_steps``, stated, never a silent remainder.
 * ``x_new`` (n,), ``phi`` (n, n) (identity when ``with_stm`` is False) are the propagator's own
@@ -77,9 +78,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from flightnav.dynamics import STATUS_INSIDE_BODY, NodeDynamics
+from flightnav.dynamics import NodeDynamics
 from flightnav.rk_tableaus import tableau as _tableau
-from flightnav.status import PropagationStatus  # noqa: F401 (public here)
+from flightnav.status import DynamicsStatus, PropagationStatus
 
 DEFAULT_METHOD = "picard"
 DEFAULT_STEP_S = 30 * 86_400.0
@@ -299,7 +300,7 @@ class FixedStepPropagator:
                     ys += y
                 st = self._rhs(t + C[s] * h, ys, K[s], with_stm)
                 if st != 0:
-                    return (PropagationStatus.INSIDE_BODY if st == STATUS_INSIDE_BODY
+                    return (PropagationStatus.INSIDE_BODY if st == DynamicsStatus.INSIDE_BODY
                             else PropagationStatus.EPHEMERIS_WINDOW), 0.0
             np.dot(B, K, out=ys)
             ys *= h

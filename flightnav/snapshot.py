@@ -46,13 +46,8 @@ import scipy.linalg
 
 from ephemeris.constants import C_MPS
 from flightnav.chi2 import quantile as chi2_quantile
-from flightnav.status import SnapshotStatus, alias_getattr, names
+from flightnav.status import SnapshotStatus, name_of
 
-
-STATUS_NAMES = names(SnapshotStatus)
-
-# the old names SNAPSHOT_OK ... are the SnapshotStatus members
-__getattr__ = alias_getattr(__name__, {"SNAPSHOT_": SnapshotStatus})
 
 _MAX_BASIS_CONDITION = 1e3
 
@@ -98,7 +93,7 @@ class SnapshotSolution:
 
     @property
     def status_name(self) -> str:
-        return STATUS_NAMES[self.status]
+        return name_of(SnapshotStatus(self.status))
 
 
 class SnapshotSolver:

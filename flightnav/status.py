@@ -4,10 +4,9 @@ Each family is an `IntEnum` (or `IntFlag` for bit sets) so that a value is a pla
 it is stored (the uint8/uint32 fields of the telemetry records, replay files) and carries its
 name where it is shown. The names ARE the strings written to telemetry and CSV files
 (`name_of(MeasCode.GATE)` == "gate"): there is no hand-kept name table to drift from the codes.
-Values are frozen: records written by older builds must keep their meaning.
-
-The modules that own a behaviour re-export their family under the names used before
-(`interfaces.MEAS_ACCEPTED`, `toa.STATUS_OK`, `ekf.EKF_OK`, ...).
+Values are frozen: records written by older builds must keep their meaning. Each value has one
+name, the member's (`MeasCode.GATE`, `EkfStatus.OK`): there are no alias constants or aliases
+inside a family.
 """
 
 from __future__ import annotations
@@ -21,20 +20,8 @@ def name_of(code) -> str:
 
 
 def names(enum_cls) -> dict:
-    """{member: telemetry name} for a whole family (the old *_NAMES tables)."""
+    """{member: telemetry name} for a whole family; looked up by plain integers too."""
     return {m: name_of(m) for m in enum_cls}
-
-
-def alias_getattr(module_name: str, families: dict):
-    """A module `__getattr__` serving the old constant names: PREFIX + member name for each
-    {prefix: enum class} (e.g. `interfaces.FLAG_IDLE` is `RecordFlag.IDLE`), so that the enum
-    stays the one list of the values."""
-    def __getattr__(name):
-        for prefix, enum_cls in families.items():
-            if name.startswith(prefix) and name[len(prefix):] in enum_cls.__members__:
-                return enum_cls[name[len(prefix):]]
-        raise AttributeError(f"module {module_name!r} has no attribute {name!r}")
-    return __getattr__
 
 
 class MeasCode(IntEnum):
@@ -54,15 +41,6 @@ class MeasCode(IntEnum):
     DWELL_OVERFLOW = 11          # reserved (the navigator processes truncated dwells)
     INTERNAL_FAULT = 12          # the executive's last-line-of-defence handler caught an error
     TEMPLATE_MISMATCH = 13       # TOA estimator: folded counts do not fit the template
-    # the older names of the same values (enum aliases: not listed, same members)
-    REJECTED_GATE = GATE
-    REFUSED_AMBIGUITY = CYCLE_AMBIGUITY
-    REFUSED_MODEL_EXPIRED = MODEL_EXPIRED
-    REFUSED_MODEL_SUSPECT = MODEL_SUSPECT
-    REFUSED_NO_MODEL = NO_MODEL
-    UPDATE_NOT_PD = COVARIANCE_NOT_PD
-    REFUSED_TRAJECTORY = TRAJECTORY_INCOMPLETE
-    REFUSED_DWELL_OVERFLOW = DWELL_OVERFLOW
 
 
 class Health(IntEnum):
@@ -176,11 +154,6 @@ class ToaStatus(IntEnum):
 
 
 TOA_NOT_RUN = 255                # record value of `meas_toa_status` when no TOA was estimated
-
-
-class BarycentreStatus(IntEnum):
-    OK = 0
-    BAD_INPUT = 1
 
 
 class DopStatus(IntEnum):

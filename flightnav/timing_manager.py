@@ -5,22 +5,22 @@ Per pulsar (fixed tables, sized at construction):
 * the current model with its fit epoch and validity window. The window ends at the earlier of
   the upload's `valid_until` and `fit_epoch + validity` of the pulsar's kind (3 months for
   millisecond pulsars 'ms', 3 days for fast-decaying models 'fd' such as the Crab; both
-  configurable). A dwell whose epoch lies outside the window is refused (MEAS_REFUSED_MODEL_EXPIRED),
-  as is a dwell with no model yet (MEAS_REFUSED_NO_MODEL);
+  configurable). A dwell whose epoch lies outside the window is refused (MeasCode.MODEL_EXPIRED),
+  as is a dwell with no model yet (MeasCode.NO_MODEL);
 * pending uploads (at most `pending_capacity` per pulsar), made current at their `valid_from`
   epochs. Among several due at once the latest `valid_from` wins (ties: the one received last);
 * the timing-model error variance added to the measurement, growing with the model's age at the
   dwell epoch: from the upload's own fit covariance and red-noise allowance when it carries them
   (`flightnav.upload_covariance`: sqrt(g^T C g / F0^2 + q a^3/3), F0 the uploaded model's),
   else from `model_error_s(name, age_s)` (`ephemeris.pulsars.timing_model_error_s`);
-* the suspect mark. Policy: a suspect model is REFUSED (MEAS_REFUSED_MODEL_SUSPECT), not
+* the suspect mark. Policy: a suspect model is REFUSED (MeasCode.MODEL_SUSPECT), not
   de-weighted. A glitch moves the pulse phase by an unknown and growing amount, and a run of
   gate rejections says the model (or the filter) no longer predicts the pulse; a de-weighted
   measurement with an unknown bias would still pull the state, which one pulsar at a time cannot
   detect. A model is suspect when a glitch notice dates the glitch after the model's fit epoch
   (a model fitted after the glitch is trusted again) or after `suspect_after_rejections`
   consecutive gate rejections of its dwells. The mark clears when a new model becomes current
-  or on CMD_CLEAR_SUSPECT.
+  or on CommandKind.CLEAR_SUSPECT.
 
 Epochs are held as float TDB seconds since J2000 (windows are days long: 30 ns spacing is
 plenty); ages are differences of those.
@@ -34,10 +34,6 @@ from flightnav import interfaces as itf
 from flightnav.config import TimingConfig
 from flightnav.status import MeasCode, SuspectReason, UplinkCode
 from flightnav.upload_covariance import CovarianceError, checked_covariance, model_error_sigma_s
-
-SUSPECT_NONE = SuspectReason.NONE
-SUSPECT_GLITCH = SuspectReason.GLITCH
-SUSPECT_REJECTIONS = SuspectReason.REJECTIONS
 
 
 class TimingModelManager:
@@ -141,14 +137,14 @@ class TimingModelManager:
         t = float(notice.epoch.to_seconds())
         self.last_glitch_s[i] = max(self.last_glitch_s[i], t)
         if self.has_model[i] and self.fit_s[i] <= self.last_glitch_s[i]:
-            self.suspect[i] = SUSPECT_GLITCH
+            self.suspect[i] = SuspectReason.GLITCH
         return UplinkCode.OK
 
     def clear_suspect(self, name: str) -> int:
         i = self.index.get(name, -1)
         if i < 0:
             return UplinkCode.UNKNOWN_PULSAR
-        self.suspect[i] = SUSPECT_NONE
+        self.suspect[i] = SuspectReason.NONE
         self.consecutive_rejections[i] = 0
         return UplinkCode.OK
 
@@ -172,8 +168,8 @@ class TimingModelManager:
             self.valid_until_s[i] = self._p_until_s[i, j]
             self.has_model[i] = True
             self.consecutive_rejections[i] = 0
-            self.suspect[i] = (SUSPECT_GLITCH if self.fit_s[i] <= self.last_glitch_s[i]
-                               else SUSPECT_NONE)
+            self.suspect[i] = (SuspectReason.GLITCH if self.fit_s[i] <= self.last_glitch_s[i]
+                               else SuspectReason.NONE)
             self.n_applied[i] += 1
             self.has_cov[i] = self._p_has_cov[i, j]
             if self.has_cov[i]:
@@ -192,7 +188,7 @@ class TimingModelManager:
         Returns
         -------
         code : int
-            MEAS_ACCEPTED when usable, else MEAS_REFUSED_NO_MODEL / _MODEL_EXPIRED / _MODEL_SUSPECT.
+            MeasCode.ACCEPTED when usable, else MeasCode.NO_MODEL / MODEL_EXPIRED / MODEL_SUSPECT.
         model : object or None
         age_s : float
             Age of the model at `t_s` (NaN without a model).
@@ -209,7 +205,7 @@ class TimingModelManager:
             span = end - self.valid_from_s[i]
             ratio = (t_s - self.valid_from_s[i]) / span if span > 0 else np.inf
             return MeasCode.MODEL_EXPIRED, self.model[i], age, np.nan, ratio
-        if self.suspect[i] != SUSPECT_NONE:
+        if self.suspect[i] != SuspectReason.NONE:
             return MeasCode.MODEL_SUSPECT, self.model[i], age, np.nan, np.nan
         sigma = self.model_error_at(i, age)
         return MeasCode.ACCEPTED, self.model[i], age, sigma, np.nan
@@ -227,8 +223,8 @@ class TimingModelManager:
         elif code == MeasCode.GATE:
             self.consecutive_rejections[i] += 1
             if (self.consecutive_rejections[i] >= self.config.suspect_after_rejections
-                    and self.suspect[i] == SUSPECT_NONE):
-                self.suspect[i] = SUSPECT_REJECTIONS
+                    and self.suspect[i] == SuspectReason.NONE):
+                self.suspect[i] = SuspectReason.REJECTIONS
 
     def any_suspect(self) -> bool:
         return bool(self.suspect.any())

@@ -46,15 +46,9 @@ from ephemeris.constants import C_MPS
 from flightnav import barycentre as bc
 from flightnav.phase_prediction import DwellContext, PhasePredictor  # noqa: F401 (public here)
 from flightnav.pulse_template import PulseTemplate  # noqa: F401 (public here)
-from flightnav.status import ToaStatus, alias_getattr, names
+from flightnav.status import ToaStatus, names
 from flightnav.toa_mismatch import (MISMATCH_BINS, MISMATCH_FALSE_ALARM,  # noqa: F401
                                     MismatchTest)
-
-# -- status codes: flightnav.status.ToaStatus (names kept for the callers) -----------------------
-STATUS_NAMES = names(ToaStatus)
-
-# the old names STATUS_OK ... are the ToaStatus members
-__getattr__ = alias_getattr(__name__, {"STATUS_": ToaStatus})
 
 H_TEST_HARMONICS = 20
 
@@ -113,7 +107,7 @@ class ToaResult:
 
     def as_dict(self):
         d = {k: getattr(self, k) for k in self.__slots__ if k not in ("epoch", "h_position")}
-        d["status_name"] = STATUS_NAMES.get(self.status, "?")
+        d["status_name"] = names(ToaStatus).get(self.status, "?")
         d["h_position"] = self.h_position.tolist()
         return d
 

@@ -100,17 +100,17 @@ def wait_for_cycle(drv: InstrumentDriver, k: int, timeout_s: float, stall_s: flo
 
 
 class _UplinkAudit:
-    """The navigator as `run_cycles` sees it, counting uplinks it refuses (UPLINK_* != OK):
+    """The navigator as `run_cycles` sees it, counting uplinks it refuses (UplinkCode != OK):
     the cycle loop drops `nav.uplink`'s return code, the host must not."""
 
     def __init__(self, nav, counts: dict, log: list):
         self._nav, self._counts, self.log = nav, counts, log
 
     def uplink(self, item):
-        from flightnav.interfaces import UPLINK_OK
+        from flightnav.status import UplinkCode
 
         code = self._nav.uplink(item)
-        if code is not None and code != UPLINK_OK:
+        if code is not None and code != UplinkCode.OK:
             self._counts["uplinks_refused"] += 1
             self.log.append((type(item).__name__, getattr(item, "pulsar", ""), int(code)))
         return code

@@ -5,8 +5,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from ephemeris.constants import OBLIQUITY_J2000_RAD
-from sim.analysis.dop import (DOP_OK, DOP_SINGULAR_GEOMETRY, DOP_TOO_FEW_PULSARS,
-                           dilution_of_precision, gdop, pdop)
+from flightnav.status import DopStatus
+from sim.analysis.dop import dilution_of_precision, gdop, pdop
 
 # ATNF pulsar catalogue (psrcat v1.59; Manchester et al. 2005) J2000 positions, typed in here.
 _RADEC = {
@@ -55,7 +55,7 @@ def test_orthogonal_triad_has_pdop_sqrt3_and_is_rotation_invariant():
     rot = Rotation.from_euler("zyx", [0.3, -1.1, 2.0]).as_matrix()
     n = _vectors(("B1937+21", "B1821-24", "J1012+5307", "J0437-4715"))
     a, b = dilution_of_precision(n, True), dilution_of_precision(n @ rot.T, True)
-    assert a.status == b.status == DOP_OK
+    assert a.status == b.status == DopStatus.OK
     assert a.gdop == pytest.approx(b.gdop, rel=1e-10)
     assert a.gdop ** 2 == pytest.approx(a.pdop ** 2 + a.tdop ** 2, rel=1e-12)
 
@@ -69,8 +69,8 @@ def test_gdop_equals_pdop_without_clock_and_more_pulsars_never_hurt():
 
 
 def test_bad_geometries_report_status_not_exceptions():
-    assert dilution_of_precision(np.eye(3), True).status == DOP_TOO_FEW_PULSARS
+    assert dilution_of_precision(np.eye(3), True).status == DopStatus.TOO_FEW_PULSARS
     assert np.isnan(gdop(np.eye(3)))
     coplanar = np.array([[1.0, 0, 0], [0, 1.0, 0], [np.sqrt(0.5), np.sqrt(0.5), 0]])
     result = dilution_of_precision(coplanar, False)
-    assert result.status == DOP_SINGULAR_GEOMETRY and np.isnan(result.pdop)
+    assert result.status == DopStatus.SINGULAR_GEOMETRY and np.isnan(result.pdop)

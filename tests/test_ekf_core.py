@@ -5,7 +5,7 @@ import pytest
 
 from ephemeris.timescales import MissionTime
 from flightnav import ekf as E
-from flightnav import interfaces as itf
+from flightnav.status import EkfStatus, MeasCode
 
 
 def _random_spd(rng, n, scale=1.0):
@@ -33,7 +33,7 @@ def _filter(n=6, seed=0):
     f = E.NavEKF(n, prop, qn, gate_probability=0.997)
     x0 = rng.normal(size=n)
     P0 = _random_spd(rng, n)
-    assert f.initialise(x0, P0) == E.EKF_OK
+    assert f.initialise(x0, P0) == EkfStatus.OK
     return f, rng, F, Q
 
 
@@ -46,8 +46,8 @@ def test_sequential_scalar_updates_equal_joint_update():
     r = rng.uniform(0.5, 2.0, size=m)
     z = rng.normal(size=m)
     for i in range(m):
-        assert f1.update(z[i], H[i], r[i], hx=H[i] @ f1.x, gate=False) == E.EKF_OK
-    assert f2.update(z, H, np.diag(r), hx=H @ f2.x, gate=False) == E.EKF_OK
+        assert f1.update(z[i], H[i], r[i], hx=H[i] @ f1.x, gate=False) == EkfStatus.OK
+    assert f2.update(z, H, np.diag(r), hx=H @ f2.x, gate=False) == EkfStatus.OK
     np.testing.assert_allclose(f1.x, f2.x, rtol=0, atol=1e-12 * np.abs(f2.x).max())
     np.testing.assert_allclose(f1.P, f2.P, rtol=0, atol=1e-12 * np.abs(f2.P).max())
 
@@ -60,7 +60,7 @@ def test_joseph_form_agrees_with_standard_form_and_is_symmetric():
     S = h @ P @ h + r
     K = P @ h / S
     P_std = P - np.outer(K, h @ P)
-    assert f.update(0.3, h, r, gate=False) == E.EKF_OK
+    assert f.update(0.3, h, r, gate=False) == EkfStatus.OK
     np.testing.assert_allclose(f.P, P_std, rtol=0, atol=1e-12 * np.abs(P).max())
     assert np.array_equal(f.P, f.P.T)
     assert f.S[0, 0] == pytest.approx(S, rel=1e-14)
@@ -73,7 +73,7 @@ def test_covariance_shrinks_along_h_and_nowhere_grows():
     r = 0.1
     var_before = h @ f.P @ h
     P_before = f.P.copy()
-    assert f.update(0.0, h, r, gate=False) == E.EKF_OK
+    assert f.update(0.0, h, r, gate=False) == EkfStatus.OK
     var_after = h @ f.P @ h
     # scalar information: posterior variance along h is prior * r / (prior + r)
     assert var_after == pytest.approx(var_before * r / (var_before + r), rel=1e-10)
@@ -88,45 +88,45 @@ def test_gate_rejects_ten_sigma_outlier_and_records_it():
     x_before, P_before = f.x.copy(), f.P.copy()
     epoch = MissionTime(800_000_000, 0.25)
     status = f.update(10.0 * np.sqrt(s), h, r, epoch=epoch, pulsar=2)
-    assert status == E.EKF_REJECTED_GATE
+    assert status == EkfStatus.REJECTED_GATE
     assert f.nis == pytest.approx(100.0, rel=1e-12)
     assert np.array_equal(f.x, x_before) and np.array_equal(f.P, P_before)
     assert f.log.total == 1
     e = f.log.latest()[0]
-    assert e["code"] == itf.MEAS_REJECTED_GATE and e["pulsar"] == 2
+    assert e["code"] == MeasCode.GATE and e["pulsar"] == 2
     assert e["t_sec"] == 800_000_000 and e["t_frac"] == 0.25
     assert e["ratio"] == pytest.approx(100.0 / f.gate_threshold)
     assert f.gate_threshold == pytest.approx(8.807, abs=1e-3)     # chi2(1) at 99.7 %
     # a 2-sigma measurement passes the same gate
-    assert f.update(2.0 * np.sqrt(s), h, r) == E.EKF_OK
+    assert f.update(2.0 * np.sqrt(s), h, r) == EkfStatus.OK
 
 
 def test_rejection_log_is_a_bounded_ring():
     log = E.RejectionLog(4)
     for i in range(10):
-        log.record(MissionTime(i, 0.0), i, itf.MEAS_REFUSED_AMBIGUITY, 1.0 + i)
+        log.record(MissionTime(i, 0.0), i, MeasCode.CYCLE_AMBIGUITY, 1.0 + i)
     held = log.latest()
     assert len(held) == 4 and log.total == 10
     assert list(held["t_sec"]) == [6, 7, 8, 9]
-    assert log.by_code[itf.MEAS_REFUSED_AMBIGUITY] == 10
+    assert log.by_code[MeasCode.CYCLE_AMBIGUITY] == 10
     assert log.entries.shape == (4,)
 
 
 def test_non_pd_covariance_detected():
     f, rng, _, _ = _filter(n=4, seed=5)
     bad = np.diag([1.0, 1.0, -1e-3, 1.0])
-    assert f.initialise(np.zeros(4), bad) == E.EKF_NOT_PD
+    assert f.initialise(np.zeros(4), bad) == EkfStatus.NOT_PD
     # an update with a negative noise variance that drives P indefinite is refused, prior kept
     f2, rng, _, _ = _filter(n=4, seed=6)
     h = np.array([1.0, 0.0, 0.0, 0.0])
     x0, P0 = f2.x.copy(), f2.P.copy()
     status = f2.update(0.0, h, -0.999 * P0[0, 0], gate=False)
-    assert status == E.EKF_BAD_INPUT
+    assert status == EkfStatus.BAD_INPUT
     assert np.array_equal(f2.P, P0) and np.array_equal(f2.x, x0)
     # S not PD for a vector update with an indefinite R
     Hm = np.eye(4)[:2]
     status = f2.update(np.zeros(2), Hm, np.diag([-1e6, 1.0]), hx=Hm @ f2.x, gate=False)
-    assert status == E.EKF_S_NOT_PD
+    assert status == EkfStatus.S_NOT_PD
     assert np.array_equal(f2.P, P0)
 
 
@@ -134,17 +134,17 @@ def test_propagation_failure_leaves_state_untouched():
     f, rng, F, Q = _filter(n=4, seed=7)
     x0, P0 = f.x.copy(), f.P.copy()
     f.propagate = lambda x, t, dt: (2, x, F)
-    assert f.predict(0.0, 60.0) == E.EKF_PROPAGATION_FAILED
+    assert f.predict(0.0, 60.0) == EkfStatus.PROPAGATION_FAILED
     assert np.array_equal(f.x, x0) and np.array_equal(f.P, P0)
     f.propagate = lambda x, t, dt: (0, x * np.nan, F)
-    assert f.predict(0.0, 60.0) == E.EKF_PROPAGATION_FAILED
+    assert f.predict(0.0, 60.0) == EkfStatus.PROPAGATION_FAILED
     assert np.array_equal(f.x, x0)
 
 
 def test_predict_is_F_P_Ft_plus_Q():
     f, rng, F, Q = _filter(n=5, seed=8)
     P0, x0 = f.P.copy(), f.x.copy()
-    assert f.predict(0.0, 1.0) == E.EKF_OK
+    assert f.predict(0.0, 1.0) == EkfStatus.OK
     np.testing.assert_allclose(f.P, F @ P0 @ F.T + Q, rtol=1e-13)
     np.testing.assert_allclose(f.x, F @ x0, rtol=1e-14)
     assert np.array_equal(f.P_prior, f.P) and np.array_equal(f.F, F)
@@ -161,13 +161,13 @@ def test_delayed_update_equals_update_at_epoch_then_repropagate():
     x_m, P_m = fa.x.copy(), fa.P.copy()
     Phi = np.eye(6)
     for _ in range(5):
-        assert fa.predict(0.0, 1.0) == E.EKF_OK
+        assert fa.predict(0.0, 1.0) == EkfStatus.OK
         Phi = fa.F @ Phi
-    assert fa.update(z, h, r, hx=h @ x_m, gate=False, P_ref=P_m, Phi=Phi) == E.EKF_OK
+    assert fa.update(z, h, r, hx=h @ x_m, gate=False, P_ref=P_m, Phi=Phi) == EkfStatus.OK
     # filter B: update at m, then propagate
-    assert fb.update(z, h, r, hx=h @ fb.x, gate=False) == E.EKF_OK
+    assert fb.update(z, h, r, hx=h @ fb.x, gate=False) == EkfStatus.OK
     for _ in range(5):
-        assert fb.predict(0.0, 1.0) == E.EKF_OK
+        assert fb.predict(0.0, 1.0) == EkfStatus.OK
     np.testing.assert_allclose(fa.x, fb.x, rtol=0, atol=1e-12 * np.abs(fb.x).max())
     np.testing.assert_allclose(fa.P, fb.P, rtol=0, atol=1e-12 * np.abs(fb.P).max())
 
@@ -191,7 +191,7 @@ def test_non_pd_propagated_covariance_is_repaired_and_reported():
     bad[:, 0] = 1.0
     f.propagate = lambda x, t, dt: (0, x, bad)
     f.process_noise = lambda dt: np.zeros((4, 4))
-    assert f.predict(0.0, 1.0) == E.EKF_NOT_PD
+    assert f.predict(0.0, 1.0) == EkfStatus.NOT_PD
     assert E.is_positive_definite(f.P)
     assert np.count_nonzero(f.P - np.diag(np.diagonal(f.P))) == 0
     assert np.all(np.diagonal(f.P) > 0)

@@ -7,16 +7,21 @@ af6c2c5), copied here literally.
 """
 
 import ast
+import enum
+import importlib
 import pathlib
+import pkgutil
 import sys
+import types
 
 import numpy as np
 import pytest
 import scipy.stats
 from scipy.integrate import DOP853
 
-from flightnav import chi2, ekf, interfaces as itf, status, toa
+from flightnav import chi2, ekf, interfaces as itf, status
 from flightnav.rk_tableaus import tableau
+from flightnav.status import CommandKind, EkfStatus, Health, MeasCode, RecordFlag, ToaStatus
 
 FLIGHTNAV = pathlib.Path(__file__).resolve().parents[1] / "flightnav"
 ALLOWED = {"scipy.linalg", "filterpy", "filterpy.kalman"}
@@ -117,20 +122,74 @@ def test_unguarded_filterpy_paths_are_removed():
 
 def test_status_names_are_the_telemetry_strings_of_before():
     """Literal strings of the hand-kept tables at commit af6c2c5 (timeline CSV, scenarios)."""
-    assert itf.MEAS_REASON_NAMES == {
+    assert status.names(MeasCode) == {
         0: "none", 1: "accepted", 2: "gate", 3: "cycle_ambiguity", 4: "model_expired",
         5: "model_suspect", 6: "no_model", 7: "toa_failed", 8: "too_few_events",
         9: "covariance_not_pd", 10: "trajectory_incomplete", 11: "dwell_overflow",
         12: "internal_fault", 13: "template_mismatch"}
-    assert itf.COMMAND_NAMES == {1: "suspend_observations", 2: "resume_observations",
-                                 3: "clear_suspect", 4: "skip_pulsar", 5: "unskip_pulsar",
-                                 6: "manoeuvre"}           # added with the onboard burns
-    assert itf.HEALTH_NAMES == {0: "ok", 1: "coasting", 2: "degraded", 3: "fault"}
-    assert toa.STATUS_NAMES == {0: "ok", 1: "empty", 2: "nonfinite", 3: "out_of_order",
-                                4: "outside_dwell", 5: "too_many_events", 6: "not_detected",
-                                7: "low_snr", 8: "fit_failed", 9: "bad_model",
-                                10: "template_mismatch"}
-    assert (itf.MEAS_REJECTED_GATE, itf.FLAG_SUN_EXCLUDED, ekf.EKF_S_NOT_PD) == (2, 1 << 12, 4)
+    assert status.names(CommandKind) == {1: "suspend_observations", 2: "resume_observations",
+                                         3: "clear_suspect", 4: "skip_pulsar", 5: "unskip_pulsar",
+                                         6: "manoeuvre"}           # added with the onboard burns
+    assert status.names(Health) == {0: "ok", 1: "coasting", 2: "degraded", 3: "fault"}
+    assert status.names(ToaStatus) == {0: "ok", 1: "empty", 2: "nonfinite", 3: "out_of_order",
+                                       4: "outside_dwell", 5: "too_many_events",
+                                       6: "not_detected", 7: "low_snr", 8: "fit_failed",
+                                       9: "bad_model", 10: "template_mismatch"}
+    # the order is the one written (scenario error messages list the command names)
+    assert list(status.names(CommandKind).values())[0] == "suspend_observations"
+    assert (MeasCode.GATE, RecordFlag.SUN_EXCLUDED, EkfStatus.S_NOT_PD) == (2, 1 << 12, 4)
+
+
+def _second_names(module) -> list:
+    """Names in `module` that are only another name of a status: a module `__getattr__`, a
+    module-level name bound to an enum member (`EKF_OK = EkfStatus.OK`, or one imported), and
+    an alias inside an enum defined there (`REJECTED_GATE = GATE`)."""
+    found = []
+    for name, value in vars(module).items():
+        if name == "__getattr__":
+            found.append(f"{module.__name__}.__getattr__")
+        elif isinstance(value, enum.Enum):
+            found.append(f"{module.__name__}.{name} = {value!r}")
+        elif (isinstance(value, type) and issubclass(value, enum.Enum)
+              and value.__module__ == module.__name__):
+            found += [f"{module.__name__}.{value.__name__}.{alias} = {m!r}"
+                      for alias, m in value.__members__.items() if m.name != alias]
+    return found
+
+
+def _flightnav_modules():
+    import flightnav
+
+    return [importlib.import_module(m.name)
+            for m in pkgutil.iter_modules(flightnav.__path__, "flightnav.")]
+
+
+def test_second_name_finder_sees_each_kind_of_alias():
+    """The finder below is not blind: a made-up module with one of each kind is reported."""
+    fake = types.ModuleType("fake_flight_module")
+
+    class Code(enum.IntEnum):
+        OK = 0
+        BAD = 1
+        OLD_BAD = 1
+
+    Code.__module__ = fake.__name__
+    fake.Code, fake.CODE_OK = Code, Code.OK
+    fake.__getattr__ = lambda name: Code[name]
+    fake.plain = 0
+    found = _second_names(fake)
+    assert found == ["fake_flight_module.Code.OLD_BAD = <Code.BAD: 1>",
+                     "fake_flight_module.CODE_OK = <Code.OK: 0>",
+                     "fake_flight_module.__getattr__"], found
+
+
+def test_every_status_has_one_name_in_flightnav():
+    """No flightnav module serves old names (module `__getattr__`), binds an enum member to a
+    module-level name or keeps an alias inside an enum: callers write `MeasCode.GATE`."""
+    modules = _flightnav_modules()
+    assert len(modules) > 30 and status in modules
+    found = [f for m in modules for f in _second_names(m)]
+    assert not found, found
 
 
 def test_status_values_fit_their_record_fields():

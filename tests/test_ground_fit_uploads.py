@@ -21,6 +21,7 @@ from ephemeris.timescales import utc_to_mission
 from flightnav import interfaces as itf
 from flightnav.config import TimingConfig
 from flightnav.load import LoadError, decode_uplink, encode_uplink, round_trip_upload
+from flightnav.status import MeasCode, UplinkCode
 from flightnav.timing_manager import TimingModelManager
 from sim.ground import timing_fit as gs
 from sim.truth.pulsars import PulsarTruth
@@ -49,7 +50,7 @@ def _upload(seed=3, red_noise=True):
 
 def _manager_with(item):
     tm = TimingModelManager([item.pulsar], ["ms"], TimingConfig(), lambda i, a: 1.0)
-    assert tm.submit(item) == itf.UPLINK_OK
+    assert tm.submit(item) == UplinkCode.OK
     assert tm.advance(float(item.valid_from.to_seconds()))
     return tm
 
@@ -83,7 +84,7 @@ def test_model_error_sigma_is_the_fit_covariance_at_several_ages():
             want = np.sqrt(g @ up.covariance @ g / f0_pint ** 2 + up.red_noise_q * age ** 3 / 3)
             t_s = float(up.fit_epoch.to_seconds()) + max(age, 2 * DAY_S)
             code, _, a, sigma, _ = tm.check(0, t_s)
-            assert code == itf.MEAS_ACCEPTED
+            assert code == MeasCode.ACCEPTED
             assert sigma == pytest.approx(tm.model_error_at(0, a))
             assert tm.model_error_at(0, age) == pytest.approx(want, rel=1e-9)
             assert want > 0.0
@@ -125,7 +126,7 @@ def test_q_without_covariance_and_bad_in_process_upload_are_refused():
     bad = itf.TimingModelUpload(NAME, item.model, item.fit_epoch, item.valid_from,
                                 item.valid_until, covariance=np.eye(2))
     tm = TimingModelManager([NAME], ["ms"], TimingConfig(), lambda i, a: 1.0)
-    assert tm.submit(bad) == itf.UPLINK_BAD_COVARIANCE
+    assert tm.submit(bad) == UplinkCode.BAD_COVARIANCE
 
 
 def test_ground_fit_run_uploads_are_consistent_with_their_sigma():

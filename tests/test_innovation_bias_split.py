@@ -9,7 +9,7 @@ from pathlib import Path
 
 import pytest
 
-from flightnav import interfaces as itf
+from flightnav.status import MeasCode
 from sim.scenario import schema as scenario
 
 _spec = importlib.util.spec_from_file_location(
@@ -19,7 +19,7 @@ ib = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(ib)
 
 
-def _row(seed, day, innov_m, pulsar="B1937+21", code=itf.MEAS_ACCEPTED):
+def _row(seed, day, innov_m, pulsar="B1937+21", code=MeasCode.ACCEPTED):
     """A dwell with S = 100 m whose parts are all in the TOA error (z_true = model = H e = 0)."""
     return {"pulsar": pulsar, "code": code, "day": day, "z_m": innov_m, "innov_m": innov_m,
             "s_m": 100.0, "r_m": 90.0, "sigma_toa_m": 90.0, "z_true_m": 0.0, "model_m": 0.0,
@@ -29,7 +29,7 @@ def _row(seed, day, innov_m, pulsar="B1937+21", code=itf.MEAS_ACCEPTED):
 
 def test_bins_split_by_mid_dwell_day_and_leave_out_gated_dwells():
     rows = [_row(1, 2.0, 10.0), _row(1, 5.0, 30.0), _row(2, 12.0, -20.0),
-            _row(2, 15.0, 500.0, code=itf.MEAS_REJECTED_GATE)]
+            _row(2, 15.0, 500.0, code=MeasCode.GATE)]
     out = ib.report_bins(rows, [0, 10, 20])
     assert out["0-10"]["pooled"]["u"]["mean"] == pytest.approx(0.2)      # (0.1 + 0.3) / 2
     assert out["0-10"]["pooled"]["u"]["n"] == 2

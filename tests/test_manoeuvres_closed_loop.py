@@ -17,7 +17,7 @@ import pytest
 
 import sim.loop.closed_loop as cl
 from ephemeris.constants import DAY_S
-from flightnav import interfaces as itf
+from flightnav.status import MeasCode, RecordFlag
 from sim.loop.closed_loop import simulate
 from sim.loop.burns import BurnHost
 from sim.scenario.schema import load
@@ -57,15 +57,15 @@ def test_zero_error_burn_moves_truth_and_estimate_alike(monkeypatch):
     rb, _ = res_b.world.trajectory.state(np.array([t_end]))
     assert np.linalg.norm(ra - rb) < 1.0                    # m, after 3 days and 0.55 m/s
     # the estimate moved alike: the same innovations, far below their sigma
-    acc_a = res_a.records["meas_code"] == itf.MEAS_ACCEPTED
-    acc_b = res_b.records["meas_code"] == itf.MEAS_ACCEPTED
+    acc_a = res_a.records["meas_code"] == MeasCode.ACCEPTED
+    acc_b = res_b.records["meas_code"] == MeasCode.ACCEPTED
     assert np.array_equal(acc_a, acc_b) and acc_a.sum() > 10
     after = acc_a & (np.arange(len(acc_a)) > k_burn)
     assert after.sum() >= 5
     ya, yb = res_a.records["meas_innov_m"][acc_a], res_b.records["meas_innov_m"][acc_b]
     sig = res_a.records["meas_innov_sigma_m"][acc_a]
     assert np.max(np.abs(ya - yb) / sig) < 1e-3
-    assert np.all(res_a.records["status"][k_burn - 1] & itf.FLAG_MANOEUVRE)
+    assert np.all(res_a.records["status"][k_burn - 1] & RecordFlag.MANOEUVRE)
 
 
 def test_scenario_refuses_a_manoeuvre_without_dv_and_guidance_off_the_cruise():

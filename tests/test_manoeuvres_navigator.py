@@ -22,6 +22,7 @@ from flightnav import interfaces as itf
 from flightnav.config import GuidanceConfig
 from flightnav.guidance import TargetingStatus, execution_covariance
 from flightnav.navigator import Navigator
+from flightnav.status import CommandKind, MeasCode, RecordFlag, UplinkCode
 from test_navigator_executive import (CYCLE_S, NAMES, T0, Source, Truth, _sun_angles_deg,
                                       catalogue, eph, make_nav, run)  # noqa: F401 (fixtures)
 
@@ -66,9 +67,9 @@ def test_failed_targeting_returns_a_status_and_commands_nothing(eph, catalogue, 
     entry = nav.burns.log[0]
     assert entry.status != TargetingStatus.OK and np.all(entry.dv_mps == 0.0)
     assert nav.burns.take_commanded() == []
-    flagged = np.flatnonzero(recs["status"] & itf.FLAG_TCM_FAILED)
+    flagged = np.flatnonzero(recs["status"] & RecordFlag.TCM_FAILED)
     assert list(flagged) == [9]      # cycle 9 ends at G_10, the first boundary after the epoch
-    assert not np.any(recs["status"] & itf.FLAG_MANOEUVRE)
+    assert not np.any(recs["status"] & RecordFlag.MANOEUVRE)
     # nothing commanded: the estimate, covariance and schedule are those without guidance
     assert np.array_equal(recs["x"], recs_ref["x"]) and np.array_equal(recs["P"], recs_ref["P"])
     assert np.array_equal(recs["target"], recs_ref["target"])
@@ -83,16 +84,16 @@ def test_commanded_burn_moves_the_estimate_and_adds_the_execution_covariance(eph
         t.nav_ref[0] = nav
     dv = np.array([0.3, -0.4, 1.2])
     epoch = float(T0.to_seconds()) + 5 * CYCLE_S            # a cycle boundary: end of cycle 4
-    bad = itf.Command(itf.CMD_MANOEUVRE, dv_mps=(1.0, float("nan"), 0.0), epoch_s=epoch)
-    assert nav.uplink(bad) == itf.UPLINK_BAD_MANOEUVRE
-    assert nav.uplink(itf.Command(itf.CMD_MANOEUVRE, dv_mps=tuple(dv), epoch_s=epoch)) == 0
+    bad = itf.Command(CommandKind.MANOEUVRE, dv_mps=(1.0, float("nan"), 0.0), epoch_s=epoch)
+    assert nav.uplink(bad) == UplinkCode.BAD_MANOEUVRE
+    assert nav.uplink(itf.Command(CommandKind.MANOEUVRE, dv_mps=tuple(dv), epoch_s=epoch)) == 0
     src = Source(truth)
     run(nav, src, 4)
     x_before, P_before = nav.ekf.x.copy(), nav.ekf.P.copy()
     # what the filter alone would do over cycle 4: the state model's own step
     st, x_prop, phi, _ = nav.model.step(x_before, float(T0.to_seconds()) + 4 * CYCLE_S, CYCLE_S)
     rec = run(nav, src, 1)[0]
-    assert rec["status"] & itf.FLAG_MANOEUVRE
+    assert rec["status"] & RecordFlag.MANOEUVRE
     assert np.allclose(nav.ekf.x[3:6] - x_prop[3:6], dv, rtol=0, atol=1e-12)
     assert np.allclose(nav.ekf.x[0:3], x_prop[0:3], rtol=0, atol=1e-6)
     P_prop = phi @ P_before @ phi.T + nav.model.process_noise(CYCLE_S)
@@ -125,6 +126,6 @@ def test_information_schedule_never_picks_a_sun_excluded_or_expired_pulsar(eph, 
     assert expiring in set(tgt.tolist()) and kept in set(tgt.tolist())
     assert np.all(tgt[int(expiry_s / CYCLE_S) + 1:][tgt[int(expiry_s / CYCLE_S) + 1:] >= 0]
                   == kept)
-    ends = (recs["status"] & itf.FLAG_DWELL_END) > 0
-    assert np.all(recs["meas_code"][ends] == itf.MEAS_ACCEPTED)
+    ends = (recs["status"] & RecordFlag.DWELL_END) > 0
+    assert np.all(recs["meas_code"][ends] == MeasCode.ACCEPTED)
     assert nav.schedule.info.n_choices == len(starts)

@@ -13,7 +13,7 @@ import pytest
 from scipy.stats import chi2
 
 from ephemeris.constants import DAY_S
-from flightnav import interfaces as itf
+from flightnav.status import MeasCode
 
 from test_navigator_executive import (CYCLE_S, T0, Source, Truth, catalogue, eph,  # noqa: F401
                                      make_nav, run)
@@ -31,8 +31,8 @@ def test_ensemble_nees_and_nis_inside_95_percent_bounds(eph, catalogue):
         # true pulsar directions drawn from the catalogue errors, estimated as angle states
         nav, _ = make_nav(eph, catalogue, truth, seed=1000 + seed, pos_sigma_m=5e3)
         recs = run(nav, Source(truth, per_cycle=16), n_cycles)
-        ends = np.flatnonzero(recs["meas_code"] != itf.MEAS_NONE)
-        assert np.all(recs["meas_code"][ends] != itf.MEAS_TOA_FAILED)
+        ends = np.flatnonzero(recs["meas_code"] != MeasCode.NONE)
+        assert np.all(recs["meas_code"][ends] != MeasCode.TOA_FAILED)
         t_rel = (recs["t_sec"][ends] - T0.sec).astype(float) + recs["t_frac"][ends]
         e = np.zeros((ends.size, 8))
         e[:, :3] = truth.position(t_rel) - recs["x"][ends, :3]
@@ -40,7 +40,7 @@ def test_ensemble_nees_and_nis_inside_95_percent_bounds(eph, catalogue):
         e[:, 6:8] = 0.0 - recs["x"][ends, 6:8]          # true clock: b = d = 0
         P = recs["P"][ends][:, :8, :8]
         nees.append(np.einsum("ki,ki->k", e, np.linalg.solve(P, e[..., None])[..., 0]))
-        acc = recs["meas_code"][ends] == itf.MEAS_ACCEPTED
+        acc = recs["meas_code"][ends] == MeasCode.ACCEPTED
         nis.append(np.where(acc, recs["meas_nis"][ends], np.nan))
     nees = np.array(nees)
     nis = np.array(nis)

@@ -25,6 +25,7 @@ from flightnav.config import (DynamicsConfig, FilterConfig, NavigatorConfig, Pro
 from flightnav.dynamics import Dynamics
 from flightnav.navigator import Navigator
 from flightnav.propagator import FixedStepPropagator
+from flightnav.status import CommandKind, Health, MeasCode, RecordFlag, UplinkCode
 from flightnav.toa import ToaResult
 
 T0 = MissionTime(852_076_800, 0.0)        # 2027-01-01 TDB (about)
@@ -183,7 +184,7 @@ def make_nav(eph, catalogue, truth, seed=0, sigma_toa_s=1e-6, pos_sigma_m=10e3, 
                     model_error_s=lambda i, age: 1e-8)
     ref[0] = nav
     for p in NAMES:
-        assert nav.uplink(itf.TimingModelUpload(p, "model", T0, T0, T0 + days_valid * DAY_S)) == itf.UPLINK_OK
+        assert nav.uplink(itf.TimingModelUpload(p, "model", T0, T0, T0 + days_valid * DAY_S)) == UplinkCode.OK
     return nav, toas
 
 
@@ -212,10 +213,10 @@ def test_round_robin_schedule_dwell_and_slew(eph, catalogue):
     assert list(tgt[:20]) == [0] * 20 and tgt[20] == -1
     assert list(tgt[21:41]) == [1] * 20 and list(tgt[42:62]) == [2] * 20
     assert tgt[63] == 0
-    ends = np.flatnonzero(recs["status"] & itf.FLAG_DWELL_END)
+    ends = np.flatnonzero(recs["status"] & RecordFlag.DWELL_END)
     assert list(ends) == [19, 40, 61]
-    assert np.all(recs["meas_code"][ends] == itf.MEAS_ACCEPTED)
-    assert np.all(recs["status"][20] & itf.FLAG_SLEWING)
+    assert np.all(recs["meas_code"][ends] == MeasCode.ACCEPTED)
+    assert np.all(recs["status"][20] & RecordFlag.SLEWING)
     # measurement epoch: the grid epoch at mid-dwell
     assert recs["meas_t_sec"][19] == T0.sec + 10 * CYCLE_S
     assert recs["dwell_events"][19] == 20 * 64
@@ -243,7 +244,7 @@ def test_filter_converges_and_is_consistent_against_truth(eph, catalogue):
     k_true = 1.35 / 1.2
     assert abs(recs["x"][-1, 8] - k_true) < 3 * recs["sigma"][-1, 8]
     assert recs["sigma"][-1, 8] < 0.1 * recs["sigma"][0, 8]
-    acc = recs["meas_code"] == itf.MEAS_ACCEPTED
+    acc = recs["meas_code"] == MeasCode.ACCEPTED
     assert acc.sum() >= 60
     nis = recs["meas_nis"][acc]
     # chi-square(1) mean over K samples: 95 % interval about 1 +- 1.96 sqrt(2/K) (wider: 2.6)
@@ -257,41 +258,41 @@ def test_outlier_dwell_rejected_by_gate_and_recorded(eph, catalogue):
     nav, toas = make_nav(eph, catalogue, truth, seed=4)
     toas[0].bias_s[2] = 20e-6            # third B1937+21 dwell shifted by 20 us (6 km)
     recs = run(nav, Source(truth), int(12 * DAY_S / CYCLE_S))
-    codes = recs["meas_code"][recs["meas_code"] != itf.MEAS_NONE]
-    assert np.sum(codes == itf.MEAS_REJECTED_GATE) == 1
-    k = int(np.flatnonzero(recs["meas_code"] == itf.MEAS_REJECTED_GATE)[0])
+    codes = recs["meas_code"][recs["meas_code"] != MeasCode.NONE]
+    assert np.sum(codes == MeasCode.GATE) == 1
+    k = int(np.flatnonzero(recs["meas_code"] == MeasCode.GATE)[0])
     assert recs["meas_pulsar"][k] == 0
     assert recs["meas_nis"][k] > nav.ekf.gate_threshold
-    assert recs["status"][k] & itf.FLAG_MEAS_REJECTED
+    assert recs["status"][k] & RecordFlag.MEAS_REJECTED
     e = nav.log.latest()
-    assert e["code"][-1] == itf.MEAS_REJECTED_GATE and e["ratio"][-1] > 1.0
+    assert e["code"][-1] == MeasCode.GATE and e["ratio"][-1] > 1.0
     # the rejected dwell did not move the state: same as a run where that dwell's TOA failed
     nav2, toas2 = make_nav(eph, catalogue, truth, seed=4)
     toas2[0].fail_calls = {2}
     recs2 = run(nav2, Source(truth), k + 1)
-    assert recs2["meas_code"][k] == itf.MEAS_TOA_FAILED
+    assert recs2["meas_code"][k] == MeasCode.TOA_FAILED
     assert np.array_equal(recs["x"][k], recs2["x"][k])
     assert np.array_equal(recs["P"][k], recs2["P"][k])
 
 
 def test_template_mismatch_is_a_counted_refusal(eph, catalogue):
     """A dwell the TOA estimator refuses for template mismatch (ToaStatus 10) is booked as
-    MEAS_TEMPLATE_MISMATCH, with the TOA status in the record, counted in n_rejected, and
+    MeasCode.TEMPLATE_MISMATCH, with the TOA status in the record, counted in n_rejected, and
     leaves the state as a not-detected dwell does."""
     truth = Truth(eph, 6)
     nav, toas = make_nav(eph, catalogue, truth, seed=4)
     toas[0].fail_calls, toas[0].fail_status = {1}, 10
     recs = run(nav, Source(truth), 4 * 21)
-    k = int(np.flatnonzero(recs["meas_code"] == itf.MEAS_TEMPLATE_MISMATCH)[0])
+    k = int(np.flatnonzero(recs["meas_code"] == MeasCode.TEMPLATE_MISMATCH)[0])
     assert recs["meas_pulsar"][k] == 0 and recs["meas_toa_status"][k] == 10
-    assert recs["status"][k] & itf.FLAG_MEAS_REJECTED
+    assert recs["status"][k] & RecordFlag.MEAS_REJECTED
     assert recs["n_rejected"][k] == recs["n_rejected"][k - 1] + 1 == 1
-    assert nav.log.latest()["code"][-1] == itf.MEAS_TEMPLATE_MISMATCH
+    assert nav.log.latest()["code"][-1] == MeasCode.TEMPLATE_MISMATCH
     assert nav.last_toa_reason == "oracle: refused"
     nav2, toas2 = make_nav(eph, catalogue, truth, seed=4)
     toas2[0].fail_calls = {1}
     recs2 = run(nav2, Source(truth), k + 1)
-    assert recs2["meas_code"][k] == itf.MEAS_TOA_FAILED
+    assert recs2["meas_code"][k] == MeasCode.TOA_FAILED
     assert np.array_equal(recs["x"][k], recs2["x"][k])
 
 
@@ -299,18 +300,18 @@ def test_expired_timing_model_refuses_dwells(eph, catalogue):
     truth = Truth(eph, 8)
     nav, _ = make_nav(eph, catalogue, truth, seed=5, days_valid=3.0)
     recs = run(nav, Source(truth), int(8 * DAY_S / CYCLE_S))
-    done = recs["meas_code"] != itf.MEAS_NONE
+    done = recs["meas_code"] != MeasCode.NONE
     t_meas = (recs["meas_t_sec"] - T0.sec)[done]
     codes = recs["meas_code"][done]
-    assert np.all(codes[t_meas < 3 * DAY_S] == itf.MEAS_ACCEPTED)
-    assert np.all(codes[t_meas > 3 * DAY_S] == itf.MEAS_REFUSED_MODEL_EXPIRED)
-    assert nav.log.by_code[itf.MEAS_REFUSED_MODEL_EXPIRED] == np.sum(t_meas > 3 * DAY_S) > 0
+    assert np.all(codes[t_meas < 3 * DAY_S] == MeasCode.ACCEPTED)
+    assert np.all(codes[t_meas > 3 * DAY_S] == MeasCode.MODEL_EXPIRED)
+    assert nav.log.by_code[MeasCode.MODEL_EXPIRED] == np.sum(t_meas > 3 * DAY_S) > 0
     assert np.all(nav.log.latest()["ratio"] > 1.0)
     # a fresh upload brings the pulsars back
     nav.uplink(itf.TimingModelUpload("B1937+21", "m2", nav.grid_epoch(nav.k), nav.grid_epoch(nav.k),
                                      nav.grid_epoch(nav.k) + 30 * DAY_S))
     more = run(nav, Source(truth), 3 * 21)
-    assert np.any(more["meas_code"] == itf.MEAS_ACCEPTED)
+    assert np.any(more["meas_code"] == MeasCode.ACCEPTED)
 
 
 def test_instrument_gap_coasts_then_recovers(eph, catalogue):
@@ -328,8 +329,8 @@ def test_instrument_gap_coasts_then_recovers(eph, catalogue):
     t = (recs["t_sec"] - T0.sec).astype(float)
     in_gap = (t > 10.6 * DAY_S) & (t < 15 * DAY_S)
     codes = recs["meas_code"][in_gap]
-    assert np.any(codes == itf.MEAS_TOO_FEW_EVENTS)
-    assert np.all(codes[codes != 0] == itf.MEAS_TOO_FEW_EVENTS)
+    assert np.any(codes == MeasCode.TOO_FEW_EVENTS)
+    assert np.all(codes[codes != 0] == MeasCode.TOO_FEW_EVENTS)
     s3 = np.sqrt(np.sum(recs["sigma"][:, :3] ** 2, axis=1))
     s3_ref = np.sqrt(np.sum(ref["sigma"][:, :3] ** 2, axis=1))
     i_b = np.flatnonzero(t >= 15 * DAY_S)[0]
@@ -338,7 +339,7 @@ def test_instrument_gap_coasts_then_recovers(eph, catalogue):
     assert np.all(s3[after] < 1.1 * s3_ref[after])       # recovered
     err = np.linalg.norm(pos_errors(recs, truth), axis=1)
     assert np.all(err[t > 17 * DAY_S] < 3 * s3[t > 17 * DAY_S])
-    assert recs["health"][i_b - 1] in (itf.HEALTH_OK, itf.HEALTH_COASTING)
+    assert recs["health"][i_b - 1] in (Health.OK, Health.COASTING)
 
 
 def test_dwell_buffer_overflow_counted_and_dwell_processed(eph, catalogue):
@@ -348,9 +349,9 @@ def test_dwell_buffer_overflow_counted_and_dwell_processed(eph, catalogue):
     src = Source(truth, per_cycle=300)
     recs = run(nav, src, 21)
     end = 19
-    assert recs["status"][end] & itf.FLAG_DWELL_OVERFLOW
+    assert recs["status"][end] & RecordFlag.DWELL_OVERFLOW
     assert recs["dwell_overflow"][end] == 20 * 300 - 4096
-    assert recs["meas_code"][end] == itf.MEAS_ACCEPTED
+    assert recs["meas_code"][end] == MeasCode.ACCEPTED
     assert recs["dwell_events"][end] == 4096
 
 
@@ -359,22 +360,22 @@ def test_cycle_ambiguity_guard_refuses_when_uncertainty_exceeds_half_period(eph,
     # 1-sigma 100 km a priori: 3 sigma >> c P / 2 = 234 km for B1937+21 (1.56 ms)
     nav, _ = make_nav(eph, catalogue, truth, seed=8, pos_sigma_m=1e3, p0_pos_sigma_m=1e5)
     recs = run(nav, Source(truth), 21)
-    assert recs["meas_code"][19] == itf.MEAS_REFUSED_AMBIGUITY
+    assert recs["meas_code"][19] == MeasCode.CYCLE_AMBIGUITY
     e = nav.log.latest()[-1]
-    assert e["code"] == itf.MEAS_REFUSED_AMBIGUITY and e["ratio"] > 1.0
+    assert e["code"] == MeasCode.CYCLE_AMBIGUITY and e["ratio"] > 1.0
 
 
 def test_suspend_command_idles_and_resume_restarts(eph, catalogue):
     truth = Truth(eph, 3)
     nav, _ = make_nav(eph, catalogue, truth, seed=9)
-    ups = {5: [itf.Command(itf.CMD_SUSPEND_OBSERVATIONS)], 30: [itf.Command(itf.CMD_RESUME_OBSERVATIONS)]}
+    ups = {5: [itf.Command(CommandKind.SUSPEND_OBSERVATIONS)], 30: [itf.Command(CommandKind.RESUME_OBSERVATIONS)]}
     recs = run(nav, Source(truth), 60, ups)
     assert np.all(recs["target"][5:30] == -1)
-    assert np.all(recs["status"][5:30] & itf.FLAG_IDLE)
+    assert np.all(recs["status"][5:30] & RecordFlag.IDLE)
     assert recs["target"][30] == 1            # the round robin continues with the next pulsar
-    assert np.all(recs["meas_code"][:30] == itf.MEAS_NONE)
-    assert nav.uplink(itf.Command(99)) == itf.UPLINK_UNKNOWN_ITEM
-    assert nav.uplink("junk") == itf.UPLINK_UNKNOWN_ITEM
+    assert np.all(recs["meas_code"][:30] == MeasCode.NONE)
+    assert nav.uplink(itf.Command(99)) == UplinkCode.UNKNOWN_ITEM
+    assert nav.uplink("junk") == UplinkCode.UNKNOWN_ITEM
 
 
 def test_same_inputs_give_bit_identical_records(eph, catalogue):
@@ -410,14 +411,14 @@ def test_internal_fault_is_counted_outside_strict_mode_and_raised_in_it(eph, cat
     nav.strict = False
     toas[0].estimate_dwell = boom
     recs = run(nav, Source(truth), 42)
-    assert recs["meas_code"][19] == itf.MEAS_INTERNAL_FAULT
-    assert recs["status"][19] & itf.FLAG_INTERNAL_FAULT
-    assert recs["health"][19] == itf.HEALTH_FAULT
-    assert not np.any(np.delete(recs["status"], 19) & itf.FLAG_INTERNAL_FAULT)
+    assert recs["meas_code"][19] == MeasCode.INTERNAL_FAULT
+    assert recs["status"][19] & RecordFlag.INTERNAL_FAULT
+    assert recs["health"][19] == Health.FAULT
+    assert not np.any(np.delete(recs["status"], 19) & RecordFlag.INTERNAL_FAULT)
     assert list(recs["cycle"]) == list(range(42))          # no cycle lost
     assert nav.n_internal_faults == 1 and nav.fault_counts == {"RuntimeError": 1}
     assert nav.last_fault == "RuntimeError: injected"
-    assert recs["meas_code"][40] == itf.MEAS_ACCEPTED      # the next dwell goes on normally
+    assert recs["meas_code"][40] == MeasCode.ACCEPTED      # the next dwell goes on normally
 
     nav, toas = make_nav(eph, catalogue, truth, seed=13)
     assert nav.strict                                       # tests/conftest.py
@@ -444,7 +445,7 @@ def test_out_of_order_events_are_sorted_before_the_toa(eph, catalogue):
             self.pending = self.pending[::-1].copy()
 
     recs = run(nav, Shuffled(truth), 21)
-    assert recs["meas_code"][19] == itf.MEAS_ACCEPTED
+    assert recs["meas_code"][19] == MeasCode.ACCEPTED
     assert np.all(np.diff(seen[0]) >= 0)
 
 
@@ -456,13 +457,13 @@ def test_glitch_notice_refuses_the_pulsar_until_a_new_fit(eph, catalogue):
            70: [itf.TimingModelUpload("B1937+21", "refit", g + 100.0, nav.grid_epoch(70),
                                       nav.grid_epoch(70) + 30 * DAY_S)]}
     recs = run(nav, Source(truth), 3 * 21 + 21, ups)
-    ends = np.flatnonzero(recs["meas_code"] != itf.MEAS_NONE)
+    ends = np.flatnonzero(recs["meas_code"] != MeasCode.NONE)
     codes = dict(zip(ends.tolist(), recs["meas_code"][ends].tolist()))
-    assert codes[19] == itf.MEAS_REFUSED_MODEL_SUSPECT        # B1937+21 after the glitch
-    assert codes[40] == itf.MEAS_ACCEPTED and codes[61] == itf.MEAS_ACCEPTED
-    assert codes[82] == itf.MEAS_ACCEPTED                     # B1937+21 with the new fit
-    assert recs["status"][19] & itf.FLAG_MODEL_SUSPECT
-    assert not recs["status"][82] & itf.FLAG_MODEL_SUSPECT
+    assert codes[19] == MeasCode.MODEL_SUSPECT        # B1937+21 after the glitch
+    assert codes[40] == MeasCode.ACCEPTED and codes[61] == MeasCode.ACCEPTED
+    assert codes[82] == MeasCode.ACCEPTED                     # B1937+21 with the new fit
+    assert recs["status"][19] & RecordFlag.MODEL_SUSPECT
+    assert not recs["status"][82] & RecordFlag.MODEL_SUSPECT
 
 
 def test_dwell_is_framed_along_the_estimated_pulsar_direction(eph, catalogue):
@@ -513,17 +514,17 @@ def test_sun_exclusion_passes_the_turn_of_a_pulsar_near_the_sun(eph, catalogue):
     observed = set(tgt[tgt >= 0].tolist())
     assert near not in observed and len(observed) == 2
     assert nav.n_sun_exclusions >= 1
-    assert np.any(recs["status"] & itf.FLAG_SUN_EXCLUDED)
-    ends = (recs["status"] & itf.FLAG_DWELL_END) > 0
-    assert ends.sum() >= 2 and np.all(recs["meas_code"][ends] == itf.MEAS_ACCEPTED)
+    assert np.any(recs["status"] & RecordFlag.SUN_EXCLUDED)
+    ends = (recs["status"] & RecordFlag.DWELL_END) > 0
+    assert ends.sum() >= 2 and np.all(recs["meas_code"][ends] == MeasCode.ACCEPTED)
 
 
 def test_sun_exclusion_of_every_pulsar_idles_and_no_limit_changes_nothing(eph, catalogue):
     truth = Truth(eph, 3)
     nav, _ = make_nav(eph, catalogue, truth, sched_kw={"sun_exclusion_deg": 180.0})
     recs = run(nav, Source(truth), 10)
-    assert np.all(recs["target"] == -1) and np.all(recs["status"] & itf.FLAG_IDLE)
-    assert np.all(recs["meas_code"] == itf.MEAS_NONE)
+    assert np.all(recs["target"] == -1) and np.all(recs["status"] & RecordFlag.IDLE)
+    assert np.all(recs["meas_code"] == MeasCode.NONE)
     # a limit below every pulsar's angle gives the same records as no limit, bit for bit
     ang = _sun_angles_deg(eph, catalogue, truth)
     a, _ = make_nav(eph, catalogue, truth)

@@ -17,6 +17,7 @@ from ephemeris.timescales import MissionTime
 from ephemeris.timing_model import TimingModel
 
 pytest.importorskip("pint")
+from flightnav.status import MeasCode, UplinkCode
 from sim.ground import par_pint  # noqa: E402
 
 PROBES = Path(__file__).parent / "data" / "par_probes"
@@ -57,10 +58,10 @@ def test_timing_manager_carries_glitch_terms():
     mgr = TimingModelManager(["B0531+21"], ["fd"], TimingConfig(), lambda i, age: 1e-6)
     up = itf.TimingModelUpload("B0531+21", model, glep + 1.0 * DAY_S, glep + 1.0 * DAY_S,
                                glep + 2.5 * DAY_S)
-    assert mgr.submit(up) == itf.UPLINK_OK
+    assert mgr.submit(up) == UplinkCode.OK
     mgr.advance(float((glep + 1.5 * DAY_S).to_seconds()))
     code, current, _, _, _ = mgr.check(0, float((glep + 2.0 * DAY_S).to_seconds()))
-    assert code == itf.MEAS_ACCEPTED and current is model
+    assert code == MeasCode.ACCEPTED and current is model
     mjd = par_pint.span_epochs(ParFile.read(path))   # spans both sides of the glitch
     t = MissionTime.from_mjd(*mjd)
     k, f = current.phase(t)

@@ -100,10 +100,10 @@ def _short_cruise(days, flight_pm):
     rec = res.records
     i_j0437 = list(scn.schedule.pulsars).index(J0437)
     mine = rec["meas_pulsar"] == i_j0437
-    from flightnav import interfaces as itf
+    from flightnav.status import MeasCode
 
-    acc = mine & (rec["meas_code"] == itf.MEAS_ACCEPTED)
-    gate = mine & (rec["meas_code"] == itf.MEAS_GATE)
+    acc = mine & (rec["meas_code"] == MeasCode.ACCEPTED)
+    gate = mine & (rec["meas_code"] == MeasCode.GATE)
     return res.summary, int(acc.sum()), int(gate.sum())
 
 

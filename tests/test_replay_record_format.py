@@ -6,8 +6,8 @@ import pytest
 from fakes import random_events
 
 from ephemeris.timescales import MissionTime
-from flightnav.interfaces import (CMD_SKIP_PULSAR, EVENT_DTYPE, Command, EventSource,
-                                  GlitchNotice, TimingModelUpload)
+from flightnav.interfaces import EVENT_DTYPE, Command, EventSource, GlitchNotice, TimingModelUpload
+from flightnav.status import CommandKind
 from sim.loop.instrument_driver import QueueEventSource, ReplayDriver, SimDriver
 from sim.loop.record import Recorder, RecordingError, load_recording
 
@@ -45,7 +45,7 @@ def test_recording_round_trip_is_exact(tmp_path):
     items = [(0, TimingModelUpload("B1937+21", "PSRJ J1939+2134\nF0 641.9\n", t, t + 1.5,
                                    t + 7.776e6)),
              (5, GlitchNotice("B1821-24", t + 1e5)),
-             (6, Command(CMD_SKIP_PULSAR, "J0437-4715"))]
+             (6, Command(CommandKind.SKIP_PULSAR, "J0437-4715"))]
     for c, it in items:
         rec.add_uplink(c, it)
     rec.set_config({"x0": [1.0e11 / 3, -2.0 / 3], "name": "t"}, scenario="t", seed=4, n_cycles=10)

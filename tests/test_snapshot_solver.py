@@ -5,8 +5,8 @@ import pytest
 from scipy.stats import chi2
 
 from ephemeris.constants import AU_M, C_MPS
-from flightnav.snapshot import (SNAPSHOT_AMBIGUOUS, SNAPSHOT_BAD_INPUT, SNAPSHOT_NO_SOLUTION,
-                                SNAPSHOT_OK, SNAPSHOT_SEARCH_TOO_LARGE, SnapshotSolver)
+from flightnav.snapshot import SnapshotSolver
+from flightnav.status import SnapshotStatus
 from test_dop_geometry import _vectors
 
 NAMES = ("B1937+21", "B1821-24", "J0437-4715", "J1012+5307", "B0531+21")
@@ -61,7 +61,7 @@ def _nees_bounds(n_dof, trials):
 def test_nees_is_chi_square_over_1000_random_states(idx, clock, prior_sigma_m, sigma_m):
     trials = 1000
     statuses, nees = _nees_run(11, idx, clock, prior_sigma_m, sigma_m, trials)
-    assert np.all(statuses == SNAPSHOT_OK)
+    assert np.all(statuses == SnapshotStatus.OK)
     lo, hi = _nees_bounds(4 if clock else 3, trials)      # docs/physics.md section 8
     assert lo <= nees.mean() <= hi, (nees.mean(), lo, hi)
 
@@ -78,7 +78,7 @@ def test_resolves_cycles_for_prior_errors_of_several_wavelengths():
         r0 = r + rng.standard_normal(3) * 3000e3
         sol = solver.solve(N_ALL, PERIODS_S, phase, sig, r0, np.eye(3) * 3000e3 ** 2,
                            estimate_clock=False)
-        assert sol.status == SNAPSHOT_OK
+        assert sol.status == SnapshotStatus.OK
         assert sol.n_searched > 100                        # a real search, not a lucky prior
         assert np.linalg.norm(sol.position_m - r) < 5 * np.sqrt(np.trace(sol.covariance[:3, :3]))
         lam = C_MPS * PERIODS_S
@@ -95,7 +95,7 @@ def test_three_pulsars_with_a_wide_prior_are_reported_ambiguous():
     phase, sig = _measure(rng, idx, r, 0.0, 100.0)
     sol = SnapshotSolver().solve(N_ALL[idx], PERIODS_S[idx], phase, sig, r + 2e5,
                                  np.eye(3) * (1000e3) ** 2, estimate_clock=False)
-    assert sol.status == SNAPSHOT_AMBIGUOUS
+    assert sol.status == SnapshotStatus.AMBIGUOUS
     assert sol.n_consistent > 1 and np.isfinite(sol.runner_up_score)
 
 
@@ -107,21 +107,21 @@ def test_inconsistent_phases_give_no_solution_and_huge_searches_are_refused():
     phase[0] += 0.4                                    # one pulsar 0.4 cycles off: 186 km
     sol = SnapshotSolver().solve(N_ALL, PERIODS_S, phase, sig, r, np.eye(3) * 30e3 ** 2,
                                  estimate_clock=False)
-    assert sol.status == SNAPSHOT_NO_SOLUTION
+    assert sol.status == SnapshotStatus.NO_SOLUTION
     small = SnapshotSolver(max_candidates=1000)
     sol = small.solve(N_ALL[:4], PERIODS_S[:4], phase[:4], sig[:4], r, np.eye(3) * (1e5 * 1e3) ** 2,
                       estimate_clock=True, clock_sigma_s=1.0)
-    assert sol.status == SNAPSHOT_SEARCH_TOO_LARGE
+    assert sol.status == SnapshotStatus.SEARCH_TOO_LARGE
 
 
 def test_bad_input_is_a_status():
     solver = SnapshotSolver()
     assert solver.solve(N_ALL[:2], PERIODS_S[:2], [0.1, 0.2], [0.01, 0.01], np.zeros(3),
-                        np.eye(3), estimate_clock=False).status == SNAPSHOT_BAD_INPUT
+                        np.eye(3), estimate_clock=False).status == SnapshotStatus.BAD_INPUT
     assert solver.solve(N_ALL[:3], PERIODS_S[:3], [0.1, np.nan, 0.2], [0.01] * 3, np.zeros(3),
-                        np.eye(3), estimate_clock=False).status == SNAPSHOT_BAD_INPUT
+                        np.eye(3), estimate_clock=False).status == SnapshotStatus.BAD_INPUT
     assert solver.solve(N_ALL[:3], PERIODS_S[:3], [0.1, 0.1, 0.2], [0.01] * 3, np.zeros(3),
-                        np.eye(3), estimate_clock=True).status == SNAPSHOT_BAD_INPUT
+                        np.eye(3), estimate_clock=True).status == SnapshotStatus.BAD_INPUT
 
 
 def test_snapshot_starts_the_navigator_state_without_a_ground_fix():
@@ -135,9 +135,9 @@ def test_snapshot_starts_the_navigator_state_without_a_ground_fix():
     sol = SnapshotSolver().solve(N_ALL[:4], PERIODS_S[:4], phase, sig, r + 5e3,
                                  np.eye(3) * 2e4 ** 2,
                                  estimate_clock=True, clock_sigma_s=3e-4)
-    assert sol.status == SNAPSHOT_OK
+    assert sol.status == SnapshotStatus.OK
     status, x, p = nav_state_from_snapshot(sol, np.zeros(3), np.eye(3) * 10.0 ** 2)
-    assert status == SNAPSHOT_OK
+    assert status == SnapshotStatus.OK
     assert np.array_equal(x[IDX_R], sol.position_m)
     assert x[IDX_CLOCK_BIAS] == pytest.approx(C_MPS * sol.clock_offset_s)
     assert p[IDX_CLOCK_BIAS, IDX_CLOCK_BIAS] == pytest.approx(C_MPS ** 2 * sol.covariance[3, 3])
@@ -145,7 +145,7 @@ def test_snapshot_starts_the_navigator_state_without_a_ground_fix():
     assert np.allclose(p, p.T)
     bad = SnapshotSolver().solve(N_ALL[:3], PERIODS_S[:3], phase[:3], sig[:3], r, np.eye(3),
                                  estimate_clock=True)
-    assert nav_state_from_snapshot(bad, np.zeros(3), np.eye(3))[0] == SNAPSHOT_BAD_INPUT
+    assert nav_state_from_snapshot(bad, np.zeros(3), np.eye(3))[0] == SnapshotStatus.BAD_INPUT
 
 
 def test_paper_noise_levels_resolve_or_say_ambiguous_but_never_pick_wrongly():
@@ -165,10 +165,10 @@ def test_paper_noise_levels_resolve_or_say_ambiguous_but_never_pick_wrongly():
                                r + rng.standard_normal(3) * prior, np.eye(3) * prior ** 2,
                                estimate_clock=False)
             statuses.append(sol.status)
-            if sol.status == SNAPSHOT_OK:
+            if sol.status == SnapshotStatus.OK:
                 err = sol.position_m - r
                 assert err @ np.linalg.solve(sol.covariance[:3, :3], err) < 30.0
         statuses = np.array(statuses)
-        assert np.mean(statuses == SNAPSHOT_OK) >= min_ok
+        assert np.mean(statuses == SnapshotStatus.OK) >= min_ok
         if prior == 1000e3:
-            assert np.mean(statuses == SNAPSHOT_AMBIGUOUS) > 0.5
+            assert np.mean(statuses == SnapshotStatus.AMBIGUOUS) > 0.5

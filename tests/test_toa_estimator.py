@@ -9,7 +9,7 @@ import pytest
 from ephemeris.constants import AU_M, C_MPS
 from ephemeris.pulsars import get_pulsar
 from ephemeris.timescales import MissionTime, utc_to_mission
-from flightnav import toa
+from flightnav.status import ToaStatus
 from flightnav.toa import DwellContext, PulseTemplate, ToaEstimator
 
 
@@ -36,7 +36,7 @@ def test_ml_recovers_offset_within_fisher_sigma(theta):
     tpl = gauss_template()
     est = ToaEstimator(tpl, max_events=100_000)
     res = est.estimate_phases(draw_phases(rng, tpl, 3000, 20000, theta))
-    assert res.status == toa.STATUS_OK, res.reason
+    assert res.status == ToaStatus.OK, res.reason
     d = (res.theta_cycles - theta + 0.5) % 1.0 - 0.5
     assert abs(d) < 4 * res.sigma_theta_cycles
     assert -0.5 <= res.theta_cycles < 0.5
@@ -78,7 +78,7 @@ def test_no_pulse_is_refused_with_a_reason():
     rng = np.random.default_rng(4)
     est = ToaEstimator(gauss_template(), max_events=10_000)
     res = est.estimate_phases(rng.random(5000))
-    assert res.status == toa.STATUS_NOT_DETECTED
+    assert res.status == ToaStatus.NOT_DETECTED
     assert "H =" in res.reason and not res.ok
 
 
@@ -88,17 +88,17 @@ def test_low_snr_is_refused():
     est = ToaEstimator(gauss_template(0.15), max_events=10_000, max_false_alarm=0.5,
                        max_sigma_cycles=0.01)
     res = est.estimate_phases(draw_phases(rng, gauss_template(0.15), 60, 400, 0.1))
-    assert res.status in (toa.STATUS_LOW_SNR, toa.STATUS_NOT_DETECTED)
+    assert res.status in (ToaStatus.LOW_SNR, ToaStatus.NOT_DETECTED)
     assert res.reason
 
 
 def test_bad_phase_input_statuses():
     est = ToaEstimator(gauss_template(), max_events=100)
-    assert est.estimate_phases(np.array([])).status == toa.STATUS_EMPTY
-    assert est.estimate_phases(np.array([0.1, np.nan])).status == toa.STATUS_NONFINITE
-    assert est.estimate_phases(np.zeros(101)).status == toa.STATUS_TOO_MANY_EVENTS
-    assert est.estimate_histogram(np.zeros(7)).status == toa.STATUS_NONFINITE
-    assert est.estimate_histogram(np.zeros(16384)).status == toa.STATUS_EMPTY
+    assert est.estimate_phases(np.array([])).status == ToaStatus.EMPTY
+    assert est.estimate_phases(np.array([0.1, np.nan])).status == ToaStatus.NONFINITE
+    assert est.estimate_phases(np.zeros(101)).status == ToaStatus.TOO_MANY_EVENTS
+    assert est.estimate_histogram(np.zeros(7)).status == ToaStatus.NONFINITE
+    assert est.estimate_histogram(np.zeros(16384)).status == ToaStatus.EMPTY
 
 
 # ---- full dwell chain -----------------------------------------------------------------------
@@ -201,12 +201,12 @@ def test_dwell_bad_inputs_give_status_never_exceptions(crab, static_setup):
                        max_events=1000)
     ok_clock = np.arange(0, 1000, dtype=np.int64) * 1_000_000
     cases = {
-        toa.STATUS_EMPTY: np.array([], dtype=np.int64),
-        toa.STATUS_OUT_OF_ORDER: ok_clock[::-1].copy(),
-        toa.STATUS_NONFINITE: np.array([1.0, np.inf, 3.0]),
-        toa.STATUS_OUTSIDE_DWELL: ok_clock + 2_000_000_000_000 - 10,
-        toa.STATUS_TOO_MANY_EVENTS: np.arange(1001, dtype=np.int64),
-        toa.STATUS_NOT_DETECTED: ok_clock,   # evenly spaced: no pulse at the Crab's period
+        ToaStatus.EMPTY: np.array([], dtype=np.int64),
+        ToaStatus.OUT_OF_ORDER: ok_clock[::-1].copy(),
+        ToaStatus.NONFINITE: np.array([1.0, np.inf, 3.0]),
+        ToaStatus.OUTSIDE_DWELL: ok_clock + 2_000_000_000_000 - 10,
+        ToaStatus.TOO_MANY_EVENTS: np.arange(1001, dtype=np.int64),
+        ToaStatus.NOT_DETECTED: ok_clock,   # evenly spaced: no pulse at the Crab's period
     }
     for status, clock in cases.items():
         res = est.estimate_dwell(clock, ctx)
@@ -216,12 +216,12 @@ def test_dwell_bad_inputs_give_status_never_exceptions(crab, static_setup):
     bad = DwellContext(t_start, 0, 10 ** 12, 0.0, 0.0, 0.0, 0.0,
                        lambda x: (np.full((len(x), 3), np.nan), np.zeros((len(x), 3))),
                        crab.unit_vector_icrf, crab.distance_m, crab.timing_model)
-    assert bad.status == toa.STATUS_BAD_MODEL
-    assert est.estimate_dwell(ok_clock, bad).status == toa.STATUS_BAD_MODEL
+    assert bad.status == ToaStatus.BAD_MODEL
+    assert est.estimate_dwell(ok_clock, bad).status == ToaStatus.BAD_MODEL
     broken = DwellContext(t_start, 0, 10 ** 12, 0.0, 0.0, 0.0, 0.0,
                           lambda x: (np.zeros((len(x), 3)) + AU_M, np.zeros((len(x), 3))),
                           crab.unit_vector_icrf, crab.distance_m, object())
-    assert broken.status == toa.STATUS_BAD_MODEL and "timing model" in broken.reason
+    assert broken.status == ToaStatus.BAD_MODEL and "timing model" in broken.reason
 
 
 def test_template_from_profile_bin_means_has_no_phase_shift(crab):
@@ -242,7 +242,7 @@ def test_template_from_profile_bin_means_has_no_phase_shift(crab):
 def test_overlong_dwell_is_refused(crab, static_setup):
     t_start, traj = static_setup
     ctx = _context(crab, t_start, traj, end_ns=10 ** 16)        # 1e7 s
-    assert ctx.status == toa.STATUS_BAD_MODEL and "exceeds" in ctx.reason
+    assert ctx.status == ToaStatus.BAD_MODEL and "exceeds" in ctx.reason
 
 
 def test_full_chain_unbiased_for_a_binary_pulsar(static_setup):
@@ -266,7 +266,7 @@ def test_full_chain_unbiased_for_a_binary_pulsar(static_setup):
         dw = generate_dwell(rng, FocusingInstrument(), psr, psr.timing_model, traj, t_start,
                             2000.0, t_start, clock, 30 * psr.flux_ph_cm2_s, share)
         res = est.estimate_dwell(dw.events["clock_ns"], ctx)
-        if res.status == toa.STATUS_TEMPLATE_MISMATCH:
+        if res.status == ToaStatus.TEMPLATE_MISMATCH:
             mismatched += 1
             continue
         assert res.ok, res.reason

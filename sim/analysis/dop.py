@@ -19,11 +19,6 @@ import scipy.linalg
 
 from flightnav.status import DopStatus
 
-DOP_OK = DopStatus.OK
-DOP_TOO_FEW_PULSARS = DopStatus.TOO_FEW_PULSARS
-DOP_SINGULAR_GEOMETRY = DopStatus.SINGULAR_GEOMETRY
-DOP_BAD_INPUT = DopStatus.BAD_INPUT
-
 #: Largest set handled (the matrices are tiny; the bound keeps the work bounded).
 MAX_PULSARS = 64
 
@@ -37,7 +32,7 @@ class Dop(NamedTuple):
     Attributes
     ----------
     status : int
-        ``DOP_OK`` or one of the ``DOP_*`` failure codes (then the values are NaN).
+        ``DopStatus.OK`` or one of its failure members (then the values are NaN).
     pdop : float
         Position dilution of precision.
     gdop : float
@@ -76,28 +71,28 @@ def dilution_of_precision(unit_vectors: np.ndarray, estimate_clock: bool) -> Dop
     Returns
     -------
     Dop
-        Status and the three dilutions (NaN unless ``status == DOP_OK``).
+        Status and the three dilutions (NaN unless ``status == DopStatus.OK``).
     """
     n = np.asarray(unit_vectors, dtype=float)
     if n.ndim != 2 or n.shape[1] != 3 or n.shape[0] > MAX_PULSARS or not np.all(np.isfinite(n)):
-        return Dop(DOP_BAD_INPUT, _NAN, _NAN, _NAN)
+        return Dop(DopStatus.BAD_INPUT, _NAN, _NAN, _NAN)
     k = 4 if estimate_clock else 3
     if n.shape[0] < k:
-        return Dop(DOP_TOO_FEW_PULSARS, _NAN, _NAN, _NAN)
+        return Dop(DopStatus.TOO_FEW_PULSARS, _NAN, _NAN, _NAN)
     h = geometry_matrix(n, estimate_clock)
     hth = h.T @ h
     if np.linalg.cond(hth) > _MAX_CONDITION:
-        return Dop(DOP_SINGULAR_GEOMETRY, _NAN, _NAN, _NAN)
+        return Dop(DopStatus.SINGULAR_GEOMETRY, _NAN, _NAN, _NAN)
     try:
         factor = scipy.linalg.cho_factor(hth)
     except np.linalg.LinAlgError:
-        return Dop(DOP_SINGULAR_GEOMETRY, _NAN, _NAN, _NAN)
+        return Dop(DopStatus.SINGULAR_GEOMETRY, _NAN, _NAN, _NAN)
     cov = scipy.linalg.cho_solve(factor, np.eye(k))
     diag = np.diag(cov)
     pdop = float(np.sqrt(np.sum(diag[:3])))
     gdop = float(np.sqrt(np.sum(diag)))
     tdop = float(np.sqrt(diag[3])) if estimate_clock else _NAN
-    return Dop(DOP_OK, pdop, gdop, tdop)
+    return Dop(DopStatus.OK, pdop, gdop, tdop)
 
 
 def pdop(unit_vectors: np.ndarray, estimate_clock: bool = False) -> float:

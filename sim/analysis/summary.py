@@ -7,6 +7,7 @@ import numpy as np
 from ephemeris.constants import C_MPS, DAY_S
 from ephemeris.timescales import MissionTime
 from flightnav import interfaces as itf
+from flightnav.status import MeasCode, names
 from sim.scenario.schema import Scenario
 from sim.truth.world import record_epochs_s
 
@@ -39,11 +40,11 @@ def summarise(scn: Scenario, records: np.ndarray, err: np.ndarray, nees_k: np.nd
                  else 0.5 * float(t_days[-1]))
     late = t_days >= skip_days
     codes = records["meas_code"]
-    meas = codes != itf.MEAS_NONE
-    accepted = codes == itf.MEAS_ACCEPTED
+    meas = codes != MeasCode.NONE
+    accepted = codes == MeasCode.ACCEPTED
     rejected = {}
     for c in np.unique(codes[meas & ~accepted]):
-        rejected[itf.MEAS_REASON_NAMES.get(int(c), f"code_{int(c)}")] = int(np.sum(codes == c))
+        rejected[names(MeasCode).get(int(c), f"code_{int(c)}")] = int(np.sum(codes == c))
     nis_acc = records["meas_nis"][accepted]
     n_state = int(records["n_state"][0])
     nees_meas = nees_k[meas & np.isfinite(nees_k)]

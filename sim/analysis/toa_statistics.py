@@ -93,7 +93,8 @@ def simulate_toa(pulsar_name: str, tobs_s: float, trials: int, instrument: str =
     `progress`, if given, is called as progress(done, total) after each trial.
     """
     from ephemeris.pulsars import get_pulsar
-    from flightnav.toa import STATUS_NAMES, STATUS_OK, PulseTemplate, ToaEstimator
+    from flightnav.status import ToaStatus, name_of
+    from flightnav.toa import PulseTemplate, ToaEstimator
     from sim.truth.instrument import make_instrument
 
     if not (tobs_s > 0 and math.isfinite(tobs_s)):
@@ -145,7 +146,7 @@ def simulate_toa(pulsar_name: str, tobs_s: float, trials: int, instrument: str =
                 dts[k] = (d - math.floor(d + 0.5)) * period
             if progress:
                 progress(k + 1, trials)
-    ok = status == STATUS_OK
+    ok = status == ToaStatus.OK
     n_ok = int(np.count_nonzero(ok))
     est_ok = np.isfinite(dts)
     fis = template.fisher_cycles2(mean_src + mean_bkg, mean_src / (mean_src + mean_bkg))
@@ -175,7 +176,7 @@ def simulate_toa(pulsar_name: str, tobs_s: float, trials: int, instrument: str =
         "range_error_km_fisher": _finite(C_MPS * sigma_fisher_s / 1e3),
         "range_error_km_analytic": analytic_range_error_km(psr, tobs_s, instrument, inputs),
         "detection_rate": n_ok / trials,
-        "status_counts": {STATUS_NAMES[int(s)]: int(c) for s, c in zip(names, counts)},
+        "status_counts": {name_of(ToaStatus(int(s))): int(c) for s, c in zip(names, counts)},
     }
 
 

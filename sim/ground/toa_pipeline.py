@@ -178,7 +178,8 @@ def span_indices(t: MissionTime, span_s: float | None):
 def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm=1e-3,
                   max_sigma_cycles=0.05) -> list[dict]:
     """One record per span: TOA (SSB TDB), sigma, H-test, mismatch chi-square, status."""
-    from flightnav.toa import STATUS_NAMES, ToaEstimator
+    from flightnav.status import ToaStatus, names
+    from flightnav.toa import ToaEstimator
     from sim.ground.weighted_toa import estimate_weighted
 
     tpl = template_obj.pulse_template()
@@ -195,7 +196,7 @@ def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm
             res = estimate_weighted(tpl, ph, w, max_false_alarm, max_sigma_cycles)
         t = phot.ssb_tdb[idx]
         t_mid = t[0] + 0.5 * float(t[-1] - t[0])
-        rec = {"n_events": int(idx.size), "status": STATUS_NAMES.get(res.status, "?"),
+        rec = {"n_events": int(idx.size), "status": names(ToaStatus).get(res.status, "?"),
                "reason": res.reason, "h_test": res.h_test, "false_alarm": res.false_alarm,
                "theta_cycles": res.theta_cycles, "sigma_cycles": res.sigma_theta_cycles,
                "pulsed_fraction": res.pulsed_fraction, "weighted": w is not None,

@@ -6,6 +6,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from flightnav import interfaces as itf
+from flightnav.status import CommandKind, names
 from sim.scenario.schema import Scenario
 from sim.truth.seeds import stream
 from sim.truth.world import World
@@ -28,12 +29,12 @@ def uplink_schedule(scn: Scenario, world: World) -> list[tuple[int, object]]:
     """
     up = scn.uploads
     cycle_s = scn.filter.cycle_s
-    codes = {v: k for k, v in itf.COMMAND_NAMES.items()}
+    codes = {v: k for k, v in names(CommandKind).items()}
     out = [(int(np.floor(day * DAY_S / cycle_s + 1e-9)), itf.Command(codes[name], pulsar))
            for day, name, pulsar in up.commands]
     for day, dv in up.manoeuvres:
         out.append((int(np.floor(day * DAY_S / cycle_s + 1e-9)),
-                    itf.Command(itf.CMD_MANOEUVRE, dv_mps=tuple(dv),
+                    itf.Command(CommandKind.MANOEUVRE, dv_mps=tuple(dv),
                                 epoch_s=world.t0_s + day * DAY_S)))
     rng = stream(scn.seed, "ground_fits")
     offsets = _template_offsets(scn, world) if up.enabled else {}

@@ -21,9 +21,8 @@ import math
 
 import numpy as np
 
-from flightnav.toa import (H_TEST_HARMONICS, STATUS_EMPTY, STATUS_FIT_FAILED, STATUS_LOW_SNR,
-                           STATUS_NOT_DETECTED, STATUS_OK, PulseTemplate, ToaResult,
-                           h_test_false_alarm)
+from flightnav.status import ToaStatus
+from flightnav.toa import H_TEST_HARMONICS, PulseTemplate, ToaResult, h_test_false_alarm
 
 COARSE_BINS = 1024
 FISHER_NODES = 257
@@ -141,14 +140,14 @@ def estimate_weighted(template: PulseTemplate, phases, weights, max_false_alarm:
     n = ph.size
     res.n_events = n
     if n == 0:
-        return res.refuse(STATUS_EMPTY, "no events in the span")
+        return res.refuse(ToaStatus.EMPTY, "no events in the span")
     h = weighted_h_test(ph, w)
     res.h_test = h
     res.false_alarm = h_test_false_alarm(h)
     theta0 = _coarse_theta(template, ph, w)
     theta, alpha, ll, ok = _newton(template, ph, w, theta0, 1.0)
     if not ok or not math.isfinite(ll):
-        return res.refuse(STATUS_FIT_FAILED, "weighted likelihood maximisation did not converge")
+        return res.refuse(ToaStatus.FIT_FAILED, "weighted likelihood maximisation did not converge")
     res.theta_cycles = theta - math.floor(theta + 0.5)
     res.pulsed_fraction = alpha
     res.source_counts = alpha * float(np.sum(w))
@@ -159,11 +158,11 @@ def estimate_weighted(template: PulseTemplate, phases, weights, max_false_alarm:
     var = fis[1, 1] / det if det > 0 and fis[1, 1] > 0 else float("inf")
     res.sigma_theta_cycles = math.sqrt(var) if var > 0 else float("inf")
     if res.false_alarm > max_false_alarm:
-        return res.refuse(STATUS_NOT_DETECTED, f"no pulse detected: weighted H = {h:.1f}, "
+        return res.refuse(ToaStatus.NOT_DETECTED, f"no pulse detected: weighted H = {h:.1f}, "
                           f"false-alarm probability {res.false_alarm:.2g} > {max_false_alarm:.2g}")
     if not res.sigma_theta_cycles <= max_sigma_cycles:
-        return res.refuse(STATUS_LOW_SNR, f"SNR too low: sigma_theta = "
+        return res.refuse(ToaStatus.LOW_SNR, f"SNR too low: sigma_theta = "
                           f"{res.sigma_theta_cycles:.3g} cycles > {max_sigma_cycles:.3g}")
-    res.status = STATUS_OK
+    res.status = ToaStatus.OK
     res.reason = "ok"
     return res

@@ -28,6 +28,7 @@ from ephemeris.constants import C_MPS, DAY_S
 from flightnav import interfaces as itf
 from flightnav.cycle import run_cycles
 from flightnav.load import model_from_text, model_to_text, round_trip_upload, time_from_json
+from flightnav.status import MeasCode
 from sim.ground.flight_load import flight_load, make_navigator
 from sim.loop.burns import BurnHost
 from sim.loop.resets import FaultHost, fault_summary, run_with_faults
@@ -174,9 +175,9 @@ def write_figures(out, res: RunResult) -> list:
 
     rec = res.records
     t_days = (record_epochs_s(rec) - res.world.t0_s) / DAY_S
-    meas = rec["meas_code"] != itf.MEAS_NONE
+    meas = rec["meas_code"] != MeasCode.NONE
     has_nis = meas & np.isfinite(rec["meas_nis"])
-    acc = rec["meas_code"] == itf.MEAS_ACCEPTED
+    acc = rec["meas_code"] == MeasCode.ACCEPTED
     n_acc = int(acc.sum())
     return plots.run_figures(
         out, t_days, res.errors[:, 0:3] / 1e3, rec["sigma"][:, 0:3] / 1e3,
@@ -217,7 +218,7 @@ def replay_file(path, out_dir=None, progress=None) -> dict:
     paths = write_flight_products(out, records, t0, float(rec.meta["timeline_every_s"]), name)
     codes = records["meas_code"]
     return {"scenario": name, "seed": rec.meta.get("seed"), "n_cycles": len(records),
-            "measurements_accepted": int(np.sum(codes == itf.MEAS_ACCEPTED)),
-            "measurements_rejected_total": int(np.sum((codes != itf.MEAS_NONE)
-                                                      & (codes != itf.MEAS_ACCEPTED))),
+            "measurements_accepted": int(np.sum(codes == MeasCode.ACCEPTED)),
+            "measurements_rejected_total": int(np.sum((codes != MeasCode.NONE)
+                                                      & (codes != MeasCode.ACCEPTED))),
             **paths}

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from flightnav import interfaces as itf
+from flightnav.status import MeasCode
 from sim.scenario.schema import Scenario
 
 
@@ -23,7 +23,7 @@ def _ensemble_member(args, progress=None):
     cycles = None if progress is None else (lambda done, total: progress(done / max(total, 1)))
     res = simulate(scn, progress=cycles)
     rec = res.records
-    meas = rec["meas_code"] != itf.MEAS_NONE
+    meas = rec["meas_code"] != MeasCode.NONE
     return {"nees": res.nees, "meas_cycles": rec["cycle"][meas],
             "meas_code": rec["meas_code"][meas],
             "nis": rec["meas_nis"][meas], "n_state": int(rec["n_state"][0]),
@@ -74,7 +74,7 @@ def aggregate(scn: Scenario, out: list) -> dict:
     pulsar_all = np.full((len(out), len(cycles)), -1, dtype=np.int64)
     for i, o in enumerate(out):
         idx = np.searchsorted(cycles, o["meas_cycles"])
-        ok = o["meas_code"] == itf.MEAS_ACCEPTED
+        ok = o["meas_code"] == MeasCode.ACCEPTED
         nis_all[i, idx[ok]] = o["nis"][ok]
         innov_all[i, idx[ok]] = o["innov"][ok]
         pulsar_all[i, idx[ok]] = o["meas_pulsar"][ok]

@@ -13,7 +13,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
-from flightnav import interfaces as itf
+from flightnav.status import MeasCode, names
 from sim.truth.world import record_epochs_s
 
 
@@ -37,7 +37,7 @@ def timeline_rows(records: np.ndarray, t0: MissionTime, every_s: float) -> np.nd
     t_rel = (records["t_sec"] - t0.sec).astype(np.float64) + (records["t_frac"] - t0.frac)
     k = np.round(t_rel / every_s)
     on_grid = np.abs(t_rel - k * every_s) < 1e-3
-    return np.flatnonzero(on_grid | (records["meas_code"] != itf.MEAS_NONE))
+    return np.flatnonzero(on_grid | (records["meas_code"] != MeasCode.NONE))
 
 
 def _utc_iso(records: np.ndarray) -> list[str]:
@@ -62,7 +62,8 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float) -
     rec = records[rows]
     t_rel = ((rec["t_sec"] - t0.sec).astype(np.float64)
              + (rec["t_frac"].astype(np.float64) - float(t0.frac)))
-    reasons = [itf.MEAS_REASON_NAMES.get(c, "unknown") for c in rec["meas_code"].tolist()]
+    reason_names = names(MeasCode)
+    reasons = [reason_names.get(c, "unknown") for c in rec["meas_code"].tolist()]
     ints = lambda name: rec[name].astype(np.int64).tolist()          # noqa: E731
     floats = lambda values: [_g(v) for v in np.asarray(values, np.float64).tolist()]  # noqa: E731
     cols = [ints("cycle"), ints("t_sec"), floats(rec["t_frac"]), floats(t_rel / DAY_S),

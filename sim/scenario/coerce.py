@@ -58,7 +58,7 @@ def _coerce(kind, value, where: str):
             out.append((day, dv))
         return tuple(out)
     if kind == "commands":
-        from flightnav.interfaces import COMMAND_NAMES
+        from flightnav.status import CommandKind, names
 
         out = []
         for i, m in enumerate(value):
@@ -72,9 +72,9 @@ def _coerce(kind, value, where: str):
             pulsar = _coerce(str, m.get("pulsar", ""), w + ".pulsar")
             if day < 0:
                 raise ScenarioError(f"{w}.day: must be >= 0")
-            if name not in COMMAND_NAMES.values():
+            if name not in names(CommandKind).values():
                 raise ScenarioError(f"{w}.command: unknown command {name!r}; known: "
-                                    f"{', '.join(COMMAND_NAMES.values())}")
+                                    f"{', '.join(names(CommandKind).values())}")
             if pulsar and pulsar not in PULSAR_NAMES:
                 raise ScenarioError(f"{w}.pulsar: unknown pulsar {pulsar!r}")
             if name == "manoeuvre":
