@@ -1,18 +1,15 @@
-"""Extended Kalman filter of the navigator, on filterpy's `ExtendedKalmanFilter`.
+"""Extended Kalman filter of the navigator: a class of its own on numpy and scipy.linalg.
 
-The textbook names are filterpy's: `x, P, F, Q, R, H, K, y, S, SI, x_prior, P_prior, x_post,
-P_post`. What this class changes and why:
+The names are the textbook ones (those of filterpy, which the tests use as an independent
+reference): `x, P, F, Q, R, H, K, y, S, x_prior, P_prior, x_post, P_post`. What it does and why:
 
 * Prediction goes through an injected nonlinear propagator
   ``propagate(x, t_s, dt_s) -> (status, x_new, Phi)`` with F = Phi (the STM) and
   ``process_noise(dt_s) -> Q``; a failed propagation leaves the state untouched and is reported.
-* filterpy's update inverts S explicitly (`linalg.inv`) and has no gate; its combined
-  `predict_update` (and `predict_x`, which would bypass the injected propagator) are disabled
-  here: they raise `NotImplementedError` so that no caller can reach the unguarded path. Here
-  a scalar measurement divides by
-  S; a vector measurement factors S with `scipy.linalg.cho_factor` and solves (a non-PD S is a
-  status, not an exception). The covariance update is always the Joseph form, then symmetrised,
-  then checked positive definite by a Cholesky factorisation; on failure the prior is kept.
+* No explicit inverse of S and no ungated update: a scalar measurement divides by S; a vector
+  measurement factors S with `scipy.linalg.cho_factor` and solves (a non-PD S is a status, not
+  an exception). The covariance update is always the Joseph form, then symmetrised, then
+  checked positive definite by a Cholesky factorisation; on failure the prior is kept.
 * Innovation gating: NIS = y' S^-1 y against the chi-square quantile of `gate_probability`;
   rejections (and the navigator's refusals) go to a bounded `RejectionLog`.
 * Delayed measurements: a measurement referring to an earlier epoch m (the dwell midpoint) is
@@ -33,7 +30,6 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-from filterpy.kalman import ExtendedKalmanFilter
 
 from ephemeris.timescales import MissionTime
 from flightnav import chi2
@@ -43,7 +39,7 @@ from flightnav.status import EkfStatus, MeasCode
 REJECTION_DTYPE = np.dtype([
     ("t_sec", np.int64), ("t_frac", np.float64),   # measurement epoch (TDB)
     ("pulsar", np.int16),                          # navigator pulsar index (-1 unknown)
-    ("code", np.uint8),                            # interfaces.MEAS_*
+    ("code", np.uint8),                            # MeasCode
     ("ratio", np.float64),                         # tested quantity / its limit (> 1 = violated)
     ("nis", np.float64),                           # NaN when no innovation was formed
     ("innov_m", np.float64),
@@ -85,7 +81,7 @@ class RejectionLog:
         return self.entries[idx].copy()
 
 
-class NavEKF(ExtendedKalmanFilter):
+class NavEKF:
     """EKF with an injected propagator, Joseph-form gated updates and delayed-epoch updates.
 
     Parameters
@@ -104,7 +100,6 @@ class NavEKF(ExtendedKalmanFilter):
 
     def __init__(self, dim_x: int, propagate, process_noise, gate_probability: float = 0.997,
                  reject_log_capacity: int = 64):
-        super().__init__(dim_x, dim_z=1)
         n = int(dim_x)
         self.propagate = propagate
         self.process_noise = process_noise
@@ -112,7 +107,7 @@ class NavEKF(ExtendedKalmanFilter):
         # chi-square quantiles for 1..9 measurement dimensions, computed once
         self._gate = np.array([chi2.quantile(self.gate_probability, m) for m in range(1, 10)])
         self.gate_threshold = float(self._gate[0])
-        # 1-D state (filterpy uses a column; 1-D keeps every product a plain vector)
+        # 1-D state (textbooks use a column; 1-D keeps every product a plain vector)
         self.x = np.zeros(n)
         self.P = np.eye(n)
         self.F = np.eye(n)
@@ -122,7 +117,6 @@ class NavEKF(ExtendedKalmanFilter):
         self.K = np.zeros((n, 1))
         self.y = np.zeros(1)
         self.S = np.zeros((1, 1))
-        self.SI = np.zeros((1, 1))
         self.x_prior = np.zeros(n)
         self.P_prior = np.eye(n)
         self.x_post = np.zeros(n)
@@ -138,19 +132,9 @@ class NavEKF(ExtendedKalmanFilter):
         self.nis = np.nan
         self.log = RejectionLog(reject_log_capacity)
 
-    # -- filterpy's unguarded paths, removed -----------------------------------------------------
-    def predict_update(self, *args, **kwargs):
-        """Removed: filterpy's combined step inverts S explicitly and has no gate."""
-        raise NotImplementedError("NavEKF.predict_update is removed (explicit inverse, no gate): "
-                                  "call predict(t_s, dt_s) then update(z, H, R, ...)")
-
-    def predict_x(self, *args, **kwargs):
-        """Removed: the state is propagated only through the injected propagator (`predict`)."""
-        raise NotImplementedError("NavEKF.predict_x is removed: call predict(t_s, dt_s)")
-
     # -- set-up -----------------------------------------------------------------------------
     def initialise(self, x0, P0) -> int:
-        """Set the state and covariance; EkfStatus.NOT_PD if P0 is not symmetric positive definite."""
+        """Set the state and covariance; NOT_PD if P0 is not symmetric positive definite."""
         x0 = np.asarray(x0, dtype=np.float64)
         P0 = np.asarray(P0, dtype=np.float64)
         if x0.shape != self.x.shape or P0.shape != self.P.shape:
@@ -174,10 +158,10 @@ class NavEKF(ExtendedKalmanFilter):
         np.copyto(self.P_post, self.P)
 
     # -- prediction ---------------------------------------------------------------------------
-    def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:  # noqa: D401 (filterpy name)
+    def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:
         """Propagate x and P from TDB `t_s` over `dt_s`: x = f(x), P = F P F' + Q.
 
-        Returns EkfStatus.OK, EkfStatus.PROPAGATION_FAILED (state and covariance unchanged) or EkfStatus.NOT_PD
+        Returns an EkfStatus: OK, PROPAGATION_FAILED (state and covariance unchanged) or NOT_PD
         (the propagated covariance failed Cholesky; state advanced, covariance repaired by
         `repair_covariance`).
         """
@@ -249,7 +233,7 @@ class NavEKF(ExtendedKalmanFilter):
         Returns
         -------
         int
-            EkfStatus.OK, EkfStatus.REJECTED_GATE, EkfStatus.S_NOT_PD, EkfStatus.NOT_PD (prior kept) or EkfStatus.BAD_INPUT.
+            EkfStatus: OK, REJECTED_GATE, S_NOT_PD, NOT_PD (prior kept) or BAD_INPUT.
             `self.nis`, `self.y`, `self.S` hold the innovation statistics in every case where
             they could be formed.
         """
@@ -284,7 +268,6 @@ class NavEKF(ExtendedKalmanFilter):
         self.S[0, 0] = s
         if not s > 0.0:
             return EkfStatus.S_NOT_PD
-        self.SI[0, 0] = 1.0 / s
         self.nis = y * y / s
         if gate and self.nis > self.gate_threshold:
             return EkfStatus.REJECTED_GATE

@@ -1,5 +1,5 @@
 """The flight code's house rules: its imports, its status vocabulary, its own chi-square
-quantile and DOP853 tableau, and the removed unguarded filterpy path.
+quantile and DOP853 tableau, and an EKF of its own.
 
 References: scipy.stats.chi2.ppf and scipy.integrate.DOP853 (independent implementations);
 the telemetry strings are the ones written by the build before the status enums (commit
@@ -112,12 +112,13 @@ def test_dop853_tableau_is_scipys():
         tableau("euler")
 
 
-def test_unguarded_filterpy_paths_are_removed():
+def test_nav_ekf_is_its_own_class_without_the_unguarded_paths():
+    """NavEKF inherits nothing: no filterpy class behind it, so no ungated `predict_update`
+    and no `predict_x` that would bypass the injected propagator (filterpy is the tests'
+    reference, tests/test_ekf_filterpy_reference.py)."""
+    assert ekf.NavEKF.__mro__ == (ekf.NavEKF, object)
     f = ekf.NavEKF(2, lambda x, t, dt: (0, x, np.eye(2)), lambda dt: np.zeros((2, 2)))
-    with pytest.raises(NotImplementedError, match="predict_update is removed"):
-        f.predict_update(np.zeros(1), lambda x: np.zeros((1, 2)), lambda x: np.zeros(1))
-    with pytest.raises(NotImplementedError, match="predict_x is removed"):
-        f.predict_x()
+    assert not hasattr(f, "predict_update") and not hasattr(f, "predict_x")
 
 
 def test_status_names_are_the_telemetry_strings_of_before():
