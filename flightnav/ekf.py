@@ -1,18 +1,15 @@
-"""Extended Kalman filter of the navigator, on filterpy's `ExtendedKalmanFilter`.
+"""Extended Kalman filter of the navigator: a class of its own on numpy and scipy.linalg.
 
-The textbook names are filterpy's: `x, P, F, Q, R, H, K, y, S, SI, x_prior, P_prior, x_post,
-P_post`. What this class changes and why:
+The names are the textbook ones (those of filterpy, which the tests use as an independent
+reference): `x, P, F, Q, R, H, K, y, S, x_prior, P_prior, x_post, P_post`. What it does and why:
 
 * Prediction goes through an injected nonlinear propagator
   ``propagate(x, t_s, dt_s) -> (status, x_new, Phi)`` with F = Phi (the STM) and
   ``process_noise(dt_s) -> Q``; a failed propagation leaves the state untouched and is reported.
-* filterpy's update inverts S explicitly (`linalg.inv`) and has no gate; its combined
-  `predict_update` (and `predict_x`, which would bypass the injected propagator) are disabled
-  here: they raise `NotImplementedError` so that no caller can reach the unguarded path. Here
-  a scalar measurement divides by
-  S; a vector measurement factors S with `scipy.linalg.cho_factor` and solves (a non-PD S is a
-  status, not an exception). The covariance update is always the Joseph form, then symmetrised,
-  then checked positive definite by a Cholesky factorisation; on failure the prior is kept.
+* No explicit inverse of S and no ungated update: a scalar measurement divides by S; a vector
+  measurement factors S with `scipy.linalg.cho_factor` and solves (a non-PD S is a status, not
+  an exception). The covariance update is always the Joseph form, then symmetrised, then
+  checked positive definite by a Cholesky factorisation; on failure the prior is kept.
 * Innovation gating: NIS = y' S^-1 y against the chi-square quantile of `gate_probability`;
   rejections (and the navigator's refusals) go to a bounded `RejectionLog`.
 * Delayed measurements: a measurement referring to an earlier epoch m (the dwell midpoint) is
@@ -33,25 +30,16 @@ from __future__ import annotations
 
 import numpy as np
 import scipy.linalg
-from filterpy.kalman import ExtendedKalmanFilter
 
 from ephemeris.timescales import MissionTime
 from flightnav import chi2
 from flightnav.status import EkfStatus, MeasCode
 
-# EKF status codes (returned by predict/update): flightnav.status.EkfStatus
-EKF_OK = EkfStatus.OK
-EKF_PROPAGATION_FAILED = EkfStatus.PROPAGATION_FAILED
-EKF_NOT_PD = EkfStatus.NOT_PD              # covariance failed Cholesky: prior kept
-EKF_REJECTED_GATE = EkfStatus.REJECTED_GATE
-EKF_S_NOT_PD = EkfStatus.S_NOT_PD          # innovation covariance not positive definite
-EKF_BAD_INPUT = EkfStatus.BAD_INPUT        # non-finite z, H or R
-
 
 REJECTION_DTYPE = np.dtype([
     ("t_sec", np.int64), ("t_frac", np.float64),   # measurement epoch (TDB)
     ("pulsar", np.int16),                          # navigator pulsar index (-1 unknown)
-    ("code", np.uint8),                            # interfaces.MEAS_*
+    ("code", np.uint8),                            # MeasCode
     ("ratio", np.float64),                         # tested quantity / its limit (> 1 = violated)
     ("nis", np.float64),                           # NaN when no innovation was formed
     ("innov_m", np.float64),
@@ -93,7 +81,7 @@ class RejectionLog:
         return self.entries[idx].copy()
 
 
-class NavEKF(ExtendedKalmanFilter):
+class NavEKF:
     """EKF with an injected propagator, Joseph-form gated updates and delayed-epoch updates.
 
     Parameters
@@ -112,7 +100,6 @@ class NavEKF(ExtendedKalmanFilter):
 
     def __init__(self, dim_x: int, propagate, process_noise, gate_probability: float = 0.997,
                  reject_log_capacity: int = 64):
-        super().__init__(dim_x, dim_z=1)
         n = int(dim_x)
         self.propagate = propagate
         self.process_noise = process_noise
@@ -120,7 +107,7 @@ class NavEKF(ExtendedKalmanFilter):
         # chi-square quantiles for 1..9 measurement dimensions, computed once
         self._gate = np.array([chi2.quantile(self.gate_probability, m) for m in range(1, 10)])
         self.gate_threshold = float(self._gate[0])
-        # 1-D state (filterpy uses a column; 1-D keeps every product a plain vector)
+        # 1-D state (textbooks use a column; 1-D keeps every product a plain vector)
         self.x = np.zeros(n)
         self.P = np.eye(n)
         self.F = np.eye(n)
@@ -130,7 +117,6 @@ class NavEKF(ExtendedKalmanFilter):
         self.K = np.zeros((n, 1))
         self.y = np.zeros(1)
         self.S = np.zeros((1, 1))
-        self.SI = np.zeros((1, 1))
         self.x_prior = np.zeros(n)
         self.P_prior = np.eye(n)
         self.x_post = np.zeros(n)
@@ -146,32 +132,22 @@ class NavEKF(ExtendedKalmanFilter):
         self.nis = np.nan
         self.log = RejectionLog(reject_log_capacity)
 
-    # -- filterpy's unguarded paths, removed -----------------------------------------------------
-    def predict_update(self, *args, **kwargs):
-        """Removed: filterpy's combined step inverts S explicitly and has no gate."""
-        raise NotImplementedError("NavEKF.predict_update is removed (explicit inverse, no gate): "
-                                  "call predict(t_s, dt_s) then update(z, H, R, ...)")
-
-    def predict_x(self, *args, **kwargs):
-        """Removed: the state is propagated only through the injected propagator (`predict`)."""
-        raise NotImplementedError("NavEKF.predict_x is removed: call predict(t_s, dt_s)")
-
     # -- set-up -----------------------------------------------------------------------------
     def initialise(self, x0, P0) -> int:
-        """Set the state and covariance; EKF_NOT_PD if P0 is not symmetric positive definite."""
+        """Set the state and covariance; NOT_PD if P0 is not symmetric positive definite."""
         x0 = np.asarray(x0, dtype=np.float64)
         P0 = np.asarray(P0, dtype=np.float64)
         if x0.shape != self.x.shape or P0.shape != self.P.shape:
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         if not (np.all(np.isfinite(x0)) and np.all(np.isfinite(P0))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self.x[:] = x0
         self.P[:] = 0.5 * (P0 + P0.T)
         if not is_positive_definite(self.P):
-            return EKF_NOT_PD
+            return EkfStatus.NOT_PD
         self._save_prior()
         self._save_post()
-        return EKF_OK
+        return EkfStatus.OK
 
     def _save_prior(self):
         np.copyto(self.x_prior, self.x)
@@ -182,10 +158,10 @@ class NavEKF(ExtendedKalmanFilter):
         np.copyto(self.P_post, self.P)
 
     # -- prediction ---------------------------------------------------------------------------
-    def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:  # noqa: D401 (filterpy name)
+    def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:
         """Propagate x and P from TDB `t_s` over `dt_s`: x = f(x), P = F P F' + Q.
 
-        Returns EKF_OK, EKF_PROPAGATION_FAILED (state and covariance unchanged) or EKF_NOT_PD
+        Returns an EkfStatus: OK, PROPAGATION_FAILED (state and covariance unchanged) or NOT_PD
         (the propagated covariance failed Cholesky; state advanced, covariance repaired by
         `repair_covariance`).
         """
@@ -197,7 +173,7 @@ class NavEKF(ExtendedKalmanFilter):
         over `dt_s`): the executive propagates through its state model, which also returns the
         clock's TDB - tau increment. Same returns as `predict`."""
         if status != 0 or not np.all(np.isfinite(x_new)) or not np.all(np.isfinite(phi)):
-            return EKF_PROPAGATION_FAILED
+            return EkfStatus.PROPAGATION_FAILED
         np.copyto(self.F, phi)
         np.copyto(self.Q, self.process_noise(dt_s))
         np.copyto(self.x, x_new)
@@ -205,10 +181,10 @@ class NavEKF(ExtendedKalmanFilter):
         np.matmul(self._tmp, self.F.T, out=self.P)
         self.P += self.Q
         _symmetrise(self.P, self._tmp)
-        status = EKF_OK
+        status = EkfStatus.OK
         if not is_positive_definite(self.P):
             self.repair_covariance()
-            status = EKF_NOT_PD
+            status = EkfStatus.NOT_PD
         self._save_prior()
         return status
 
@@ -257,7 +233,7 @@ class NavEKF(ExtendedKalmanFilter):
         Returns
         -------
         int
-            EKF_OK, EKF_REJECTED_GATE, EKF_S_NOT_PD, EKF_NOT_PD (prior kept) or EKF_BAD_INPUT.
+            EkfStatus: OK, REJECTED_GATE, S_NOT_PD, NOT_PD (prior kept) or BAD_INPUT.
             `self.nis`, `self.y`, `self.S` hold the innovation statistics in every case where
             they could be formed.
         """
@@ -269,7 +245,7 @@ class NavEKF(ExtendedKalmanFilter):
             status = self._update_vector(np.asarray(z, dtype=np.float64), H,
                                          np.asarray(R, dtype=np.float64),
                                          np.asarray(hx, dtype=np.float64), gate, P_ref, Phi)
-        if status == EKF_REJECTED_GATE and epoch is not None:
+        if status == EkfStatus.REJECTED_GATE and epoch is not None:
             m = 1 if H.ndim == 1 else H.shape[0]
             self.log.record(epoch, pulsar, MeasCode.GATE,
                             self.nis / self._gate[min(m, len(self._gate)) - 1], self.nis,
@@ -280,7 +256,7 @@ class NavEKF(ExtendedKalmanFilter):
         self.nis = np.nan
         if not (np.isfinite(z) and np.isfinite(r) and r >= 0.0 and np.isfinite(hx)
                 and np.all(np.isfinite(h)) and h.shape == self.x.shape):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self._save_prior()
         Pm = self.P if P_ref is None else P_ref
         np.matmul(Pm, h, out=self._pht)                 # P_m H'
@@ -291,11 +267,10 @@ class NavEKF(ExtendedKalmanFilter):
         self.y[0] = y
         self.S[0, 0] = s
         if not s > 0.0:
-            return EKF_S_NOT_PD
-        self.SI[0, 0] = 1.0 / s
+            return EkfStatus.S_NOT_PD
         self.nis = y * y / s
         if gate and self.nis > self.gate_threshold:
-            return EKF_REJECTED_GATE
+            return EkfStatus.REJECTED_GATE
         # gain at the measurement epoch: K_m = P_m H' / S
         np.divide(self._pht, s, out=self._k)
         # Joseph form at the measurement epoch: (I - K H) P_m (I - K H)' + K R K'
@@ -326,10 +301,10 @@ class NavEKF(ExtendedKalmanFilter):
         m = H.shape[0]
         if (H.shape[1] != self.x.shape[0] or z.shape != (m,) or R.shape != (m, m)
                 or hx.shape not in ((), (m,))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         if not (np.all(np.isfinite(z)) and np.all(np.isfinite(H)) and np.all(np.isfinite(R))
                 and np.all(np.isfinite(hx))):
-            return EKF_BAD_INPUT
+            return EkfStatus.BAD_INPUT
         self._save_prior()
         Pm = self.P if P_ref is None else P_ref
         PHT = Pm @ H.T
@@ -340,10 +315,10 @@ class NavEKF(ExtendedKalmanFilter):
         try:
             cf = scipy.linalg.cho_factor(S, lower=True, check_finite=False)
         except np.linalg.LinAlgError:
-            return EKF_S_NOT_PD
+            return EkfStatus.S_NOT_PD
         self.nis = float(y @ scipy.linalg.cho_solve(cf, y, check_finite=False))
         if gate and self.nis > self._gate[min(m, len(self._gate)) - 1]:
-            return EKF_REJECTED_GATE
+            return EkfStatus.REJECTED_GATE
         K_m = scipy.linalg.cho_solve(cf, PHT.T, check_finite=False).T      # P_m H' S^-1
         ikh = self._I - K_m @ H
         pm_post = ikh @ Pm @ ikh.T + K_m @ R @ K_m.T
@@ -363,9 +338,9 @@ class NavEKF(ExtendedKalmanFilter):
         if not is_positive_definite(self.P):
             np.copyto(self.x, self.x_prior)
             np.copyto(self.P, self.P_prior)
-            return EKF_NOT_PD
+            return EkfStatus.NOT_PD
         self._save_post()
-        return EKF_OK
+        return EkfStatus.OK
 
 
 def _symmetrise(P, work):
