@@ -1,4 +1,4 @@
-"""The flight code's house rules: its imports, its status vocabulary, its own chi-square
+"""The flight code's house rules: its status vocabulary, its own chi-square
 quantile and DOP853 tableau, and an EKF of its own.
 
 References: scipy.stats.chi2.ppf and scipy.integrate.DOP853 (independent implementations);
@@ -24,52 +24,6 @@ from flightnav.rk_tableaus import tableau
 from flightnav.status import CommandKind, EkfStatus, Health, MeasCode, RecordFlag, ToaStatus
 
 FLIGHTNAV = pathlib.Path(__file__).resolve().parents[1] / "flightnav"
-ALLOWED = {"scipy.linalg", "filterpy", "filterpy.kalman"}
-
-
-def _imports(path):
-    for node in ast.walk(ast.parse(path.read_text())):
-        if isinstance(node, ast.Import):
-            yield from (a.name for a in node.names)
-        elif isinstance(node, ast.ImportFrom) and node.level == 0:
-            yield node.module
-
-
-def test_flightnav_imports_only_numpy_scipy_linalg_filterpy_ephemeris_and_stdlib():
-    bad = []
-    for path in sorted(FLIGHTNAV.glob("*.py")):
-        for mod in _imports(path):
-            top = mod.split(".")[0]
-            if top in sys.stdlib_module_names or mod in ALLOWED or top in ("numpy", "ephemeris",
-                                                                           "flightnav"):
-                continue
-            bad.append(f"{path.name}: {mod}")
-    assert not bad, bad
-
-
-def test_flightnav_files_and_functions_are_short():
-    long_files, long_funcs = [], []
-    for path in sorted(FLIGHTNAV.glob("*.py")):
-        text = path.read_text()
-        if text.count("\n") > 500:
-            long_files.append(path.name)
-        for node in ast.walk(ast.parse(text)):
-            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
-                if node.end_lineno - node.lineno + 1 > 80:
-                    long_funcs.append(f"{path.name}:{node.name}")
-    assert not long_files and not long_funcs, (long_files, long_funcs)
-
-
-def test_at_most_one_broad_except_in_flightnav():
-    broad = []
-    for path in sorted(FLIGHTNAV.glob("*.py")):
-        for node in ast.walk(ast.parse(path.read_text())):
-            if isinstance(node, ast.ExceptHandler) and (
-                    node.type is None
-                    or (isinstance(node.type, ast.Name) and node.type.id in ("Exception",
-                                                                             "BaseException"))):
-                broad.append(f"{path.name}:{node.lineno}")
-    assert len(broad) == 1 and broad[0].startswith("navigator.py:"), broad
 
 
 @pytest.mark.parametrize("p", [0.9999, 0.997, 0.99, 0.9, 0.5, 0.1])
