@@ -32,6 +32,18 @@ SCRATCH_EVENTS = 8192
 MAX_READS_PER_CYCLE = 4096      # bound on read_events calls per cycle (33M events)
 
 
+def cycle_at_s(elapsed_s: float, cycle_s: float) -> int:
+    """The cycle in which an epoch `elapsed_s` after t0 falls: floor, with 1e-9 cycle of slack so
+    that an epoch on a cycle boundary (a whole number of days, say) counts as that cycle's start
+    despite rounding."""
+    return int(np.floor(elapsed_s / cycle_s + 1e-9))
+
+
+def whole_cycles(duration_s: float, cycle_s: float) -> int:
+    """A duration as a whole number of cycles: the nearest one (a cadence, a lag)."""
+    return int(round(duration_s / cycle_s))
+
+
 class CycleGrid:
     """The executive's nominal TDB grid G_k = t0 + k cycle_s."""
 

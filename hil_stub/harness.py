@@ -157,17 +157,19 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     from sim.ground.flight_load import flight_load
     from sim.analysis.summary import summarise, truth_errors
     from sim.ground.uplinks import uplink_schedule
+    from sim.scenario.specs import ground_spec, truth_spec
     from sim.truth.world import build_world
 
     if link not in ("pipe", "tcp"):
         raise ValueError(f"run_hil: link {link!r} is not 'pipe' or 'tcp'")
     spec = fault_spec if isinstance(fault_spec, faults.FaultSpec) else faults.parse_spec(fault_spec)
     wall0 = time.perf_counter()
-    world = build_world(scn)
-    doc = json.loads(json.dumps(flight_load(scn, world)))
+    truth, ground = truth_spec(scn), ground_spec(scn)
+    world = build_world(truth)
+    doc = json.loads(json.dumps(flight_load(ground, world)))
     from hil_stub.fsw_host import encode_uplinks
 
-    uplinks = encode_uplinks(uplink_schedule(scn, world))
+    uplinks = encode_uplinks(uplink_schedule(ground, world))
     n_cycles = n_cycles_for(scn)
     tmp = tempfile.TemporaryDirectory(prefix="xnav-hil-") if workdir is None else None
     wd = Path(workdir) if workdir is not None else Path(tmp.name)
@@ -176,7 +178,7 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     run_path.write_text(json.dumps({"scenario": scn.to_dict(), "faults": spec.to_string(),
                                     "fault_seed": int(fault_seed), "per_packet": per_packet,
                                     "pace_s": pace_s}))
-    plan = RestartPlan(scn, world, doc, n_cycles, wd)
+    plan = RestartPlan(truth, ground, world, doc, n_cycles, wd)
     load_path.write_text(json.dumps({"doc": doc, "uplinks": uplinks, "n_cycles": n_cycles,
                                      "cycle_timeout_s": cycle_timeout_s, "stall_s": stall_s,
                                      "watchdog_s": watchdog_s, "per_packet": per_packet,
@@ -228,7 +230,8 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     truth = world.truth_states(records)
     err, nees_k = truth_errors(records, truth)
     wall_s = time.perf_counter() - wall0
-    summary = summarise(scn, records, err, nees_k, world.t0, wall_s, np.zeros(0))
+    summary = summarise(scn.name, scn.seed, scn.days, records, err, nees_k, world.t0, wall_s,
+                        np.zeros(0))
     return HilResult(records, link_counts, inst_summary, summary, n_done, wall_s, world, status,
                      error, restarts)
 

@@ -53,12 +53,14 @@ class InstrumentServer:
 
     def __init__(self, scn, out, injector=None, per_packet: int = ep.DEFAULT_EVENTS_PER_PACKET,
                  pace_s: float = 0.0, cycle_end_copies: int = 2):
+        from sim.scenario.specs import truth_spec
         from sim.truth.photons import PhotonSource
         from sim.truth.world import build_world
 
         self.scn = scn
-        self.world = build_world(scn)
-        self.photons = PhotonSource(scn, self.world)
+        truth = truth_spec(scn)
+        self.world = build_world(truth)
+        self.photons = PhotonSource(truth, self.world)
         self.names = list(scn.schedule.pulsars)
         self.out = out
         self.injector = injector

@@ -29,13 +29,13 @@ _MAX = ("max_wait_us",)
 class RestartPlan:
     """Kill cycles, the checkpoint file, the restart documents of one HIL run."""
 
-    def __init__(self, scn, world, doc, n_cycles: int, workdir: Path):
+    def __init__(self, truth, ground, world, doc, n_cycles: int, workdir: Path):
         from sim.loop.resets import checkpoint_every_cycles, reset_cycles
 
-        self.scn, self.world, self.doc = scn, world, doc
-        self.kill_cycles = reset_cycles(scn, n_cycles)
-        self.every_cycles = checkpoint_every_cycles(scn)
-        self.mode = scn.faults.reset_checkpoint
+        self.resets, self.ground, self.world, self.doc = truth.resets, ground, world, doc
+        self.kill_cycles = reset_cycles(truth.resets.days, ground.cycle_s, n_cycles)
+        self.every_cycles = checkpoint_every_cycles(ground)
+        self.mode = truth.resets.checkpoint
         self.workdir = Path(workdir)
         self.checkpoint_path = self.workdir / "fsw_checkpoint.bin"
         self.done: list = []               # one dict per restart
@@ -59,7 +59,7 @@ class RestartPlan:
         from sim.loop.resets import FaultHost
 
         if self._ground is None:
-            self._ground = FaultHost(None, self.scn, self.world)
+            self._ground = FaultHost(None, self.world, self.resets, self.ground)
             cfg = config_from_doc(self.doc["config"])
             # the navigator's cycle grid is all ground_state reads of it (no navigator built)
             self._ground.nav = SimpleNamespace(grid_epoch=CycleGrid(cfg.t0, cfg.cycle_s).epoch)

@@ -181,7 +181,7 @@ def test_flight_residuals_against_the_upload_have_no_template_offset(source, mon
     world = build_world(scn)
     nav = make_navigator(json.loads(json.dumps(flight_load(scn, world))))
     name = "J0437-4715"
-    delta = to.scenario_template_offsets(scn, world)[name]
+    delta = to.run_template_offsets(specs_for(scn).ground, world)[name]
     fixed = [it for _, it in uplinks.uplink_schedule(scn, world)]
     mean, sig, sig_up = _dwell_residuals(scn, world, nav, name, fixed, np.random.default_rng(2))
     tol = 4 * np.hypot(sig, sig_up)

@@ -19,9 +19,13 @@ unless the scenario gives one. Quantities (B.T, B.R in km):
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from ephemeris.constants import DAY_S
+from flightnav.dynamics import Dynamics
+from flightnav.guidance import TargetingStatus
+from flightnav.propagator import FixedStepPropagator
 from sim.ground.guidance_load import bplane_km
 
 
@@ -29,9 +33,6 @@ from sim.ground.guidance_load import bplane_km
 
 def _propagator(nav, srp_scale=None):
     """The navigator's targeting propagator (or one like it); srp_scale fixes the SRP scale."""
-    from flightnav.dynamics import Dynamics
-    from flightnav.propagator import FixedStepPropagator
-
     d = nav.config.dynamics
     dyn = Dynamics(nav.ephemeris, area_to_mass_m2kg=d.area_to_mass_m2_kg,
                    cr=d.cr_apriori * (1.0 if srp_scale is None else srp_scale), srp=True,
@@ -108,8 +109,6 @@ def _truth_predicted(nav, world, t_s, t_b):
 
 
 def _burn_rows(nav, world, t_b, aim):
-    from flightnav.guidance import TargetingStatus
-
     executed = {round(t, 3): np.asarray(dv_x) for t, _dv, dv_x in world.burns}
     rows, last_C = [], None
     for e in nav.burns.log:
@@ -130,7 +129,7 @@ def _burn_rows(nav, world, t_b, aim):
     return rows, last_C
 
 
-def arrival_products(scn, world, nav, records) -> dict:
+def arrival_products(world, nav, records) -> dict:
     """summary.json's `arrival` table (see the module docstring)."""
     g = nav.config.guidance
     t_b = g.t_bplane_s

@@ -7,7 +7,7 @@ import numpy as np
 from ephemeris.constants import C_MPS, DAY_S
 from ephemeris.timescales import MissionTime
 from flightnav import interfaces as itf
-from sim.scenario.schema import Scenario
+from sim.analysis.consistency import chi2_interval, nees
 from sim.truth.world import record_epochs_s
 
 POS_RMS_SKIP_DAYS = 30.0        # summary: position RMS after the initial convergence
@@ -18,19 +18,17 @@ def truth_errors(records: np.ndarray, truth_states: np.ndarray):
 
     NEES uses the `n_state` estimated states (8, or 9 with the SRP scale).
     """
-    from sim.analysis.consistency import nees
-
     err = truth_states - records["x"]
     n = int(records["n_state"][0]) if len(records) else 8
     e = nees(err[:, :n], records["P"][:, :n, :n])
     return err, e
 
 
-def summarise(scn: Scenario, records: np.ndarray, err: np.ndarray, nees_k: np.ndarray,
-              t0: MissionTime, wall_s: float, cycle_cpu_us: np.ndarray) -> dict:
-    """The summary.json figures (names and definitions as the issue fixes them)."""
-    from sim.analysis.consistency import chi2_interval
-
+def summarise(name: str, seed: int, days: float, records: np.ndarray, err: np.ndarray,
+              nees_k: np.ndarray, t0: MissionTime, wall_s: float,
+              cycle_cpu_us: np.ndarray) -> dict:
+    """The summary.json figures (names and definitions as the issue fixes them) of the run
+    `name` (its seed and length in days)."""
     t_days = (record_epochs_s(records) - (float(t0.sec) + float(t0.frac))) / DAY_S
     pos_err_m = np.linalg.norm(err[:, 0:3], axis=1)
     vel_err_mps = np.linalg.norm(err[:, 3:6], axis=1)
@@ -48,9 +46,9 @@ def summarise(scn: Scenario, records: np.ndarray, err: np.ndarray, nees_k: np.nd
     n_state = int(records["n_state"][0])
     nees_meas = nees_k[meas & np.isfinite(nees_k)]
     out = {
-        "scenario": scn.name,
-        "seed": scn.seed,
-        "days": scn.days,
+        "scenario": name,
+        "seed": seed,
+        "days": days,
         "measurements_accepted": int(accepted.sum()),
         "measurements_rejected": rejected,
         "pos_err_rms_km": float(np.sqrt(np.mean(pos_err_m[late] ** 2)) / 1e3),

@@ -3,7 +3,7 @@
 Aim point: the design's B-plane (`design_aim`: the design cruise propagated with the design's
 forces, DE421 Mars, ecliptic reference) at the B-plane epoch ``t_b`` (the design's Mars SOI
 entry) unless the scenario gives one; the TCM epochs relative to the design's departure or closest
-approach. `guidance_config` packs both into the flight's `GuidanceConfig`.
+approach. `sim.scenario.specs.guidance_config` packs both into the flight's `GuidanceConfig`.
 """
 
 from __future__ import annotations
@@ -18,18 +18,10 @@ from flightnav.bplane import BPlaneStatus, planet_relative_bplane
 REFERENCE = "ecliptic"
 
 
-REFERENCE = "ecliptic"
-
-
-def guidance_on(scn) -> bool:
-    g = getattr(scn, "guidance", None)
-    return bool(g is not None and g.enabled)
-
-
-def tcm_epochs_s(scn, design) -> tuple:
+def tcm_epochs_s(tcm_days, design) -> tuple:
     """TCM epochs (TDB s): day >= 0 after the design's departure, < 0 before closest approach."""
     return tuple(design["departure_s"] + d * DAY_S if d >= 0 else
-                 design["closest_approach_s"] + d * DAY_S for d in scn.guidance.tcm_days)
+                 design["closest_approach_s"] + d * DAY_S for d in tcm_days)
 
 
 def _mars(t_s):
@@ -65,23 +57,3 @@ def design_aim(design_version: str):
     if bp.status != BPlaneStatus.OK:
         raise ValueError(f"arrival: the design's B-plane failed ({bp.status.name})")
     return float(b[0]), float(b[1]), t_b + float(bp.time_to_periapsis_s), t_b
-
-
-def guidance_config(scn, design):
-    """`flightnav.config.GuidanceConfig` of a scenario (TCMs only when guidance.enabled)."""
-    from flightnav.config import GuidanceConfig
-
-    g = scn.guidance
-    kw = dict(dv_max_mps=g.dv_max_mps, max_iter=g.max_iter, tol_b_m=g.tol_b_m,
-              step_s=g.step_days * DAY_S, sigma_mag_frac=g.sigma_mag_frac,
-              sigma_point_rad=g.sigma_point_mrad * 1e-3, sigma_fixed_mps=g.sigma_fixed_mps,
-              target_time=g.target_time)
-    if not g.enabled:
-        return GuidanceConfig(**kw)
-    if design is None:
-        raise ValueError(f"{scn.source}: guidance.enabled needs trajectory.kind = cruise_to_mars")
-    bt, br, t_ca, t_b = design_aim(str(design.get("design_version")))
-    if not g.aim_from_design:
-        bt, br = g.aim_b_t_km, g.aim_b_r_km
-    return GuidanceConfig(tcm_epochs_s=tcm_epochs_s(scn, design), t_bplane_s=t_b,
-                          aim_b_t_m=bt * 1e3, aim_b_r_m=br * 1e3, aim_t_closest_s=t_ca, **kw)

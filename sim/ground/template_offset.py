@@ -15,7 +15,7 @@ scalar minimiser), not with the flight estimator. For the exact profile (t = p) 
 b; for b = 0 and a = 1 it is the plain argmax of E_p[log t(phi - delta)].
 
 The ground measures its own TOAs with the template it uploads, so its timing model's absolute
-phase is defined against that template: `scenario_template_offsets` gives each pulsar's delta,
+phase is defined against that template: `run_template_offsets` gives each pulsar's delta,
 and `sim.ground.uplinks` puts it into every upload (model phase = true phase - delta). The ground's
 TOAs are taken to come from X-ray data like the flight's, at the flight dwells' unpulsed share
 b (instrument background + the pulsar's unpulsed flux; b = 0.42-0.82 for the default pulsars).
@@ -28,6 +28,8 @@ from __future__ import annotations
 
 import numpy as np
 from scipy.optimize import minimize_scalar
+
+from sim.ground.templates import run_ground_templates
 
 # integration nodes per template sample: the flight's template is linear between samples
 NODES_PER_SAMPLE = 16
@@ -107,13 +109,11 @@ def unpulsed_share(world, name: str) -> float:
     return float(bkg / (src + bkg))
 
 
-def scenario_template_offsets(scn, world) -> dict:
-    """{pulsar: delta (cycles)} of the scenario's ground templates at the flight dwells'
-    unpulsed share; {} at template_counts = 0 (the flight uses the profiles: nothing to
-    absorb)."""
-    from sim.ground.templates import scenario_ground_templates
-
-    templates = scenario_ground_templates(scn, world)
+def run_template_offsets(ground, world) -> dict:
+    """{pulsar: delta (cycles)} of the run's ground templates at the flight dwells' unpulsed
+    share; {} at template_counts = 0 (the flight uses the profiles: nothing to absorb).
+    `ground`: a `sim.ground.spec.GroundSpec`."""
+    templates = run_ground_templates(ground, world)
     if templates is None:
         return {}
     out = {}

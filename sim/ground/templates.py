@@ -21,6 +21,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from flightnav.toa import PulseTemplate
+from sim.truth.seeds import stream
+
 N_HARMONICS_MAX = 256
 FAMILY_FALSE_ALARM = 1e-3
 Z_THRESHOLD = 2.0 * np.log(N_HARMONICS_MAX / FAMILY_FALSE_ALARM)
@@ -55,8 +58,6 @@ class GroundTemplate:
 
     def to_pulse_template(self, n_table: int = 4096):
         """The flight `flightnav.toa.PulseTemplate`."""
-        from flightnav.toa import PulseTemplate
-
         return PulseTemplate(self.samples, n_table=n_table)
 
 
@@ -95,22 +96,20 @@ def ground_template(profile, n_counts: int, rng, background_share: float = 0.0,
     return template_from_phases(phases, n_bkg, z_threshold)
 
 
-def scenario_ground_templates(scn, world) -> dict | None:
-    """{pulsar: GroundTemplate} the ground folds from `scn.truth.template_counts` photons of each
+def run_ground_templates(ground, world) -> dict | None:
+    """{pulsar: GroundTemplate} the ground folds from `ground.template_counts` photons of each
     pulsar's true profile, one child of the "ground_templates" stream per pulsar in schedule
     order; None at 0 counts (the flight uses the profiles). The one place they are drawn: the
-    flight's load (`sim.ground.flight_load`) and the ground's uploads (`sim.ground.template_offset`) both
-    call it, so both see the same templates; drawn once per world (`World.template_cache`,
-    about 1 s for three pulsars at 1e6 counts)."""
-    from sim.truth.seeds import stream
-
-    n_counts = scn.truth.template_counts
+    flight's load (`sim.ground.flight_load`) and the ground's uploads (`sim.ground.template_offset`)
+    both call it, so both see the same templates; drawn once per world (`World.template_cache`,
+    about 1 s for three pulsars at 1e6 counts). `ground`: a `sim.ground.spec.GroundSpec`."""
+    n_counts = ground.template_counts
     if n_counts <= 0:
         return None
-    names = tuple(scn.schedule.pulsars)
-    key = (scn.seed, n_counts, names)
+    names = tuple(ground.pulsars)
+    key = (ground.seed, n_counts, names)
     if key not in world.template_cache:
-        rngs = stream(scn.seed, "ground_templates").spawn(len(names))
+        rngs = stream(ground.seed, "ground_templates").spawn(len(names))
         world.template_cache[key] = {name: ground_template(world.pulsars[name].profile,
                                                            n_counts, rng)
                                      for name, rng in zip(names, rngs)}

@@ -13,10 +13,14 @@ dwell so that no photon after the burn comes from the old arc.
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 
 from sim.truth.burn_execution import ExecutionErrorModel, draw_executed_dv
+from sim.truth.dynamics import propagate_truth
 from sim.truth.seeds import stream
+from sim.truth.spec import TruthSpec
 
 
 class SplicedTrajectory:
@@ -66,17 +70,8 @@ class SplicedTrajectory:
         return out.reshape(shape)
 
 
-def execution_model(scn) -> ExecutionErrorModel:
-    g = scn.guidance
-    return ExecutionErrorModel(g.sigma_mag_frac, g.sigma_point_mrad * 1e-3, g.sigma_fixed_mps)
-
-
 def execute_burn(world, t_s: float, dv_commanded, model: ExecutionErrorModel, rng) -> np.ndarray:
     """The truth flies the burn: executed dv drawn, truth re-propagated from t_s; returns it."""
-    import dataclasses
-
-    from sim.truth.dynamics import propagate_truth
-
     if not isinstance(world.trajectory, SplicedTrajectory):
         world.trajectory = SplicedTrajectory(world.trajectory)
     traj = world.trajectory
@@ -94,13 +89,13 @@ def execute_burn(world, t_s: float, dv_commanded, model: ExecutionErrorModel, rn
 class BurnHost:
     """A cycle host around another: after each cycle, the truth executes the navigator's burns."""
 
-    def __init__(self, inner, nav, world, scn, photons=None):
+    def __init__(self, inner, nav, world, truth: TruthSpec, photons=None):
         self.inner = inner
         self.nav = nav
         self.world = world
         self.photons = photons
-        self.model = execution_model(scn)
-        self.rng = stream(scn.seed, "manoeuvre_execution")
+        self.model = truth.burn_execution
+        self.rng = stream(truth.seed, "manoeuvre_execution")
 
     def begin_cycle(self, k, target, t_start, t_end) -> None:
         self.inner.begin_cycle(k, target, t_start, t_end)

@@ -2,6 +2,8 @@
 
 One run, start to end:
 
+0. The run's specs (`sim.loop.run_specs.RunSpecs`, from the scenario by `sim.scenario.specs`),
+   built once: each part below takes its own spec, never the scenario.
 1. The world (`sim.truth.world.build_world`): true trajectory, clock, pulsars and the instrument.
 2. The flight software's load (`sim.ground.flight_load`): one JSON-able document (`flightnav.load`),
    from which the navigator is always built, live and in replay alike, so that replay cannot
@@ -21,27 +23,38 @@ from __future__ import annotations
 import json
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+from scipy.stats import chi2
 
 from ephemeris.constants import C_MPS, DAY_S
 from flightnav import interfaces as itf
 from flightnav.cycle import run_cycles
+from flightnav.dwell_frame import cycle_at_s
 from flightnav.load import model_from_text, model_to_text, round_trip_upload, time_from_json
-from sim.ground.flight_load import flight_load, make_navigator
-from sim.loop.burns import BurnHost
-from sim.loop.resets import FaultHost, fault_summary, run_with_faults
-from sim.truth.photons import PhotonSource
-from sim.scenario.schema import Scenario
+from sim.analysis import plots
+from sim.analysis.arrival import arrival_products
+from sim.analysis.consistency import chi2_interval
 from sim.analysis.summary import json_safe, summarise, truth_errors
-from sim.loop.timeline import write_timeline, write_truth_errors
+from sim.formats.oem import write_oem
+from sim.ground.flight_load import flight_load, make_navigator
 from sim.ground.uplinks import uplink_schedule
+from sim.loop.burns import BurnHost
+from sim.loop.instrument_driver import ReplayDriver, SimDriver
+from sim.loop.record import Recorder, load_recording
+from sim.loop.resets import FaultHost, fault_summary, run_with_faults
+from sim.loop.run_specs import RunSpecs
+from sim.loop.timeline import timeline_rows, write_timeline, write_truth_errors
+from sim.scenario.schema import Scenario
+from sim.scenario.specs import ground_spec, guidance_enabled, truth_spec
+from sim.truth.photons import PhotonSource
 from sim.truth.world import World, build_world, record_epochs_s
 
 
 @dataclass
 class RunResult:
-    scenario: Scenario
+    specs: RunSpecs
     world: World
     records: np.ndarray
     errors: np.ndarray
@@ -52,7 +65,7 @@ class RunResult:
 
 
 def n_cycles_for(scn: Scenario) -> int:
-    return int(np.floor(scn.days * DAY_S / scn.filter.cycle_s + 1e-9))
+    return cycle_at_s(scn.days * DAY_S, scn.filter.cycle_s)
 
 
 class _InstrumentHost:
@@ -84,15 +97,24 @@ class _ReplayHost:
 
 def simulate(scn: Scenario, record_path=None, progress=None) -> RunResult:
     """Run a scenario in closed loop; optionally record what the flight software received."""
-    from sim.loop.instrument_driver import SimDriver
-    from sim.loop.record import Recorder
-
     wall0 = time.perf_counter()
-    world = build_world(scn)
-    doc = json.loads(json.dumps(flight_load(scn, world)))   # exactly what a recording holds
+    specs = RunSpecs(name=scn.name, seed=scn.seed, days=scn.days,
+                     timeline_every_s=scn.output.timeline_every_s,
+                     guidance_enabled=guidance_enabled(scn), truth=truth_spec(scn),
+                     ground=ground_spec(scn), scenario_doc=scn.to_dict())
+    return simulate_specs(specs, record_path, progress, wall0)
+
+
+def simulate_specs(specs: RunSpecs, record_path=None, progress=None,
+                   wall0: float | None = None) -> RunResult:
+    """Run a run's specs in closed loop; `wall0`: the wall clock the run's wall_s counts from
+    (default: now)."""
+    wall0 = time.perf_counter() if wall0 is None else wall0
+    world = build_world(specs.truth)
+    doc = json.loads(json.dumps(flight_load(specs.ground, world)))   # what a recording holds
     nav = make_navigator(doc)
-    uplinks = uplink_schedule(scn, world)
-    n_cycles = n_cycles_for(scn)
+    uplinks = uplink_schedule(specs.ground, world)
+    n_cycles = specs.n_cycles
     recorder = Recorder(model_to_text) if record_path else None
     driver = SimDriver(recorder=recorder)
     if recorder is not None:
@@ -100,31 +122,29 @@ def simulate(scn: Scenario, record_path=None, progress=None) -> RunResult:
             recorder.add_uplink(c, item)
         # uplinks go through the model codec, so live and replay hand the navigator the same bits
         uplinks = [(c, round_trip_upload(item)) for c, item in uplinks]
-    photons = PhotonSource(scn, world)
-    burn_host = BurnHost(_InstrumentHost(driver, photons), nav, world, scn, photons)
-    host = FaultHost(burn_host, scn, world)
+    photons = PhotonSource(specs.truth, world)
+    burn_host = BurnHost(_InstrumentHost(driver, photons), nav, world, specs.truth, photons)
+    host = FaultHost(burn_host, world, specs.truth.resets, specs.ground)
     records, cpu_us = run_with_faults(nav, doc, n_cycles, uplinks, host, driver, progress)
     if recorder is not None:
-        recorder.set_config(doc, scenario=scn.name, seed=scn.seed, n_cycles=n_cycles,
-                            days=scn.days, timeline_every_s=scn.output.timeline_every_s,
-                            scenario_toml=scn.to_dict())
+        recorder.set_config(doc, scenario=specs.name, seed=specs.seed, n_cycles=n_cycles,
+                            days=specs.days, timeline_every_s=specs.timeline_every_s,
+                            scenario_toml=specs.scenario_doc)
         recorder.save(record_path)
     truth = world.truth_states(records)
     err, nees_k = truth_errors(records, truth)
     wall_s = time.perf_counter() - wall0
-    summary = summarise(scn, records, err, nees_k, world.t0, wall_s, cpu_us)
-    _add_manoeuvre_summary(summary, scn, world, host.nav, records)
+    summary = summarise(specs.name, specs.seed, specs.days, records, err, nees_k, world.t0,
+                        wall_s, cpu_us)
+    _add_manoeuvre_summary(summary, specs.guidance_enabled, world, host.nav, records)
     summary["flight_faults"] = fault_summary(host)
-    return RunResult(scn, world, records, err, nees_k, summary, cpu_us)
+    return RunResult(specs, world, records, err, nees_k, summary, cpu_us)
 
 
-def _add_manoeuvre_summary(summary, scn, world, nav, records) -> None:
+def _add_manoeuvre_summary(summary, guidance_on: bool, world, nav, records) -> None:
     """summary["arrival"] (guidance on) and the schedule's information counters."""
-    from sim.analysis.arrival import arrival_products
-    from sim.ground.guidance_load import guidance_on
-
-    if guidance_on(scn):
-        summary["arrival"] = arrival_products(scn, world, nav, records)
+    if guidance_on:
+        summary["arrival"] = arrival_products(world, nav, records)
     elif nav.burns.log:
         summary["burns_commanded_mps"] = [float(np.linalg.norm(e.dv_mps)) for e in nav.burns.log]
     info = nav.schedule.info
@@ -135,13 +155,11 @@ def _add_manoeuvre_summary(summary, scn, world, nav, records) -> None:
 
 def run_scenario(scn: Scenario, out_dir, record_path=None, plots: bool = True, progress=None):
     """`xnav run`: simulate, then write summary.json, timeline.csv, truth_errors.csv, figures."""
-    from pathlib import Path
-
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     res = simulate(scn, record_path=record_path, progress=progress)
-    every_s = scn.output.timeline_every_s
-    res.outputs = write_flight_products(out, res.records, res.world.t0, every_s, scn.name)
+    every_s = res.specs.timeline_every_s
+    res.outputs = write_flight_products(out, res.records, res.world.t0, every_s, res.specs.name)
     write_truth_errors(out / "truth_errors.csv", res.records, res.world.t0, res.errors, res.nees,
                        every_s)
     if plots:
@@ -154,9 +172,6 @@ def run_scenario(scn: Scenario, out_dir, record_path=None, plots: bool = True, p
 def write_flight_products(out, records, t0, every_s: float, name: str) -> dict:
     """timeline.csv and trajectory.oem (the estimate with its covariance, CCSDS OEM KVN) on the
     timeline's rows: what live runs and replays both write."""
-    from sim.formats.oem import write_oem
-    from sim.loop.timeline import timeline_rows
-
     write_timeline(out / "timeline.csv", records, t0, every_s)
     rows = timeline_rows(records, t0, every_s)
     paths = {"timeline": str(out / "timeline.csv")}
@@ -167,11 +182,6 @@ def write_flight_products(out, records, t0, every_s: float, name: str) -> dict:
 
 
 def write_figures(out, res: RunResult) -> list:
-    from scipy.stats import chi2
-
-    from sim.analysis import plots
-    from sim.analysis.consistency import chi2_interval
-
     rec = res.records
     t_days = (record_epochs_s(rec) - res.world.t0_s) / DAY_S
     meas = rec["meas_code"] != itf.MEAS_NONE
@@ -185,15 +195,14 @@ def write_figures(out, res: RunResult) -> list:
         rec["sigma"][:, itf.IDX_CLOCK_BIAS:itf.IDX_CLOCK_BIAS + 1] / C_MPS * 1e6,
         t_days[has_nis], rec["meas_nis"][has_nis], acc[has_nis],
         nis_bounds=chi2_interval(1, n_acc) if n_acc else None,
-        gate=float(chi2.ppf(res.scenario.filter.gate_probability, 1)), title=res.scenario.name)
+        gate=float(chi2.ppf(res.specs.ground.navigator.filter.gate_probability, 1)),
+        title=res.specs.name)
 
 
 # ---- replay -------------------------------------------------------------------------------------
 
 def replay_records(recording, progress=None) -> np.ndarray:
     """Run the flight software from a recording alone; returns its navigation records."""
-    from sim.loop.instrument_driver import ReplayDriver
-
     nav = make_navigator(recording.config)
     driver = ReplayDriver(recording.event_cycles, recording.events)
     uplinks = sorted(recording.uplinks, key=lambda ci: ci[0])
@@ -204,10 +213,6 @@ def replay_records(recording, progress=None) -> np.ndarray:
 
 def replay_file(path, out_dir=None, progress=None) -> dict:
     """`xnav replay`: timeline.csv from a recording (no truth, no instrument)."""
-    from pathlib import Path
-
-    from sim.loop.record import load_recording
-
     rec = load_recording(path, model_from_text)
     records = replay_records(rec, progress)
     name = rec.meta.get("scenario", "recording")

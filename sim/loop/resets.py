@@ -23,27 +23,31 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from flightnav.cycle import run_cycles
+from flightnav.dwell_frame import whole_cycles
+from flightnav.reset_restore import restart_navigator
 from flightnav.status import RecordFlag
 from sim.ground.flight_load import initial_sigmas, make_navigator
+from sim.ground.spec import GroundSpec
 from sim.truth.seeds import stream
+from sim.truth.spec import ComputerResets
 from sim.truth.world import epoch_record
 
 
 class FaultHost:
     """Wraps the cycle host: stores checkpoints, sends the ground's state after a nav fault."""
 
-    def __init__(self, inner, scn, world):
+    def __init__(self, inner, world, resets: ComputerResets, ground: GroundSpec):
         self.inner = inner
-        self.scn = scn
         self.world = world
+        self.resets = resets
+        self.ground = ground
         self.nav = None
         self.store = None                # (cycle, blob) of the last checkpoint
         self.uplink_at = -1              # cycle after which a state uplink is due
-        self.rng = stream(scn.seed, "state_uplink")
+        self.rng = stream(ground.seed, "state_uplink")
         self.events = []                 # (kind, cycle, detail) for the summary
-        f = scn.faults
-        self.lag_cycles = (int(round(f.state_uplink_after_nav_fault_days * DAY_S / scn.filter.cycle_s))
-                           if f.state_uplink_after_nav_fault_days >= 0 else -1)
+        lag_days = ground.state_uplink_after_nav_fault_days
+        self.lag_cycles = whole_cycles(lag_days * DAY_S, ground.cycle_s) if lag_days >= 0 else -1
 
     @property
     def nav(self):
@@ -78,7 +82,7 @@ class FaultHost:
         """The ground's state at grid cycle k_now: truth + a draw of the a priori sigmas."""
         t = self.nav.grid_epoch(k_now)
         x_true = self.world.truth_states(epoch_record(t))[0]
-        sig = initial_sigmas(self.scn)
+        sig = initial_sigmas(self.ground.initial)
         x = x_true.copy()
         x[:8] += sig[:8] * self.rng.standard_normal(8)
         x[8] = 1.0
@@ -86,13 +90,14 @@ class FaultHost:
         return x, np.diag(sig ** 2), float(self.world.trajectory.tdb_minus_tau_s(t_s)[0])
 
 
-def reset_cycles(scn, n_cycles: int) -> list:
-    return sorted({min(n_cycles, int(round(d * DAY_S / scn.filter.cycle_s)))
-                   for d in scn.faults.reset_days} - {0, n_cycles})
+def reset_cycles(reset_days, cycle_s: float, n_cycles: int) -> list:
+    """The cycles the flight computer resets at (none at the run's first or last cycle)."""
+    return sorted({min(n_cycles, whole_cycles(d * DAY_S, cycle_s)) for d in reset_days}
+                  - {0, n_cycles})
 
 
-def checkpoint_every_cycles(scn) -> int:
-    return max(1, int(round(scn.faults.checkpoint_every_days * DAY_S / scn.filter.cycle_s)))
+def checkpoint_every_cycles(ground: GroundSpec) -> int:
+    return max(1, whole_cycles(ground.checkpoint_every_days * DAY_S, ground.cycle_s))
 
 
 def corrupt(blob: bytes) -> bytes:
@@ -104,9 +109,7 @@ def corrupt(blob: bytes) -> bytes:
 
 def _restart(host: FaultHost, doc, k_reset: int, uplinks):
     """A new navigator at cycle k_reset: restore the stored checkpoint, else cold start."""
-    from flightnav.reset_restore import restart_navigator
-
-    mode = host.scn.faults.reset_checkpoint
+    mode = host.resets.checkpoint
     blob = None
     if mode != "none" and host.store is not None:
         blob = corrupt(host.store[1]) if mode == "corrupted" else host.store[1]
@@ -116,7 +119,7 @@ def _restart(host: FaultHost, doc, k_reset: int, uplinks):
         return host.nav
 
     nav, status, _k_ck, resend = restart_navigator(
-        build, blob, k_reset, uplinks, host.ground_state, checkpoint_every_cycles(host.scn))
+        build, blob, k_reset, uplinks, host.ground_state, checkpoint_every_cycles(host.ground))
     codes = [int(nav.uplink(item)) for item in resend]
     host.events.append(("reset", int(k_reset), {"restore_status": int(status),
                                                  "uplinks_resent": len(codes),
@@ -126,11 +129,11 @@ def _restart(host: FaultHost, doc, k_reset: int, uplinks):
 
 def run_with_faults(nav, doc, n_cycles: int, uplinks, host: FaultHost, source, progress=None):
     """`run_cycles` in segments between resets; returns (records, cpu_us)."""
-    nav.checkpoint_every_cycles = checkpoint_every_cycles(host.scn)
+    nav.checkpoint_every_cycles = checkpoint_every_cycles(host.ground)
     host.nav = nav
     parts, cpus = [], []
     k0 = 0
-    for k_end in reset_cycles(host.scn, n_cycles) + [n_cycles]:
+    for k_end in reset_cycles(host.resets.days, host.ground.cycle_s, n_cycles) + [n_cycles]:
         recs, cpu = run_cycles(host.nav, k_end - k0, uplinks, host, source, progress, k_first=k0)
         parts.append(recs)
         cpus.append(cpu)

@@ -281,6 +281,16 @@ def load_design(path: Path = CACHE_PATH) -> dict | None:
     return data
 
 
+def cached_or_new_design() -> dict:
+    """The cached design (`load_design`), designed once first if there is none (about a
+    minute)."""
+    design = load_design()
+    if design is None:
+        default_cruise()
+        design = load_design()
+    return design
+
+
 def default_cruise(force: TruthForceModel | None = None, path: Path = CACHE_PATH) -> Cruise:
     """The default 2026 minimum-C3 cruise, its truth propagated with ``force``.
 

@@ -1,7 +1,7 @@
 """Deliberate, stated differences between the simulated world and what the filter assumes.
 
 `TruthMismatch` holds the switches and sizes (units in the names; from a scenario's [truth] by
-`TruthMismatch.from_truth_section`); `draw_mismatch(m, rng, ...)` realises them for one seed as a
+`sim.scenario.specs.truth_mismatch`); `draw_mismatch(m, rng, ...)` realises them for one seed as a
 `TruthRealisation` (the world draws `rng` from its own seed stream "truth_mismatch").
 `TruthMismatch.idealised_world()` (or `idealised=True`) restores today's world: truth clock =
 filter clock, catalogue distances, no ephemeris error, no Jupiter Shapiro delay.
@@ -61,17 +61,6 @@ class TruthMismatch:
     @classmethod
     def idealised_world(cls) -> "TruthMismatch":
         return cls(idealised=True)
-
-    @classmethod
-    def from_truth_section(cls, tr) -> "TruthMismatch":
-        """The mismatches a scenario's [truth] section states (`sim.scenario.truth_keys`)."""
-        from sim.scenario.truth_keys import EPHEMERIS_ERROR_KEYS
-
-        return cls(idealised=tr.idealised, clock_factor_max=tr.clock_noise_factor_max,
-                   distance_error=tr.distance_error,
-                   dm_distance_frac_sigma=tr.dm_distance_frac_sigma,
-                   ephemeris_offset_km={b: getattr(tr, k) for b, k in EPHEMERIS_ERROR_KEYS.items()},
-                   jupiter_shapiro=tr.jupiter_shapiro)
 
 
 @dataclass

@@ -8,14 +8,15 @@ from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
 from flightnav import interfaces as itf
 from flightnav.config import ScheduleConfig
-from sim.scenario.schema import Scenario
+from sim.truth.instrument import generate_dwell
 from sim.truth.seeds import stream
+from sim.truth.spec import TruthSpec
 from sim.truth.world import World
 
 
 class PhotonSource:
     """The fake instrument's output: each dwell's events generated once, then handed out cycle
-    by cycle (by true TDB), with the scenario's instrument faults (gaps, shifted dwells).
+    by cycle (by true TDB), with the spec's instrument faults (gaps, shifted dwells).
 
     Used by the in-process closed loop and by the HIL instrument process alike, so that with a
     clean link both hand the flight software the same bits.
@@ -27,24 +28,23 @@ class PhotonSource:
 
     per_segment_generator = False
 
-    def __init__(self, scn: Scenario, world: World):
-        self.scn = scn
+    def __init__(self, spec: TruthSpec, world: World):
         self.world = world
-        self.rng = stream(scn.seed, "photons")
-        n_dwell = ScheduleConfig(dwell_s=scn.schedule.dwell_s).dwell_cycles(scn.filter.cycle_s)
-        self.chunk_s = n_dwell * scn.filter.cycle_s
+        self.rng = stream(spec.seed, "photons")
+        # one flight dwell per generated chunk, on the flight's cycle grid
+        n_dwell = ScheduleConfig(dwell_s=spec.dwell_s).dwell_cycles(spec.nav_cycle_s)
+        self.chunk_s = n_dwell * spec.nav_cycle_s
         self.target = None
         self.t_start = None
         self.t_rel = np.zeros(0)
         self.events = np.zeros(0, dtype=itf.EVENT_DTYPE)
         self.n_dwells = 0
-        self.gaps_s = [(a * DAY_S, b * DAY_S) for a, b in scn.faults.instrument_gaps_days]
-        self.outliers = set(scn.faults.outlier_dwells)
-        self.outlier_shift_ns = int(round(scn.faults.outlier_shift_us * 1e3))
+        ins = spec.instrument
+        self.gaps_s = [(a * DAY_S, b * DAY_S) for a, b in ins.gaps_days]
+        self.outliers = set(ins.outlier_dwells)
+        self.outlier_shift_ns = int(round(ins.outlier_shift_us * 1e3))
 
     def _generate(self, target: str, t_start: MissionTime) -> None:
-        from sim.truth.instrument import generate_dwell
-
         w = self.world
         x = w.xray[target]
         dwell = generate_dwell(self.rng, w.instrument, w.true_geometry[target], w.truths[target],

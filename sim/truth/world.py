@@ -1,6 +1,6 @@
 """The simulated world of a run: the truth the flight software never sees.
 
-`build_world` makes, from a scenario, the craft's true trajectory (the cruise propagated with the
+`build_world` makes, from the truth's spec (`sim.truth.spec.TruthSpec`), the craft's true trajectory (the cruise propagated with the
 truth's own forces, or the paper's straight-line static case), the true onboard clock, the
 pulsars' true rotation (our catalogue timing model or, `truth.phase_model = "pint"`, PINT's
 phase, with their own timing noise and glitches on top) and true directions, and the fake
@@ -21,11 +21,22 @@ import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S
 from ephemeris.frames import ecliptic_to_icrf, sky_basis
-from ephemeris.timescales import MissionTime
+from ephemeris.pulsars import load_catalogue
+from ephemeris.timescales import MissionTime, mission_to_utc_iso, utc_to_mission
 from flightnav import interfaces as itf
-from sim.scenario.schema import Scenario, ScenarioError
-from sim.scenario.ground_keys import ground_history_days
+from flightnav.measurement import MAS_TO_RAD
+from sim.formats import FormatError
+from sim.truth.cruise_design import cached_or_new_design
+from sim.truth.dynamics import (Manoeuvre, TruthForceModel, default_positions, gauss_markov_path,
+                                propagate_truth)
+from sim.truth.instrument import make_instrument
+from sim.truth.mismatch import OffsetPositions, delay_hooks, draw_mismatch
+from sim.truth.oem_trajectory import load_oem_trajectory
+from sim.truth.pulsars import PulsarTruth
 from sim.truth.seeds import stream
+from sim.truth.spec import TruthInputError, TruthSpec
+from sim.truth.true_clock import TrueClock
+from sim.truth.xray_sources import pulsar_inputs
 
 DEFAULT_START_UTC = "2027-01-01T00:00:00"
 
@@ -108,8 +119,6 @@ def _true_direction(pulsar, rng):
     """The pulsar with its true direction: the catalogue's plus an error drawn from its
     astrometric 1-sigma (`pos_err_mas`, per sky coordinate). The error is at POSEPOCH; the
     photon generator moves the result by the proper motion (`Pulsar.direction_icrf`)."""
-    from flightnav.measurement import MAS_TO_RAD
-
     n = np.asarray(pulsar.unit_vector_icrf, dtype=np.float64)
     e_ra, e_dec = sky_basis(pulsar.ra_rad, pulsar.dec_rad)
     a, b = rng.standard_normal(2) * float(pulsar.pos_err_mas or 0.0) * MAS_TO_RAD
@@ -117,118 +126,101 @@ def _true_direction(pulsar, rng):
     return dataclasses.replace(pulsar, unit_vector_icrf=v / np.linalg.norm(v))
 
 
-def _truth_trajectory(scn: Scenario, force_args: dict, duration_s: float, margin_s: float,
+def _truth_trajectory(spec: TruthSpec, force_args: dict, duration_s: float, margin_s: float,
                       positions=None):
     """(t0, trajectory with proper-time zero at t0, truth force model, unmodelled-acceleration
-    path) of the scenario's [trajectory] kind (no force model for an OEM: the file is the truth).
+    path) of the spec's trajectory kind (no force model for an OEM: the file is the truth).
     `positions`: the truth's gravity bodies (None: DE421)."""
-    from ephemeris.timescales import utc_to_mission
-    from sim.truth.dynamics import Manoeuvre, TruthForceModel, gauss_markov_path, propagate_truth
-
-    kind = scn.trajectory.kind
+    tj = spec.trajectory
+    kind = tj.kind
     if kind == "oem":
-        return (*_oem_truth(scn, duration_s + margin_s), None, None)
+        return (*_oem_truth(spec, duration_s + margin_s), None, None)
     if kind == "cruise_to_mars":
-        from sim.truth.cruise_design import default_cruise, load_design
-
-        design = load_design()
-        if design is None:          # no cached design: design it once (about a minute)
-            default_cruise()
-            design = load_design()
+        design = cached_or_new_design()
         design_start = design["t_start_s"]
         cruise_days = (design["t_end_s"] - design_start) / DAY_S
-        if scn.trajectory.cruise_offset_days + scn.days > cruise_days:
-            raise ScenarioError(f"{scn.source}: scenario.days: the cruise lasts {cruise_days:.1f} "
-                                f"days; offset {scn.trajectory.cruise_offset_days} + "
-                                f"{scn.days} days does not fit")
-        t0 = MissionTime.from_seconds(design_start + scn.trajectory.cruise_offset_days * DAY_S)
+        if tj.cruise_offset_days + spec.run_days > cruise_days:
+            raise TruthInputError(f"{spec.source}: scenario.days: the cruise lasts "
+                                  f"{cruise_days:.1f} days; offset {tj.cruise_offset_days} + "
+                                  f"{spec.run_days} days does not fit")
+        t0 = MissionTime.from_seconds(design_start + tj.cruise_offset_days * DAY_S)
     else:
-        t0 = utc_to_mission(scn.scenario.start_utc or DEFAULT_START_UTC)
+        t0 = utc_to_mission(tj.start_utc or DEFAULT_START_UTC)
     t0_s = float(t0.sec) + float(t0.frac)
     t_stop_s = t0_s + duration_s + margin_s
     force = TruthForceModel(**force_args, manoeuvres=tuple(
-        Manoeuvre(t0_s + d * DAY_S, tuple(dv)) for d, dv in scn.truth.manoeuvres))
+        Manoeuvre(t0_s + d * DAY_S, tuple(dv)) for d, dv in spec.forces.manoeuvres))
     if kind == "cruise_to_mars":
-
-        t1 = truth_end_s(scn, design, t_stop_s)     # on to the B-plane epoch with TCMs
+        t1 = truth_end_s(spec.propagate_to_bplane, design, t_stop_s)
         gm_path = gauss_markov_path(force, design_start, t1)
         inner = propagate_truth(np.array(design["r0_m"]), np.array(design["v0_mps"]),
                                 design_start, t1, force, ephemeris=positions, gm_path=gm_path)
         return t0, _ShiftedTrajectory(inner, t0_s, inner.t_end_s), force, gm_path
-    r0 = ecliptic_to_icrf(np.array(scn.trajectory.position_au) * AU_M)
-    v0 = ecliptic_to_icrf(np.array(scn.trajectory.velocity_kms) * 1e3)
+    r0 = ecliptic_to_icrf(np.array(tj.position_au) * AU_M)
+    v0 = ecliptic_to_icrf(np.array(tj.velocity_kms) * 1e3)
     gm_path = gauss_markov_path(force, t0_s, t_stop_s)
     return t0, propagate_truth(r0, v0, t0_s, t_stop_s, force, ephemeris=positions,
                                gm_path=gm_path), force, gm_path
 
 
-def oem_path(scn: Scenario) -> Path:
+def oem_path(spec: TruthSpec) -> Path:
     """trajectory.oem_file, relative to the scenario file (or the working directory)."""
-    name = scn.trajectory.oem_file
+    name = spec.trajectory.oem_file
     if not name:
-        raise ScenarioError(f"{scn.source}: trajectory.oem_file: required with kind = \"oem\"")
+        raise TruthInputError(f"{spec.source}: trajectory.oem_file: required with kind = \"oem\"")
     p = Path(name)
-    src = Path(scn.source)
+    src = Path(spec.source)
     if not p.is_absolute() and src.is_file():
         p = src.parent / p
     if not p.is_file():
-        raise ScenarioError(f"{scn.source}: trajectory.oem_file: no such file: {p}")
+        raise TruthInputError(f"{spec.source}: trajectory.oem_file: no such file: {p}")
     return p
 
 
-def _oem_truth(scn: Scenario, span_s: float):
+def _oem_truth(spec: TruthSpec, span_s: float):
     """The truth flies the OEM's states (its interpolation; proper time integrated along it)."""
-    from ephemeris.timescales import mission_to_utc_iso, utc_to_mission
-    from sim.formats import FormatError
-    from sim.truth.oem_trajectory import load_oem_trajectory
-
-    if scn.truth.manoeuvres:
-        raise ScenarioError(f"{scn.source}: truth.manoeuvres: not applied with trajectory kind "
-                            f"\"oem\" (the truth flies the file; put the burns in the OEM)")
-    path = oem_path(scn)
+    if spec.forces.manoeuvres:
+        raise TruthInputError(f"{spec.source}: truth.manoeuvres: not applied with trajectory "
+                              f"kind \"oem\" (the truth flies the file; put the burns in the OEM)")
+    path = oem_path(spec)
     try:
         traj = load_oem_trajectory(path)
     except FormatError as exc:
-        raise ScenarioError(f"{scn.source}: trajectory.oem_file: {exc}") from None
-    if scn.scenario.start_utc:
-        t0 = utc_to_mission(scn.scenario.start_utc)
+        raise TruthInputError(f"{spec.source}: trajectory.oem_file: {exc}") from None
+    if spec.trajectory.start_utc:
+        t0 = utc_to_mission(spec.trajectory.start_utc)
     else:
-        t0 = traj.epoch + scn.trajectory.cruise_offset_days * DAY_S
+        t0 = traj.epoch + spec.trajectory.cruise_offset_days * DAY_S
     t0_s = float(t0.sec) + float(t0.frac)
     if t0_s < traj.t_start_s - 1e-6 or t0_s + span_s > traj.t_end_s + 1e-6:
         def utc(t_s):
             return str(mission_to_utc_iso(MissionTime.from_seconds(t_s), precision=0))
-        raise ScenarioError(
-            f"{scn.source}: trajectory.oem_file: {path} covers {utc(traj.t_start_s)} .. "
+        raise TruthInputError(
+            f"{spec.source}: trajectory.oem_file: {path} covers {utc(traj.t_start_s)} .. "
             f"{utc(traj.t_end_s)} (UTC); the run needs {utc(t0_s)} .. "
             f"{utc(t0_s + span_s)} (scenario.days plus two cycles and a dwell)")
     return t0, _ShiftedTrajectory(traj, t0_s, traj.t_end_s)
 
 
-def realise_mismatch(scn: Scenario, pulsars: dict):
-    """This seed's realisation of the scenario's [truth] mismatches (stream "truth_mismatch"),
-    or None for the idealised world (`truth.idealised = true`: today's world, bit for bit)."""
-    from sim.truth.mismatch import TruthMismatch, draw_mismatch
-
-    if scn.truth.idealised:
+def realise_mismatch(spec: TruthSpec, pulsars: dict):
+    """This seed's realisation of the spec's mismatches (stream "truth_mismatch"), or None for
+    the idealised world (`truth.idealised = true`: today's world, bit for bit)."""
+    if spec.mismatch.idealised:
         return None
-    return draw_mismatch(TruthMismatch.from_truth_section(scn.truth),
-                         stream(scn.seed, "truth_mismatch"), pulsars.values(),
-                         dataclasses.asdict(scn.clock))
+    return draw_mismatch(spec.mismatch, stream(spec.seed, "truth_mismatch"), pulsars.values(),
+                         dataclasses.asdict(spec.clock))
 
 
 def _truth_positions(real):
     """The truth's gravity bodies: DE421 moved by the realisation's offsets (None: DE421)."""
     if real is None or not real.has_ephemeris_offset:
         return None
-    from sim.truth.dynamics import default_positions
-    from sim.truth.mismatch import OffsetPositions
-
     return OffsetPositions(default_positions(), real)
 
 
 def _pint_truth(name: str, noise):
     """PINT's SSB phase of `name` over the noise realisation's span, the noise on top."""
+    # PINT and astropy load in seconds: only for `truth.phase_model = "pint"`
     from sim.truth.pint_phase import NoisyTruth, catalogue_par_path, truth_phase_table
 
     table = truth_phase_table(catalogue_par_path(name), MissionTime.from_seconds(noise.t_start_s),
@@ -236,74 +228,71 @@ def _pint_truth(name: str, noise):
     return NoisyTruth(table, noise)
 
 
-def true_cr(scn: Scenario) -> float:
+def true_cr(spec: TruthSpec) -> float:
     """The truth's radiation-pressure coefficient: `truth.cr`, or with `truth.cr_from_prior` the
     one whose SRP scale (true Cr x area-to-mass over the filter's) is a draw from the filter's
     prior N(1, initial_srp_scale_sigma) (stream "truth_srp"; a negative draw is clipped to 0)."""
-    tr, flt = scn.truth, scn.filter
-    if not tr.cr_from_prior or tr.area_to_mass_m2_kg <= 0:
-        return tr.cr
-    scale = 1.0 + flt.initial_srp_scale_sigma * float(stream(scn.seed, "truth_srp").standard_normal())
-    return max(scale, 0.0) * flt.cr_apriori * flt.area_to_mass_m2_kg / tr.area_to_mass_m2_kg
+    fo = spec.forces
+    if not fo.cr_from_prior or fo.area_to_mass_m2_kg <= 0:
+        return fo.cr
+    scale = 1.0 + fo.onboard_srp_scale_sigma * float(stream(spec.seed, "truth_srp")
+                                                     .standard_normal())
+    return (max(scale, 0.0) * fo.onboard_cr_apriori * fo.onboard_area_to_mass_m2_kg
+            / fo.area_to_mass_m2_kg)
 
 
-def build_world(scn: Scenario) -> World:
-    """Truth trajectory, true clock, true pulsars and the instrument of a scenario."""
-    from ephemeris.pulsars import load_catalogue
-    from sim.truth.instrument import TrueClock, make_instrument
-    from sim.truth.pulsars import PulsarTruth
-    from sim.truth.xray_sources import pulsar_inputs
-    from sim.truth.mismatch import delay_hooks
-
-    rng_clock, rng_psr = stream(scn.seed, "clock"), stream(scn.seed, "pulsars")
-    gm_seq, rng_astro = stream(scn.seed, "accel_noise"), stream(scn.seed, "astrometry")
-    tr = scn.truth
-    duration_s = scn.days * DAY_S
-    cr_true = true_cr(scn)
+def build_world(spec: TruthSpec) -> World:
+    """Truth trajectory, true clock, true pulsars and the instrument of a run."""
+    rng_clock, rng_psr = stream(spec.seed, "clock"), stream(spec.seed, "pulsars")
+    gm_seq, rng_astro = stream(spec.seed, "accel_noise"), stream(spec.seed, "astrometry")
+    fo, sky, ins = spec.forces, spec.sky, spec.instrument
+    duration_s = spec.run_days * DAY_S
+    cr_true = true_cr(spec)
     force_args = dict(
-        cr=cr_true, area_to_mass_m2kg=tr.area_to_mass_m2_kg,
-        srp=cr_true > 0 and tr.area_to_mass_m2_kg > 0,
-        constant_accel_mps2=tuple(tr.unmodelled_accel_bias_mps2),
-        gm_sigma_mps2=tr.unmodelled_accel_sigma_mps2, gm_tau_s=tr.unmodelled_accel_tau_s,
+        cr=cr_true, area_to_mass_m2kg=fo.area_to_mass_m2_kg,
+        srp=cr_true > 0 and fo.area_to_mass_m2_kg > 0,
+        constant_accel_mps2=tuple(fo.unmodelled_accel_bias_mps2),
+        gm_sigma_mps2=fo.unmodelled_accel_sigma_mps2, gm_tau_s=fo.unmodelled_accel_tau_s,
         gm_seed=int(gm_seq.integers(2**31)))
-    margin_s = 2 * scn.filter.cycle_s + scn.schedule.dwell_s
+    margin_s = spec.margin_s
     cat = load_catalogue()
-    pulsars = {n: cat[n] for n in scn.schedule.pulsars}
-    real = realise_mismatch(scn, pulsars)
+    pulsars = {n: cat[n] for n in sky.pulsars}
+    real = realise_mismatch(spec, pulsars)
     positions = _truth_positions(real)
-    t0, traj, force, gm_path = _truth_trajectory(scn, force_args, duration_s, margin_s, positions)
+    t0, traj, force, gm_path = _truth_trajectory(spec, force_args, duration_s, margin_s,
+                                                 positions)
     t0_s = float(t0.sec) + float(t0.frac)
     t_end_s = t0_s + duration_s
-    ck = real.clock if real is not None else dataclasses.asdict(scn.clock)
+    ck = real.clock if real is not None else dataclasses.asdict(spec.clock)
     clock = TrueClock(rng_clock, duration_s + margin_s + 10.0, bias0_s=ck["bias_us"] * 1e-6,
-                         drift0=ck["drift_ppb"] * 1e-9, h0=ck["h0_s"],
-                         h_minus2=ck["h_minus2_hz"], step_s=scn.filter.cycle_s)
-    inst = make_instrument(scn.instrument.kind)
-    inst.effective_area_cm2 = scn.instrument.area_cm2
-    inst.time_resolution_ns = int(scn.instrument.time_resolution_ns)
-    inst.dead_time_ns = int(round(scn.instrument.dead_time_us * 1e3))
-    extra_bkg = (scn.instrument.background_scale - 1.0) * inst.background_ph_cm2_s()
+                      drift0=ck["drift_ppb"] * 1e-9, h0=ck["h0_s"],
+                      h_minus2=ck["h_minus2_hz"], step_s=spec.clock_grid_step_s)
+    inst = make_instrument(ins.kind)
+    inst.effective_area_cm2 = ins.area_cm2
+    inst.time_resolution_ns = int(ins.time_resolution_ns)
+    inst.dead_time_ns = int(round(ins.dead_time_us * 1e3))
+    extra_bkg = (ins.background_scale - 1.0) * inst.background_ph_cm2_s()
     truths, xray, true_geometry = {}, {}, {}
-    for name in scn.schedule.pulsars:
+    for name in sky.pulsars:
         true_geometry[name] = (_true_direction(pulsars[name], rng_astro)
-                               if tr.astrometric_error else pulsars[name])
-        if not tr.proper_motion:       # the old world: directions fixed at POSEPOCH
+                               if sky.astrometric_error else pulsars[name])
+        if not sky.proper_motion:       # the old world: directions fixed at POSEPOCH
             true_geometry[name] = dataclasses.replace(true_geometry[name], pm_ra_cosdec_rad_s=0.0,
                                                       pm_dec_rad_s=0.0)
         if real is not None and real.distance_m[name] != pulsars[name].distance_m:
             true_geometry[name] = dataclasses.replace(true_geometry[name],
                                                       distance_m=real.distance_m[name])
-    history_s = ground_history_days(scn) * DAY_S     # ground_fit: the ground's TOAs need it
-    for name, rng in zip(scn.schedule.pulsars, rng_psr.spawn(len(scn.schedule.pulsars))):
+    history_s = sky.history_before_start_days * DAY_S   # ground_fit: the ground's TOAs need it
+    for name, rng in zip(sky.pulsars, rng_psr.spawn(len(sky.pulsars))):
         truths[name] = PulsarTruth(pulsars[name], rng, t0_s - 10 * DAY_S - history_s,
                                    t_end_s + margin_s,
-                                   noise_scale=1.0 if tr.pulsar_noise else 0.0,
-                                   glitches=bool(tr.pulsar_noise))
-        if tr.phase_model == "pint":
+                                   noise_scale=1.0 if sky.pulsar_noise else 0.0,
+                                   glitches=bool(sky.pulsar_noise))
+        if sky.phase_model == "pint":
             truths[name] = _pint_truth(name, truths[name])
-        xray[name] = pulsar_inputs(pulsars[name], scn.instrument.xray_inputs)
-    am_on = scn.filter.area_to_mass_m2_kg * scn.filter.cr_apriori
-    srp_true = (cr_true * tr.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
+        xray[name] = pulsar_inputs(pulsars[name], ins.xray_inputs)
+    am_on = fo.onboard_area_to_mass_m2_kg * fo.onboard_cr_apriori
+    srp_true = (cr_true * fo.area_to_mass_m2_kg / am_on) if am_on > 0 else 1.0
     sun_position, extra_transfer_s = delay_hooks(real)
     return World(t0=t0, t_end_s=t_end_s, trajectory=traj, clock=clock, instrument=inst,
                  pulsars=pulsars, truths=truths, xray=xray, srp_scale_true=srp_true,
@@ -313,8 +302,6 @@ def build_world(scn: Scenario) -> World:
                  extra_transfer_s=extra_transfer_s)
 
 
-def truth_end_s(scn, design, default_s: float) -> float:
+def truth_end_s(propagate_to_bplane: bool, design, default_s: float) -> float:
     """End of the truth propagation: to past the B-plane epoch when the guidance is on."""
-    g = getattr(scn, "guidance", None)
-    on = bool(g is not None and g.enabled)
-    return max(default_s, design["t_end_s"] + DAY_S) if on else default_s
+    return max(default_s, design["t_end_s"] + DAY_S) if propagate_to_bplane else default_s
