@@ -55,8 +55,8 @@ def previous_method(per_cycle_propagation: bool):
 
     orig_load = closed_loop.flight_load
 
-    def per_cycle_load(scn, world):
-        doc = orig_load(scn, world)
+    def per_cycle_load(ground, world):
+        doc = orig_load(ground, world)
         doc["config"]["dynamics"][PER_DWELL_FIELD] = False
         return doc
 

@@ -100,21 +100,23 @@ def probe(warmup_days: float, probe_days: float) -> dict:
     from sim.loop.instrument_driver import SimDriver
     from sim.ground.flight_load import flight_load, make_navigator
     from sim.loop.resets import checkpoint_every_cycles
+    from sim.scenario.specs import ground_spec, truth_spec
     from sim.truth.photons import PhotonSource
     from sim.ground.uplinks import uplink_schedule
     from sim.truth.world import build_world
 
     scn = scenario.load_default().replace(scenario={"days": warmup_days + probe_days})
-    world = build_world(scn)
-    nav = make_navigator(json.loads(json.dumps(flight_load(scn, world))))
-    nav.checkpoint_every_cycles = checkpoint_every_cycles(scn)
+    truth, ground = truth_spec(scn), ground_spec(scn)
+    world = build_world(truth)
+    nav = make_navigator(json.loads(json.dumps(flight_load(ground, world))))
+    nav.checkpoint_every_cycles = checkpoint_every_cycles(ground)
     tracer = _Tracer()
     for owner, name, label in WRAPPED:
         tracer.wrap(getattr(nav, owner) if owner else nav, name, label)
     driver = SimDriver()
-    host = _Host(closed_loop._InstrumentHost(driver, PhotonSource(scn, world)), nav, tracer,
+    host = _Host(closed_loop._InstrumentHost(driver, PhotonSource(truth, world)), nav, tracer,
                  int(warmup_days * DAY_S / scn.filter.cycle_s))
-    run_cycles(nav, closed_loop.n_cycles_for(scn), uplink_schedule(scn, world), host, driver)
+    run_cycles(nav, closed_loop.n_cycles_for(scn), uplink_schedule(ground, world), host, driver)
     tracemalloc.stop()
     out = {}
     for kind in ("plain", "dwell_end", "checkpoint"):

@@ -77,8 +77,8 @@ class Probe:
                  (Navigator, "_update", Navigator._update)]
         build_world, ps_init, context, estimate, update = (s[2] for s in saved)
 
-        def build_world_probe(scn):
-            probe.world = build_world(scn)
+        def build_world_probe(truth):
+            probe.world = build_world(truth)
             return probe.world
 
         def ps_init_probe(ps, *a, **k):

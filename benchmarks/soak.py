@@ -105,20 +105,22 @@ def _probe(scn, warmup_days, probe_days):
     from sim.loop.instrument_driver import SimDriver
     from sim.ground.flight_load import flight_load, make_navigator
     from sim.loop.resets import checkpoint_every_cycles
+    from sim.scenario.specs import ground_spec, truth_spec
     from sim.truth.photons import PhotonSource
     from sim.ground.uplinks import uplink_schedule
     from sim.truth.world import build_world
     from flightnav.cycle import run_cycles
 
     scn = scn.replace(scenario={"days": warmup_days + probe_days})
-    world = build_world(scn)
-    doc = json.loads(json.dumps(flight_load(scn, world)))
+    truth, ground = truth_spec(scn), ground_spec(scn)
+    world = build_world(truth)
+    doc = json.loads(json.dumps(flight_load(ground, world)))
     nav = make_navigator(doc)
-    nav.checkpoint_every_cycles = checkpoint_every_cycles(scn)
+    nav.checkpoint_every_cycles = checkpoint_every_cycles(ground)
     driver = SimDriver()
     warm = int(warmup_days * DAY_S / scn.filter.cycle_s)
-    host = _ProbeHost(closed_loop._InstrumentHost(driver, PhotonSource(scn, world)), nav, warm)
-    run_cycles(nav, closed_loop.n_cycles_for(scn), uplink_schedule(scn, world), host, driver)
+    host = _ProbeHost(closed_loop._InstrumentHost(driver, PhotonSource(truth, world)), nav, warm)
+    run_cycles(nav, closed_loop.n_cycles_for(scn), uplink_schedule(ground, world), host, driver)
     end_current = tracemalloc.get_traced_memory()[0]
     tracemalloc.stop()
     by_kind = {}

@@ -11,6 +11,7 @@ from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
 from flightnav import config as fc
 from flightnav.load import LoadError, config_from_doc, config_to_doc, decode_uplink, encode_uplink
+from sim.scenario.specs import ground_spec, truth_spec
 
 
 def _odd_config():
@@ -85,7 +86,7 @@ def test_named_streams_equal_numpys_positional_spawn():
 def test_scenario_defaults_are_the_navigators_defaults():
     """A scenario that sets nothing maps onto the default NavigatorConfig (except t0)."""
     from sim.scenario import schema as scenario
-    from sim.ground.flight_load import navigator_config
+    from sim.scenario.specs import navigator_config
 
     scn = scenario.loads('[scenario]\nextends = "defaults"\nname = "d"\ndays = 2.0\n[trajectory]\nkind = "static"\n')
     t0 = MissionTime(np.int64(0), 0.0)
@@ -110,7 +111,7 @@ def _templates_world(counts, seed=1):
 
     scn = load_default().replace(scenario={"days": 2.0, "seed": seed},
                                  truth={"template_counts": counts})
-    return scn, build_world(scn)
+    return scn, build_world(truth_spec(scn))
 
 
 def test_ground_templates_reach_the_navigator_through_the_load_document():
@@ -124,10 +125,10 @@ def test_ground_templates_reach_the_navigator_through_the_load_document():
     from sim.ground.flight_load import flight_load, make_navigator
 
     scn0, world0 = _templates_world(0)
-    doc0 = json.loads(json.dumps(flight_load(scn0, world0)))
+    doc0 = json.loads(json.dumps(flight_load(ground_spec(scn0), world0)))
     assert "templates" not in doc0
     scn, world = _templates_world(200_000)
-    doc = json.loads(json.dumps(flight_load(scn, world)))
+    doc = json.loads(json.dumps(flight_load(ground_spec(scn), world)))
     assert sorted(doc["templates"]) == sorted(scn.schedule.pulsars)
     nav0, nav = make_navigator(doc0), make_navigator(doc)
     n = 4096
@@ -144,7 +145,8 @@ def test_ground_templates_reach_the_navigator_through_the_load_document():
         assert np.max(np.abs(f_flight - f_profile)) > 1e-3, name      # not the profile
         assert np.array_equal(f_flight, make_navigator(doc).toa[i].template.evaluate(
             np.arange(n) / n))
-    other = flight_load(*_templates_world(200_000, seed=2))
+    scn2, world2 = _templates_world(200_000, seed=2)
+    other = flight_load(ground_spec(scn2), world2)
     assert other["templates"][scn.schedule.pulsars[0]] != doc["templates"][scn.schedule.pulsars[0]]
 
 
@@ -152,7 +154,7 @@ def test_bad_templates_in_a_load_document_are_refused_by_name():
     from sim.ground.flight_load import flight_load, make_navigator
 
     scn, world = _templates_world(0)
-    doc = json.loads(json.dumps(flight_load(scn, world)))
+    doc = json.loads(json.dumps(flight_load(ground_spec(scn), world)))
     name = scn.schedule.pulsars[0]
     for table, pattern in (({"B0531+21": [1.0] * 16}, r"templates\.B0531\+21: not one of"),
                            ({name: [1.0] * 4}, rf"templates\.{re.escape(name)}: need"),

@@ -21,13 +21,14 @@ from flightnav.status import CheckpointStatus, RecordFlag
 from sim.loop import closed_loop
 from sim.scenario import schema as scenario
 from sim.ground.flight_load import flight_load, make_navigator
+from sim.scenario.specs import ground_spec, truth_spec
 from sim.truth.world import build_world
 
 
 @pytest.fixture(scope="module")
 def doc():
     scn = scenario.load("short_consistency").replace(scenario={"days": 2.0})
-    return json.loads(json.dumps(flight_load(scn, build_world(scn))))
+    return json.loads(json.dumps(flight_load(ground_spec(scn), build_world(truth_spec(scn)))))
 
 
 class _NoEvents:

@@ -23,6 +23,7 @@ from flightnav.config import TimingConfig
 from flightnav.load import LoadError, decode_uplink, encode_uplink, round_trip_upload
 from flightnav.timing_manager import TimingModelManager
 from sim.ground import timing_fit as gs
+from sim.scenario.specs import ground_spec, truth_spec
 from sim.truth.pulsars import PulsarTruth
 
 NAME = "B1821-24"
@@ -140,8 +141,8 @@ def test_ground_fit_run_uploads_are_consistent_with_their_sigma():
 
     scn = S.load("cruise_to_mars_ground_fit").replace(scenario={"days": 60.0},
                                                       uploads={"interval_days_ms": 2.0})
-    world = build_world(scn)
-    ups = [it for _, it in uplink_schedule(scn, world) if isinstance(it, itf.TimingModelUpload)]
+    world = build_world(truth_spec(scn))
+    ups = [it for _, it in uplink_schedule(ground_spec(scn), world) if isinstance(it, itf.TimingModelUpload)]
     rng = np.random.default_rng(5)
     z = []
     for it in ups:
@@ -223,11 +224,11 @@ def test_a_glitch_during_the_run_gets_a_notice_and_a_fresh_fit():
     from sim.truth.world import build_world
 
     scn = S.load("cruise_to_mars_ground_fit").replace(scenario={"days": 80.0})
-    world = build_world(scn)
+    world = build_world(truth_spec(scn))
     truth = world.truths[NAME]
     t_g = world.t0_s + 20.0 * DAY_S
     truth.glitches = [(t_g, 9.5e-12)]
-    sched = uplink_schedule(scn, world)
+    sched = uplink_schedule(ground_spec(scn), world)
     notices = [(c, it) for c, it in sched if isinstance(it, itf.GlitchNotice)]
     assert [it.pulsar for _, it in notices] == [NAME]
     cycle, notice = notices[0]

@@ -22,6 +22,7 @@ from flightnav import interfaces as itf
 from flightnav.toa import PulseTemplate, ToaEstimator
 from sim.ground import template_offset as to
 from sim.ground.templates import ground_template
+from sim.scenario.specs import ground_spec, truth_spec
 
 N_BINS = 16384
 
@@ -169,7 +170,7 @@ def test_flight_residuals_against_the_upload_have_no_template_offset(source, mon
     40 dwells of 5e6 photons (the world's unpulsed share) timed by the flight's estimator with
     the template of the load document, folded with the first upload. With the fix the mean
     residual is within 4 sigma (its own and the upload's stated phase sigma) of 0; with the
-    uploads of before (no offset: `_template_offsets` returning {}) it is off by delta, more
+    uploads of before (no offset: `run_template_offsets` returning {}) it is off by delta, more
     than 10 of those sigma from 0 and within 4 sigma of delta. (Fails on the code before.)"""
     from sim.ground import uplinks
     from sim.ground.flight_load import flight_load, make_navigator
@@ -178,18 +179,18 @@ def test_flight_residuals_against_the_upload_have_no_template_offset(source, mon
 
     scn = load_default().replace(scenario={"days": 20.0, "seed": 1},
                                  truth={"template_counts": 20_000}, uploads={"source": source})
-    world = build_world(scn)
-    nav = make_navigator(json.loads(json.dumps(flight_load(scn, world))))
+    world = build_world(truth_spec(scn))
+    nav = make_navigator(json.loads(json.dumps(flight_load(ground_spec(scn), world))))
     name = "J0437-4715"
-    delta = to.run_template_offsets(specs_for(scn).ground, world)[name]
-    fixed = [it for _, it in uplinks.uplink_schedule(scn, world)]
+    delta = to.run_template_offsets(ground_spec(scn), world)[name]
+    fixed = [it for _, it in uplinks.uplink_schedule(ground_spec(scn), world)]
     mean, sig, sig_up = _dwell_residuals(scn, world, nav, name, fixed, np.random.default_rng(2))
     tol = 4 * np.hypot(sig, sig_up)
     print(f"{source}: delta {delta:.3e}; residual mean with the fix {mean:.2e} +- {sig:.1e} "
           f"(upload {sig_up:.1e})")
     assert abs(mean) < tol
-    monkeypatch.setattr(uplinks, "_template_offsets", lambda scn, world: {})
-    before = [it for _, it in uplinks.uplink_schedule(scn, world)]
+    monkeypatch.setattr(uplinks, "run_template_offsets", lambda ground, world: {})
+    before = [it for _, it in uplinks.uplink_schedule(ground_spec(scn), world)]
     mean0, sig0, _ = _dwell_residuals(scn, world, nav, name, before, np.random.default_rng(2))
     print(f"{source}: without the fix {mean0:.3e} +- {sig0:.1e}")
     assert abs(mean0) > 10 * tol

@@ -72,8 +72,8 @@ def test_scenario_refuses_a_manoeuvre_without_dv_and_guidance_off_the_cruise():
     """Boundary errors name the key: a `manoeuvre` telecommand needs [[uploads.manoeuvres]];
     onboard TCMs need the Mars cruise (its design gives the aim point)."""
     from ephemeris.timescales import MissionTime
-    from sim.ground.flight_load import navigator_config
     from sim.scenario.schema import ScenarioError, loads
+    from sim.scenario.specs import navigator_config
 
     head = '[scenario]\nextends = "defaults"\nname = "m"\ndays = 2.0\n[trajectory]\nkind = "static"\n'
     with pytest.raises(ScenarioError,

@@ -14,7 +14,8 @@ from ephemeris.timescales import MissionTime
 from sim.loop import closed_loop
 from sim.scenario import schema as scenario
 from sim.formats.oem import write_oem_states
-from sim.scenario.schema import ScenarioError
+from sim.scenario.specs import truth_spec
+from sim.truth.spec import TruthInputError
 from sim.truth.world import build_world
 
 NODE_STEP_S = 3600.0
@@ -38,7 +39,7 @@ def _write_cruise_oem(world, path, span_days):
 def cruise_and_oem(tmp_path_factory):
     path = tmp_path_factory.mktemp("oem") / "cruise.oem"
     scn = _cruise_scenario()
-    world = build_world(_cruise_scenario(days=3.5))      # the truth over 3.5 days and a margin
+    world = build_world(truth_spec(_cruise_scenario(days=3.5)))      # the truth over 3.5 days and a margin
     _write_cruise_oem(world, path, 3.5)
     scn_oem = scn.replace(trajectory={"kind": "oem", "oem_file": str(path)})
     return scn, world, scn_oem, path
@@ -46,7 +47,7 @@ def cruise_and_oem(tmp_path_factory):
 
 def test_oem_truth_matches_the_cruise_to_interpolation_error(cruise_and_oem):
     scn, world, scn_oem, _ = cruise_and_oem
-    w_oem = build_world(scn_oem)
+    w_oem = build_world(truth_spec(scn_oem))
     assert abs(w_oem.t0_s - world.t0_s) < 1e-6              # OEM epochs carry microseconds
     t = world.t0_s + np.linspace(0.3, 3.2 * DAY_S / NODE_STEP_S, 400) * NODE_STEP_S
     r_ref, v_ref = world.trajectory.state(t)
@@ -71,22 +72,22 @@ def test_oem_run_flies_like_the_cruise(cruise_and_oem):
 
 def test_oem_bad_input_refused_by_name(cruise_and_oem, tmp_path):
     _, _, scn_oem, path = cruise_and_oem
-    with pytest.raises(ScenarioError, match="trajectory.oem_file: no such file"):
-        build_world(scn_oem.replace(trajectory={"oem_file": str(tmp_path / "none.oem")}))
-    with pytest.raises(ScenarioError, match="trajectory.oem_file: required"):
-        build_world(scn_oem.replace(trajectory={"oem_file": ""}))
-    with pytest.raises(ScenarioError, match="covers .* the run needs"):
-        build_world(scn_oem.replace(scenario={"days": 4.0}))
+    with pytest.raises(TruthInputError, match="trajectory.oem_file: no such file"):
+        build_world(truth_spec(scn_oem.replace(trajectory={"oem_file": str(tmp_path / "none.oem")})))
+    with pytest.raises(TruthInputError, match="trajectory.oem_file: required"):
+        build_world(truth_spec(scn_oem.replace(trajectory={"oem_file": ""})))
+    with pytest.raises(TruthInputError, match="covers .* the run needs"):
+        build_world(truth_spec(scn_oem.replace(scenario={"days": 4.0})))
     text = path.read_text()
     for old, new, key in (("SOLAR SYSTEM BARYCENTER", "EARTH", "CENTER_NAME = EARTH"),
                           ("REF_FRAME = ICRF", "REF_FRAME = ITRF2000", "REF_FRAME = ITRF2000"),
                           ("TIME_SYSTEM = TDB", "TIME_SYSTEM = UTC", "TIME_SYSTEM = UTC")):
         bad = tmp_path / f"bad_{key.split()[0]}.oem"
         bad.write_text(text.replace(old, new))
-        with pytest.raises(ScenarioError, match=f"trajectory.oem_file: .*{key} not supported"):
-            build_world(scn_oem.replace(trajectory={"oem_file": str(bad)}))
-    with pytest.raises(ScenarioError, match="truth.manoeuvres"):
-        build_world(scn_oem.replace(truth={"manoeuvres": [{"day": 1.0, "dv_mps": [0, 0, 1]}]}))
+        with pytest.raises(TruthInputError, match=f"trajectory.oem_file: .*{key} not supported"):
+            build_world(truth_spec(scn_oem.replace(trajectory={"oem_file": str(bad)})))
+    with pytest.raises(TruthInputError, match="truth.manoeuvres"):
+        build_world(truth_spec(scn_oem.replace(truth={"manoeuvres": [{"day": 1.0, "dv_mps": [0, 0, 1]}]})))
 
 
 def test_oem_file_relative_to_the_scenario_file(cruise_and_oem, tmp_path):
@@ -99,5 +100,5 @@ def test_oem_file_relative_to_the_scenario_file(cruise_and_oem, tmp_path):
     toml = (text[:start] + '[trajectory]\nkind = "oem"\noem_file = "traj/c.oem"\n\n'
             + text[end:]).replace("days = 10.0", "days = 2.0")
     (tmp_path / "mine.toml").write_text(toml)
-    w = build_world(scenario.load(tmp_path / "mine.toml"))
+    w = build_world(truth_spec(scenario.load(tmp_path / "mine.toml")))
     assert abs(w.t0_s - world.t0_s) < 1e-6

@@ -14,6 +14,7 @@ import pytest
 pytest.importorskip("pint")
 
 from ephemeris.timescales import utc_to_mission  # noqa: E402
+from sim.scenario.specs import truth_spec  # noqa: E402
 from sim.truth import pint_phase as pt  # noqa: E402
 
 NAMES = ("B0531+21", "B0540-69", "B1509-58", "B1821-24", "B1937+21", "J0030+0451",
@@ -168,7 +169,7 @@ def test_the_worlds_truth_phase_is_pints_for_all_ten_pulsars(cache):
 
     scn = scenario.load_default().replace(schedule={"pulsars": list(NAMES)},
                                           truth={"phase_model": "pint", "pulsar_noise": False})
-    world = build_world(scn)
+    world = build_world(truth_spec(scn))
     start = world.t0
     for name in NAMES:
         model = pt.load_pint_model(pt.catalogue_par_path(name))

@@ -11,6 +11,7 @@ import pytest
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S
 from ephemeris.timescales import MissionTime
+from sim.scenario.specs import truth_spec
 from sim.truth import instrument
 from sim.scenario import schema as scenario
 from sim.truth.photons import PhotonSource
@@ -52,9 +53,9 @@ def _truth_direction_of_first_dwell(monkeypatch, **truth):
     # 60 days into the cruise (it starts in November 2026): January 2027
     scn = scenario.load_default().replace(scenario={"days": 2.0}, schedule={"pulsars": [J0437]},
                                           trajectory={"cruise_offset_days": 60.0}, truth=truth)
-    world = build_world(scn)
+    world = build_world(truth_spec(scn))
     t_start = world.t0 + 100.0
-    PhotonSource(scn, world).cycle_events(J0437, t_start, t_start + scn.filter.cycle_s)
+    PhotonSource(truth_spec(scn), world).cycle_events(J0437, t_start, t_start + scn.filter.cycle_s)
     return world, t_start, seen[0]
 
 

@@ -16,6 +16,7 @@ import pytest
 
 from ephemeris.constants import C_MPS, DAY_S, GM_M3S2, KPC_M
 from sim.scenario import schema as scenario
+from sim.scenario.specs import truth_spec
 from sim.truth.photons import PhotonSource
 from sim.scenario.schema import ScenarioError
 from sim.truth.mismatch import PARALLAX_SIGMA_MAS, delay_hooks
@@ -38,7 +39,7 @@ def _first_cycle(scn, monkeypatch=None):
     """(world, events, SSB epochs of the phase look-ups, (r, ts, n) of the extra transfer) of
     the first cycle on the first scheduled pulsar; with `monkeypatch`, the craft positions and
     directions of the craft-to-SSB transfer are appended to `seen` first, as (r, None, n)."""
-    world = build_world(scn)
+    world = build_world(truth_spec(scn))
     name = scn.schedule.pulsars[0]
     truth, epochs, seen = world.truths[name], [], []
     inner_phase = truth.phase
@@ -65,7 +66,7 @@ def _first_cycle(scn, monkeypatch=None):
             return inner_delay(r_m, r_sun_m, n_hat, distance_m)
         monkeypatch.setattr(instrument, "true_ssb_delay_s", delay_spy)
     t_start = world.t0 + 100.0
-    events = PhotonSource(scn, world).cycle_events(name, t_start, t_start + scn.filter.cycle_s)
+    events = PhotonSource(truth_spec(scn), world).cycle_events(name, t_start, t_start + scn.filter.cycle_s)
     return world, events, epochs[0], seen
 
 
@@ -162,7 +163,7 @@ def test_distance_draws_have_the_stated_sigmas():
     cat = load_catalogue()
     psrs = {n: cat[n] for n in base.schedule.pulsars}
     seeds = range(400)
-    draws = [realise_mismatch(base.replace(scenario={"seed": s}), psrs).distance_m for s in seeds]
+    draws = [realise_mismatch(truth_spec(base.replace(scenario={"seed": s})), psrs).distance_m for s in seeds]
     px = np.array([KPC_M / d[J0437] for d in draws])
     ln_dm = np.log(np.array([d["B1821-24"] / psrs["B1821-24"].distance_m for d in draws]))
     sigma = PARALLAX_SIGMA_MAS[J0437]
@@ -173,7 +174,7 @@ def test_distance_draws_have_the_stated_sigmas():
 
 
 def _clock_factors(scn):
-    real = realise_mismatch(scn, {})
+    real = realise_mismatch(truth_spec(scn), {})
     return real.clock["h0_s"] / scn.clock.h0_s, real.clock["h_minus2_hz"] / scn.clock.h_minus2_hz
 
 
@@ -197,7 +198,7 @@ def test_true_clock_noise_has_the_drawn_coefficients_not_the_filters():
     seed = next(s for s in range(100) if all(abs(math.log(x)) > math.log(1.5) for x in
                                              _clock_factors(base.replace(scenario={"seed": s}))))
     scn = base.replace(scenario={"seed": seed})
-    world = build_world(scn)
+    world = build_world(truth_spec(scn))
     h0, hm2 = world.mismatch.clock["h0_s"], world.mismatch.clock["h_minus2_hz"]
     tau = np.arange(int(3 * DAY_S / dt)) * dt
     b, d = world.clock.bias_s(tau), world.clock.drift(tau)
@@ -232,7 +233,7 @@ def test_ephemeris_offsets_of_the_truths_sun_and_jupiter_have_the_stated_size():
     ij = list(inner.bodies).index("jupiter")
     sq_sun, sq_jup = [], []
     for s in range(300):
-        real = realise_mismatch(base.replace(scenario={"seed": s}), {})
+        real = realise_mismatch(truth_spec(base.replace(scenario={"seed": s})), {})
         sun = delay_hooks(real)[0]
         sq_sun.append(np.sum((sun(ts) - sun_ref) ** 2, axis=-1))
         grav = OffsetPositions(inner, real)
@@ -255,8 +256,8 @@ def test_moved_sun_moves_the_truth_trajectory_by_its_newtonian_pull():
     from ephemeris.planets import de421_path
 
     base = scenario.load("static_1au_x").replace(scenario={"days": 1.0})
-    off = build_world(base.replace(truth=ALL_OFF))
-    on = build_world(base.replace(truth=dict(ALL_OFF, ephemeris_error_sun_km=1000.0)))
+    off = build_world(truth_spec(base.replace(truth=ALL_OFF)))
+    on = build_world(truth_spec(base.replace(truth=dict(ALL_OFF, ephemeris_error_sun_km=1000.0))))
     t_end = 1.0 * DAY_S
     t = off.t0_s + np.linspace(0.0, t_end, 201)
     r = off.trajectory.state(t)[0]
@@ -284,7 +285,7 @@ def test_switching_one_mismatch_off_keeps_the_others_draws():
     from ephemeris.pulsars import load_catalogue
 
     psrs = {J0437: load_catalogue()[J0437]}
-    assert realise_mismatch(on, psrs).distance_m == realise_mismatch(all_on, psrs).distance_m
+    assert realise_mismatch(truth_spec(on), psrs).distance_m == realise_mismatch(truth_spec(all_on), psrs).distance_m
 
 
 @pytest.mark.parametrize("key, value", [("clock_noise_factor_max", 0.5),

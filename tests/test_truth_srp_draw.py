@@ -8,6 +8,7 @@ import numpy as np
 from scipy import stats
 
 from sim.scenario import schema as scenario
+from sim.scenario.specs import truth_spec
 from sim.truth.world import build_world, true_cr
 
 
@@ -19,7 +20,7 @@ def _scale(scn, cr):
 def test_true_srp_scales_over_seeds_follow_the_filters_prior():
     base = scenario.load_default()
     assert base.truth.cr_from_prior
-    scales = np.array([_scale(base, true_cr(base.replace(scenario={"seed": s})))
+    scales = np.array([_scale(base, true_cr(truth_spec(base.replace(scenario={"seed": s}))))
                        for s in range(1, 401)])
     sigma = base.filter.initial_srp_scale_sigma
     p = stats.kstest(scales, "norm", args=(1.0, sigma)).pvalue
@@ -31,8 +32,8 @@ def test_true_srp_scales_over_seeds_follow_the_filters_prior():
 def test_off_keeps_the_scenario_cr_and_the_world_uses_the_draw():
     base = scenario.load_default().replace(scenario={"days": 1.0})
     off = base.replace(truth={"cr_from_prior": False})
-    assert true_cr(off) == off.truth.cr
-    w = build_world(base)
-    cr = true_cr(base)
+    assert true_cr(truth_spec(off)) == off.truth.cr
+    w = build_world(truth_spec(base))
+    cr = true_cr(truth_spec(base))
     assert w.force.cr == cr and cr != base.truth.cr
     assert np.isclose(w.srp_scale_true, _scale(base, cr))
