@@ -11,9 +11,8 @@ from __future__ import annotations
 
 import math
 
+from ephemeris.constants import DAY_S
 from sim.scenario.limits import MAX_CYCLES
-
-DAY_S = 86_400.0
 MAX_F0_HZ = 2000.0          # above the fastest known pulsar (716 Hz) with margin
 MAX_ABS_F1_HZ_S = 1e-8      # the Crab's |F1| is 3.7e-10 Hz/s
 MAX_ABS_F2_HZ_S2 = 1e-18
