@@ -1,13 +1,17 @@
-"""Architecture rules of the house (docs/design.md, "Import rules" and "Size rules"), read from
-the source with `ast` alone: no external tool, nothing imported from the code under test.
+"""Architecture rules of the house (docs/design.md, "Import rules"), read from the source with
+`ast` alone: no external tool, nothing imported from the code under test.
 
-Rules: no file over 500 lines in flightnav/ephemeris/sim/hil_stub; no function in flightnav over
-80 lines; at most one broad `except` (bare, `Exception`, `BaseException`) in flightnav, and that
-one in flightnav/navigator.py; flightnav imports only the standard library, numpy, scipy.linalg,
-filterpy, ephemeris and itself, and no private (`_x`) module or name of another package; nothing
+Rules: no function in flightnav over 80 lines (a flight-code rule: one screen per function); at
+most one broad `except` (bare, `Exception`, `BaseException`) in flightnav, and that one in
+flightnav/navigator.py; flightnav imports only the standard library, numpy, scipy.linalg,
+ephemeris and itself (filterpy is the tests' reference for its EKF, not a flight dependency),
+and no private (`_x`) module or name of another package; nothing
 in sim imports hil_stub; no import cycle among the project's modules, counting imports made
-inside functions. The rule checks themselves are exercised on small made-up sources first
-(`test_detector_*`), so a rule that passes has been shown able to fail.
+inside functions; inside sim, a sub-package imports only those below it (formats < truth <
+ground < scenario < analysis < loop < cli), nothing imports sim.cli, and no module sits directly
+in sim/ but its __init__. There is no cap on a file's length: a file holds one idea, however long.
+The rule checks themselves are exercised on small made-up sources first (`test_detector_*`), so a
+rule that passes has been shown able to fail.
 """
 
 from __future__ import annotations
@@ -20,9 +24,8 @@ import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("flightnav", "ephemeris", "sim", "hil_stub")
-MAX_FILE_LINES = 500
 MAX_FLIGHT_FUNCTION_LINES = 80
-FLIGHT_ALLOWED_ROOTS = {"numpy", "filterpy", "ephemeris", "flightnav"}
+FLIGHT_ALLOWED_ROOTS = {"numpy", "ephemeris", "flightnav"}
 
 
 # -- reading the source --------------------------------------------------------------------------
@@ -85,7 +88,7 @@ def long_functions(tree: ast.AST, limit: int) -> list[tuple[str, int, int]]:
 
 def flight_import_problems(imports, where: str) -> list[str]:
     """Imports flight code may not make: a root outside the allowed set (scipy only as
-    scipy.linalg), or a private module or name of another package."""
+    scipy.linalg; filterpy no longer), or a private module or name of another package."""
     problems = []
     for mod, names, line in imports:
         root = mod.split(".")[0]
@@ -102,16 +105,26 @@ def flight_import_problems(imports, where: str) -> list[str]:
     return problems
 
 
-def strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
-    """Components of more than one node, i.e. the import cycles: the project's one Tarjan,
-    `tools/import_layers.py`'s `cycles` (a script, so loaded from its file)."""
+def _import_layers():
+    """`tools/import_layers.py` (a script, so loaded from its file): the project's one Tarjan and
+    its one statement of sim's layers."""
     import importlib.util
 
     path = ROOT / "tools" / "import_layers.py"
     spec = importlib.util.spec_from_file_location("import_layers", path)
     layers = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(layers)
-    return layers.cycles({v: set(graph.get(v, ())) for v in graph})
+    return layers
+
+
+def strongly_connected(graph: dict[str, set[str]]) -> list[list[str]]:
+    """Components of more than one node, i.e. the import cycles."""
+    return _import_layers().cycles({v: set(graph.get(v, ())) for v in graph})
+
+
+def upward_sim_imports(graph: dict[str, set[str]]) -> list[str]:
+    """Imports between sim's sub-packages that run back up, and imports of sim.cli."""
+    return _import_layers().upward_imports(graph)
 
 
 def project_import_graph() -> dict[str, set[str]]:
@@ -141,11 +154,12 @@ def test_detector_broad_except_and_long_function():
 def test_detector_flight_imports_and_relative_resolution():
     src = ("import numpy as np\nimport scipy.linalg\nfrom scipy import stats\n"
            "from scipy.integrate import _ivp\nimport sim.loop.closed_loop\nfrom . import ekf\n"
-           "from ephemeris._private import x\nimport math\nfrom __future__ import annotations\n")
+           "from ephemeris._private import x\nimport math\nfrom __future__ import annotations\n"
+           "import filterpy.kalman\n")
     imps = imports_of(ast.parse(src), "flightnav.navigator", False)
     assert ("flightnav", ["ekf"], 6) in imps
     problems = flight_import_problems(imps, "f.py")
-    assert [p.split(":")[1] for p in problems] == ["3", "4", "5", "7"]
+    assert [p.split(":")[1] for p in problems] == ["3", "4", "5", "7", "10"]
 
 
 def test_detector_cycles():
@@ -154,11 +168,33 @@ def test_detector_cycles():
     assert strongly_connected({"a": {"b"}, "b": set()}) == []
 
 
+def test_detector_sim_layers():
+    graph = {"sim.truth.world": {"sim.formats.oem", "sim.scenario.schema"},
+             "sim.ground.uplinks": {"sim.truth.world"},
+             "sim.loop.closed_loop": {"sim.analysis.summary", "sim.cli.run"},
+             "sim.cli.run": {"sim.loop.closed_loop"}, "sim.odd.x": {"sim.truth.world"},
+             "hil_stub.cli": {"sim.cli"}, "sim.cli": {"sim.cli.run"}}
+    found = upward_sim_imports(graph)
+    assert any(f.startswith("sim.truth.world imports sim.scenario.schema") for f in found)
+    assert any(f.startswith("sim.loop.closed_loop imports sim.cli.run") for f in found)
+    assert any(f.startswith("sim.odd.x imports") for f in found)
+    assert any(f.startswith("hil_stub.cli imports sim.cli") for f in found)
+    assert len(found) == 4, found                       # the downward ones are allowed
+
+
 # -- the rules -----------------------------------------------------------------------------------
-def test_no_file_over_500_lines():
-    long = [f"{p.relative_to(ROOT)}: {n} lines" for pkg in PACKAGES for p in _py_files(pkg)
-            if (n := len(p.read_text(encoding="utf-8").splitlines())) > MAX_FILE_LINES]
-    assert not long, "files over 500 lines:\n" + "\n".join(long)
+def test_sim_sub_packages_import_only_downward():
+    graph = project_import_graph()
+    found = upward_sim_imports(graph)
+    assert not found, "imports that run back up inside sim:\n" + "\n".join(found)
+
+
+def test_no_module_directly_in_sim_but_its_init():
+    loose = sorted(p.name for p in (ROOT / "sim").glob("*.py") if p.name != "__init__.py")
+    assert not loose, f"modules directly in sim/ (belong in a sub-package): {loose}"
+    subs = {p.parent.name for p in (ROOT / "sim").glob("*/__init__.py")}
+    layers = set(_import_layers().SIM_LAYERS)
+    assert subs == layers, f"sim sub-packages {sorted(subs)} != SIM_LAYERS {sorted(layers)}"
 
 
 def test_no_flight_function_over_80_lines():

@@ -5,7 +5,8 @@
 Every import counts, also those inside functions (a lazy import is still a dependency). Checks:
 no cycle between modules (a module importing one that imports it, directly or through others);
 `sim` never imports `hil_stub`; `flightnav` imports neither `sim` nor `hil_stub`; the HIL flight
-host (`hil_stub.fsw_host`) imports only `flightnav`, `ephemeris` and `hil_stub`.
+host (`hil_stub.fsw_host`) imports only `flightnav`, `ephemeris` and `hil_stub`; inside `sim`, a
+sub-package imports only those below it in `SIM_LAYERS` (and nothing imports `sim.cli`).
 """
 
 from __future__ import annotations
@@ -19,6 +20,8 @@ PACKAGES = ("sim", "hil_stub", "flightnav", "ephemeris")
 FORBIDDEN = {"sim": ("hil_stub",), "flightnav": ("sim", "hil_stub"),
              "ephemeris": ("sim", "hil_stub", "flightnav")}
 HOST_ALLOWED = ("flightnav", "ephemeris", "hil_stub")
+# sim's sub-packages, lowest first: each may import only those before it (docs/design.md).
+SIM_LAYERS = ("formats", "truth", "ground", "scenario", "analysis", "loop", "cli")
 
 
 def modules(root: Path = ROOT) -> dict[str, Path]:
@@ -107,10 +110,36 @@ def problems(root: Path = ROOT) -> list[str]:
         for t in sorted(ts):
             if t.split(".")[0] in FORBIDDEN.get(top, ()):
                 out.append(f"{m} imports {t} ({top} must not import {t.split('.')[0]})")
+    out += upward_imports(g)
     for t in sorted(reachable(g, "hil_stub.fsw_host")):
         if t.split(".")[0] not in HOST_ALLOWED:
             out.append(f"hil_stub.fsw_host reaches {t} (the flight host imports only "
                        f"{', '.join(HOST_ALLOWED)})")
+    return out
+
+
+def sim_layer(module: str) -> str | None:
+    """The sim sub-package a module belongs to (None outside sim or for sim/__init__)."""
+    parts = module.split(".")
+    return parts[1] if parts[0] == "sim" and len(parts) > 1 else None
+
+
+def upward_imports(g: dict[str, set[str]], layers=SIM_LAYERS) -> list[str]:
+    """Imports between sim's sub-packages that run back up (or sideways into an unknown one), and
+    any import of sim.cli from outside it."""
+    out = []
+    for m, ts in sorted(g.items()):
+        here = sim_layer(m)
+        for t in sorted(ts):
+            there = sim_layer(t)
+            if there == "cli" and here != "cli":
+                out.append(f"{m} imports {t} (nothing imports sim.cli)")
+            elif here is None or there is None or here == there:
+                continue
+            elif here not in layers or there not in layers:
+                out.append(f"{m} imports {t} (sub-package not in SIM_LAYERS)")
+            elif layers.index(there) > layers.index(here):
+                out.append(f"{m} imports {t} (sim.{here} sits below sim.{there})")
     return out
 
 

@@ -21,6 +21,7 @@ import math
 
 from ephemeris.constants import AU_M, DAY_S, JD_J2000
 from ephemeris.pulsars import PULSAR_NAMES  # noqa: F401  (the names a scenario may schedule)
+from sim.truth.spec import truth_margin_s
 
 
 class ScenarioError(ValueError):
@@ -142,7 +143,7 @@ def _check_commands(s: dict, fail) -> None:
 
 def _check_window(s: dict, t0_s: float, fail) -> None:
     lo, hi = _onboard_window_s()
-    margin_s = 2 * s["filter"].cycle_s + s["schedule"].dwell_s
+    margin_s = truth_margin_s(s["filter"].cycle_s, s["schedule"].dwell_s)
     t_end_s = t0_s + s["scenario"].days * DAY_S + margin_s
     if t0_s < lo or t_end_s > hi:
         start_jd, end_jd = JD_J2000 + t0_s / DAY_S, JD_J2000 + t_end_s / DAY_S
