@@ -29,6 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import DataError, DataMissing
 from ephemeris.onboard_nodes import (STATUS_BAD_OUTPUT, STATUS_OK,  # noqa: F401 (re-exported)
                                      STATUS_OUTSIDE_WINDOW, NodeEvaluator)
 from ephemeris.planets import GRAVITY_BODIES
@@ -45,11 +46,11 @@ _REQUIRED = ("format_version", "bodies", "gm_m3s2", "series", "window_s", "grid_
 _VECTOR_CHUNK = 8192
 
 
-class OnboardEphemerisFileError(ValueError):
+class OnboardEphemerisFileError(DataError, ValueError):
     """The onboard ephemeris file is missing, unreadable or not a valid product."""
 
 
-class OnboardEphemerisFileMissing(OnboardEphemerisFileError, FileNotFoundError):
+class OnboardEphemerisFileMissing(OnboardEphemerisFileError, DataMissing):
     """The onboard ephemeris file does not exist."""
 
 

@@ -18,8 +18,10 @@ from __future__ import annotations
 
 import re
 
+from ephemeris.errors import InputError
 
-class ParFileError(ValueError):
+
+class ParFileError(InputError):
     """A .par file (or text) that cannot be used: says which file, line, field and why."""
 
     def __init__(self, source: str, line: int | None, key: str | None, reason: str):

@@ -12,10 +12,11 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import DAY_S, GM_M3S2
+from ephemeris.errors import DataMissing
 from ephemeris.timescales import MissionTime, TimeRangeError
 
 
-class EphemerisDataMissing(FileNotFoundError):
+class EphemerisDataMissing(DataMissing):
     """The DE421 kernel is not installed."""
 
 

@@ -28,8 +28,10 @@ from pathlib import Path
 import numpy as np
 from scipy.special import i0e
 
+from ephemeris.errors import InputError
 
-class ProfileFileError(ValueError):
+
+class ProfileFileError(InputError):
     """A malformed profile template file (says which file, line and why)."""
 
 

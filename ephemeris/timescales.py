@@ -16,9 +16,10 @@ from __future__ import annotations
 import numpy as np
 
 from ephemeris.constants import DAY_S, JD_J2000
+from ephemeris.errors import DataError
 
 
-class TimeRangeError(ValueError):
+class TimeRangeError(DataError, ValueError):
     """An epoch outside the span a product or conversion supports."""
 
 

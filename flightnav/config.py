@@ -13,10 +13,11 @@ import math
 from dataclasses import dataclass, field, fields
 
 from ephemeris.constants import DAY_S
+from ephemeris.errors import InputError
 from ephemeris.timescales import MissionTime
 
 
-class ConfigError(ValueError):
+class ConfigError(InputError):
     """A navigator configuration value that cannot be used; the message names the field."""
 
 

@@ -21,6 +21,7 @@ import json
 
 import numpy as np
 
+from ephemeris.errors import InputError
 from ephemeris.timescales import MissionTime
 from flightnav import config as fc
 from flightnav.interfaces import Command, GlitchNotice, TimingModelUpload
@@ -28,7 +29,7 @@ from flightnav.model_codec import model_from_text, model_to_text  # noqa: F401 (
 from flightnav.upload_covariance import CovarianceError, checked_covariance
 
 
-class LoadError(ValueError):
+class LoadError(InputError):
     """A load document or uplink that cannot be used: the message names the key and why."""
 
 

@@ -17,12 +17,14 @@ from __future__ import annotations
 
 import numpy as np
 
+from ephemeris.errors import InputError
+
 N_PARAMS = 3                 # phase offset, dF0, dF1
 SYMMETRY_RTOL = 1e-9         # |C - C^T| relative to sqrt(|C_ii C_jj|)
 PSD_RTOL = 1e-12             # eigenvalues of the correlation matrix above -PSD_RTOL
 
 
-class CovarianceError(ValueError):
+class CovarianceError(InputError):
     """An uploaded covariance the flight software cannot use (the message says why)."""
 
 

@@ -28,6 +28,8 @@ import struct
 
 import numpy as np
 
+from ephemeris.errors import XnavError
+
 PRIMARY_HEADER_LEN = 6
 PEC_LEN = 2
 MIN_PACKET_LEN = PRIMARY_HEADER_LEN + PEC_LEN    # data field holds at least the PEC
@@ -48,7 +50,7 @@ _HDR = struct.Struct(">HHH")
 _PEC = struct.Struct(">H")
 
 
-class PacketFormatError(ValueError):
+class PacketFormatError(XnavError, ValueError):
     """A packet could not be built: a field is out of its range (ground/sim side only)."""
 
 

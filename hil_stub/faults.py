@@ -26,6 +26,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ephemeris.errors import InputError
+
 FAULT_KINDS = ("drop", "truncate", "bitflip", "garbage", "duplicate", "stall")
 _PARAMS = {"stall_s": float, "garbage_max": int, "min_gap": int}
 # Upper limits of the parameters (why: a stall longer than a minute is a dead instrument, not a
@@ -33,7 +35,7 @@ _PARAMS = {"stall_s": float, "garbage_max": int, "min_gap": int}
 _PARAM_LIMITS = {"stall_s": 60.0, "garbage_max": 65_536, "min_gap": 1_000_000}
 
 
-class FaultSpecError(ValueError):
+class FaultSpecError(InputError):
     """A fault specification string that cannot be used."""
 
 

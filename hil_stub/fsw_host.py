@@ -29,6 +29,7 @@ import time
 
 import numpy as np
 
+from ephemeris.errors import RunError
 from flightnav.cycle import run_cycles
 from flightnav.load import build_navigator, decode_uplink, encode_uplink
 from hil_stub import ccsds
@@ -40,11 +41,11 @@ EXIT_INSTRUMENT_LOST = 3
 EXIT_GROUND_LOST = 4
 
 
-class InstrumentLost(RuntimeError):
+class InstrumentLost(RunError):
     """The instrument process is gone or stalled (watchdog, end of stream, failed request)."""
 
 
-class GroundLost(RuntimeError):
+class GroundLost(RunError):
     """The telemetry link to the ground (the harness) is gone."""
 
 

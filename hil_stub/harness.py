@@ -31,6 +31,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import RunError
 from hil_stub import event_packets as ep
 from hil_stub import faults
 from hil_stub.driver import CollectingReceiver
@@ -39,7 +40,7 @@ from hil_stub.restart_plan import RestartPlan, close_quietly, merge_link_counts
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
-class HilError(RuntimeError):
+class HilError(RunError):
     """A HIL process failed (its exit status and the end of its stderr are in the message)."""
 
 

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ephemeris.constants import C_MPS, DAY_S, JULIAN_YEAR_S
+from ephemeris.errors import InputError
 from ephemeris.frames import icrf_to_ecliptic
 from sim.analysis.dop import dilution_of_precision
 
@@ -61,7 +62,7 @@ UPDATE_WINDOW_S = {"ms": 0.25 * JULIAN_YEAR_S, "fd": 3.0 * DAY_S}
 SOURCES = ("instrument", "timing_model", "instrument_and_timing_model", "pulsar_position", "total")
 
 
-class BudgetInputError(ValueError):
+class BudgetInputError(InputError):
     """A budget was asked for something it cannot compute (what and why in the message)."""
 
 

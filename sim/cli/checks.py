@@ -12,6 +12,7 @@ import math
 import os
 from pathlib import Path
 
+from ephemeris.errors import InputError
 from sim.scenario.limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
 
 MAX_TRIALS = 1_000_000         # Monte Carlo trials (budget, paper, toa)
@@ -21,7 +22,7 @@ MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
 
 
-class FlagError(ValueError):
+class FlagError(InputError):
     """A command-line flag out of range: names the flag, the value and the limit."""
 
 

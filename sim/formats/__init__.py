@@ -7,6 +7,8 @@ Each module is one format (or one step). What a module cannot interpret is refus
 
 from __future__ import annotations
 
+from ephemeris.errors import InputError
 
-class FormatError(ValueError):
+
+class FormatError(InputError):
     """A file this package cannot interpret: says which file, where and which keyword/column."""

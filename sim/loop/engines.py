@@ -25,16 +25,18 @@ import traceback
 from dataclasses import dataclass
 from typing import Any, Callable, Sequence
 
+from ephemeris.errors import InputError, RunError
+
 ENGINES = ("serial", "process", "dask")
 SCHEDULER_TIMEOUT_S = 10.0
 DASK_EXTRA_HINT = "install the optional extra: pip install 'xnav[dask]'"
 
 
-class EngineError(ValueError):
+class EngineError(InputError):
     """The engine cannot run at all (bad engine name, no jobs, dask missing, no scheduler)."""
 
 
-class EnsembleError(RuntimeError):
+class EnsembleError(RunError):
     """Some members failed; `failed` maps seed -> reason, `results` holds None at their places."""
 
     def __init__(self, failed: dict, results: list):

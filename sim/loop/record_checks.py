@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import math
 
+from ephemeris.errors import InputError
 from sim.scenario.limits import MAX_CYCLES
 
 DAY_S = 86_400.0
@@ -20,7 +21,7 @@ MAX_ABS_F2_HZ_S2 = 1e-18
 PEPOCH_MJD = (40_000.0, 70_000.0)   # 1968 .. 2050
 
 
-class RecordingError(ValueError):
+class RecordingError(InputError):
     """A recording that cannot be replayed: says which file and what is wrong."""
 
 

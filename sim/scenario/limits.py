@@ -19,11 +19,13 @@ from __future__ import annotations
 
 import math
 
+from ephemeris.errors import InputError
+
 PULSAR_NAMES = ("B1937+21", "B0531+21", "B1821-24", "J0218+4232", "J0205+6449", "J0437-4715",
                 "B0540-69", "J1012+5307", "J0030+0451", "B1509-58")
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file that cannot be run: says which file, which key and why."""
 
 

@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import DAY_S, GM_M3S2
+from ephemeris.errors import SolveError
 from sim.truth.lambert import LambertError, lambert
 from sim.truth.dynamics import TruthForceModel, TruthTrajectory, propagate_truth
 
@@ -40,7 +41,7 @@ DEPARTURE_STEP_DAYS = 4.0
 TOF_DAYS = (150.0, 400.0, 5.0)
 
 
-class TrajectoryDesignError(RuntimeError):
+class TrajectoryDesignError(SolveError, RuntimeError):
     """The cruise design did not converge."""
 
 

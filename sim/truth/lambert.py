@@ -12,8 +12,10 @@ from __future__ import annotations
 
 import numpy as np
 
+from ephemeris.errors import SolveError
 
-class LambertError(ValueError):
+
+class LambertError(SolveError, ValueError):
     """No single-revolution solution for the given geometry and time of flight."""
 
 

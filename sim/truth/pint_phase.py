@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import InputError
 from ephemeris.timescales import MissionTime
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
@@ -52,7 +53,7 @@ DIRECTION_STEP_DAYS = 1.0
 BLOCK_DAYS = 64               # cache granule (days, aligned on MJD multiples)
 
 
-class PintParError(ValueError):
+class PintParError(InputError):
     """A .par line PINT cannot take (says file, line and key)."""
 
 
