@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import DAY_S, JULIAN_YEAR_S, KPC_M
+from ephemeris.errors import DataMissing, InputKeyError
 from ephemeris.frames import (ecliptic_to_icrf, icrf_to_ecliptic,  # noqa: F401 (re-exported)
                               icrf_unit_vector, sky_basis)
 from ephemeris.par_astrometry import distance_m, drifted_direction, equatorial_astrometry
@@ -179,8 +180,8 @@ def _load_all() -> tuple:
         par_path = PAR_DIR / f"{name}.par"
         prof_path = PROFILE_DIR / f"{name}.prof"
         if not par_path.is_file():
-            raise FileNotFoundError(f"pulsar catalogue file missing: {par_path} "
-                                    "(part of the xnav package data; reinstall the package)")
+            raise DataMissing(f"pulsar catalogue file missing: {par_path} "
+                              "(part of the xnav package data; reinstall the package)")
         psr = pulsar_from_files(par_path, prof_path)
         if psr.name != name:
             raise ParFileError(str(par_path), None, "PSR",
@@ -199,7 +200,7 @@ def get_pulsar(name: str) -> Pulsar:
     try:
         return cat[name]
     except KeyError:
-        raise KeyError(f"unknown pulsar {name!r}; known: {', '.join(cat)}") from None
+        raise InputKeyError(f"unknown pulsar {name!r}; known: {', '.join(cat)}") from None
 
 
 def timing_model_error_s(pulsar: Pulsar, age_s):

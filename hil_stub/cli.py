@@ -69,6 +69,7 @@ def run(args) -> int:
     import json
     import sys
 
+    from ephemeris.errors import InputError
     from hil_stub.faults import parse_spec
     from hil_stub.harness import run_hil
     from sim.loop import closed_loop
@@ -92,7 +93,7 @@ def run(args) -> int:
     if not args.json:
         bar = ProgressBar(f"xnav hil {scn.name}", stream=sys.stderr)
     if not (args.watchdog == args.watchdog and 0.5 < args.watchdog <= 3600):
-        raise ValueError(f"--watchdog {args.watchdog}: must be > 0.5 s (the heartbeat period) "
+        raise InputError(f"--watchdog {args.watchdog}: must be > 0.5 s (the heartbeat period) "
                          f"and <= 3600 s")
     res = run_hil(scn, fault_spec=spec, fault_seed=fault_seed, link=args.link, pace_s=args.pace,
                   cycle_timeout_s=args.cycle_timeout, watchdog_s=args.watchdog,
@@ -188,6 +189,7 @@ def _with_fsw_kill(scn, day, checkpoint):
     import math
 
     from ephemeris.constants import DAY_S
+    from ephemeris.errors import InputError
     from sim.loop.closed_loop import n_cycles_for
 
     changes = {} if checkpoint is None else {"reset_checkpoint": checkpoint}
@@ -196,7 +198,7 @@ def _with_fsw_kill(scn, day, checkpoint):
         cycle_s = scn.filter.cycle_s
         k = int(round(day * DAY_S / cycle_s)) if math.isfinite(day) else -1
         if not (0.0 < day < scn.days and 1 <= k < n):
-            raise ValueError(f"--kill-fsw-at-day {day:g}: not inside the run (a cycle after the "
+            raise InputError(f"--kill-fsw-at-day {day:g}: not inside the run (a cycle after the "
                              f"first and before the last of its {n} cycles of {cycle_s:g} s, "
                              f"0 < D < {scn.days:g} days)")
         changes["reset_days"] = [float(day)]

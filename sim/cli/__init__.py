@@ -20,6 +20,8 @@ import argparse
 import importlib
 import sys
 
+from ephemeris.errors import DataError, InputError
+
 # Order shown in `xnav --help` (registered subcommands follow, by name).
 SUBCOMMANDS = ("run", "ensemble", "replay", "catalog", "trajectory", "toa", "paper", "budget",
                "par")
@@ -71,8 +73,9 @@ def main(argv=None) -> int:
     except KeyboardInterrupt:
         print("xnav: interrupted", file=sys.stderr)
         return 130
-    except (ValueError, FileNotFoundError, KeyError) as exc:
-        # Input errors: one clear line, no traceback (the exception message says what and where).
+    except (InputError, DataError) as exc:
+        # The user's to fix (a file, a flag, the installation): one line, the message says what
+        # and where. Anything else is a fault of the program and keeps its traceback.
         print(f"xnav {args.command}: error: {exc}", file=sys.stderr)
         return 2
 

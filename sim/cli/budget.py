@@ -44,12 +44,14 @@ def add_arguments(parser) -> None:
 def _vector(text: str, option: str):
     import numpy as np
 
+    from sim.cli.checks import FlagError
+
     try:
         values = [float(x) for x in text.split(",")]
     except ValueError:
-        raise ValueError(f"{option} {text!r}: expected three comma-separated numbers") from None
+        raise FlagError(f"{option} {text!r}: expected three comma-separated numbers") from None
     if len(values) != 3 or not all(np.isfinite(values)):
-        raise ValueError(f"{option} {text!r}: expected three finite comma-separated numbers")
+        raise FlagError(f"{option} {text!r}: expected three finite comma-separated numbers")
     return np.array(values)
 
 

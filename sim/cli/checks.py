@@ -23,7 +23,8 @@ MAX_PATH_CHARS = 4096
 
 
 class FlagError(InputError):
-    """A command-line flag out of range: names the flag, the value and the limit."""
+    """A command-line flag that cannot be used (out of range, missing, or in a combination that
+    cannot run): names the flag, the value and the limit."""
 
 
 def _int_in(flag, v, lo, hi):

@@ -24,6 +24,8 @@ def _cores() -> int:
 
 def parse_seeds(text: str) -> list[int]:
     """'6' -> seeds 1..6; '3-8' -> 3..8; '1,4,9' -> those."""
+    from sim.cli.checks import FlagError
+
     text = text.strip()
     try:
         if "," in text:
@@ -34,12 +36,12 @@ def parse_seeds(text: str) -> list[int]:
         else:
             seeds = list(range(1, int(text) + 1))
     except ValueError:
-        raise ValueError(f"--seeds {text!r}: expected a count (6), a range (3-8) or a list "
-                         "(1,4,9)") from None
+        raise FlagError(f"--seeds {text!r}: expected a count (6), a range (3-8) or a list "
+                        "(1,4,9)") from None
     if not seeds:
-        raise ValueError(f"--seeds {text!r}: no seeds; give at least one (e.g. --seeds 6)")
+        raise FlagError(f"--seeds {text!r}: no seeds; give at least one (e.g. --seeds 6)")
     if len(set(seeds)) != len(seeds) or min(seeds) < 0:
-        raise ValueError(f"--seeds {text!r}: no seeds, a negative seed or a seed repeated")
+        raise FlagError(f"--seeds {text!r}: no seeds, a negative seed or a seed repeated")
     return seeds
 
 
@@ -177,15 +179,16 @@ def run(args) -> int:
     from pathlib import Path
 
     from sim.scenario import schema as scenario
+    from sim.cli.checks import FlagError
     from sim.loop.engines import EnsembleError
     from sim.loop.ensemble import aggregate, run_ensemble
     from sim.loop.progress import ProgressBar
 
     seeds = parse_seeds(args.seeds)
     if args.processes is not None and args.processes < 1:
-        raise ValueError(f"--processes must be >= 1, got {args.processes}")
+        raise FlagError(f"--processes must be >= 1, got {args.processes}")
     if args.scheduler is not None and args.engine != "dask":
-        raise ValueError(f"--scheduler {args.scheduler} needs --engine dask (not {args.engine})")
+        raise FlagError(f"--scheduler {args.scheduler} needs --engine dask (not {args.engine})")
     scn = scenario.load(args.scenario) if args.scenario else scenario.load_default()
     if args.days is not None:
         scn = scn.replace(scenario={"days": args.days})

@@ -52,9 +52,14 @@ def _load(path) -> dict:
 def check(path, against_pint: bool) -> dict:
     from pathlib import Path
 
-    from ephemeris.par_keys import survey
+    from ephemeris.par_keys import ParFileError, survey
 
-    text = Path(path).read_text(encoding="utf-8")
+    try:
+        text = Path(path).read_text(encoding="utf-8")
+    except FileNotFoundError:      # the reasons ParFile.read gives
+        raise ParFileError(str(path), None, None, "file not found") from None
+    except UnicodeDecodeError as exc:
+        raise ParFileError(str(path), None, None, f"not UTF-8 text ({exc.reason})") from None
     rows = survey(text)
     result = {"file": str(path),
               "modelled": sorted({k for _, k, c, _ in rows if c == "modelled"}),
@@ -106,13 +111,14 @@ def run(args) -> int:
     import json
 
     if args.par_command == "convert":
+        from ephemeris.errors import InputError
         from ephemeris.parfile import ParFile
         from ephemeris.timing_model import TimingModel
         from sim.ground.par_pint import convert_tzr
 
         par = ParFile.read(args.file)
         if "TZRMJD" not in par:
-            raise ValueError(f"{args.file}: no TZRMJD: nothing to convert")
+            raise InputError(f"{args.file}: no TZRMJD: nothing to convert")
         out = convert_tzr(par)
         TimingModel(out)                     # the converted file must load on the flight side
         out.write(args.out)

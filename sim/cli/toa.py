@@ -32,18 +32,19 @@ def run(args) -> int:
     import sys
 
     from sim.analysis.toa_statistics import progress_printer, simulate_toa
+    from sim.cli.checks import FlagError
 
     if args.events:
         from sim.cli.toa_real import run_real_data
 
         return run_real_data(args)
     if not args.pulsar or args.tobs is None:
-        raise ValueError("--pulsar and --tobs are required for simulated dwells "
-                         "(or give --events FILE --par FILE for real data)")
+        raise FlagError("--pulsar and --tobs are required for simulated dwells "
+                        "(or give --events FILE --par FILE for real data)")
     if not (args.tobs > 0 and math.isfinite(args.tobs)):
-        raise ValueError(f"--tobs must be a positive number of seconds, got {args.tobs}")
+        raise FlagError(f"--tobs must be a positive number of seconds, got {args.tobs}")
     if args.trials < 1:
-        raise ValueError(f"--trials must be >= 1, got {args.trials}")
+        raise FlagError(f"--trials must be >= 1, got {args.trials}")
     progress = progress_printer(f"xnav toa {args.pulsar}") if sys.stderr.isatty() or \
         args.trials >= 200 else None
     res = simulate_toa(args.pulsar, args.tobs, args.trials, instrument=args.instrument,

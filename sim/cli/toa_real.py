@@ -32,23 +32,25 @@ def run_real_data(args) -> int:
     import math
 
     from ephemeris.offline import configure_astropy
+    from ephemeris.errors import InputError
 
     configure_astropy()
     from sim.formats.ogip_events import read_events
     from sim.formats.orbit import read_orbit
     from sim.formats.templates import profile_from_phases, read_gauss_template
     from sim.formats.tim import write_tim
+    from sim.cli.checks import FlagError
     from sim.ground.toa_pipeline import estimate_toas, photon_phases
 
     if not args.par:
-        raise ValueError("--events needs --par FILE (the timing model)")
+        raise FlagError("--events needs --par FILE (the timing model)")
     if args.span is not None and not (args.span > 0 and math.isfinite(args.span)):
-        raise ValueError(f"--span must be a positive number of seconds, got {args.span}")
+        raise FlagError(f"--span must be a positive number of seconds, got {args.span}")
     events = read_events(args.events, energy_range_kev=args.energy_kev, pi_range=args.pi_range,
                          weight_column=args.weight_column, min_weight=args.min_weight,
                          apply_gti=not args.no_gti)
     if len(events) == 0:
-        raise ValueError(f"{args.events}: no photons left after the GTI/band/weight cuts")
+        raise InputError(f"{args.events}: no photons left after the GTI/band/weight cuts")
     orbit = read_orbit(args.orbit) if args.orbit else None
     phot = photon_phases(events, args.par, orbit)
     if args.template:

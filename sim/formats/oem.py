@@ -20,6 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import InputFileMissing
 from ephemeris.timescales import MissionTime, mission_to_astropy, mission_to_utc_iso
 from sim.formats import FormatError
 
@@ -106,7 +107,7 @@ def read_oem(path):
 
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"OEM file not found: {path}")
+        raise InputFileMissing(f"OEM file not found: {path}")
     try:
         msg = OrbitEphemerisMessage.open(str(path))
     except Exception as exc:

@@ -32,6 +32,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import MJD_J2000
+from ephemeris.errors import InputFileMissing
 from ephemeris.timescales import MissionTime
 from sim.formats import FormatError
 
@@ -259,7 +260,7 @@ def open_fits(path: str, what: str):
     from astropy.io import fits
 
     if not Path(path).is_file():
-        raise FileNotFoundError(f"{what} not found: {path}")
+        raise InputFileMissing(f"{what} not found: {path}")
     try:
         return fits.open(path, memmap=False)
     except OSError as exc:

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import InputError, InputFileMissing
 from sim.formats import FormatError
 
 FWHM_PER_SIGMA = 2.0 * math.sqrt(2.0 * math.log(2.0))
@@ -67,7 +68,7 @@ def read_gauss_template(path) -> GaussianTemplate:
     """Read a pygaussfit/PINT Gaussian template file; a malformed line is refused by number."""
     path = Path(path)
     if not path.is_file():
-        raise FileNotFoundError(f"template file not found: {path}")
+        raise InputFileMissing(f"template file not found: {path}")
     const = 0.0
     comps: dict[int, dict[str, float]] = {}
     for lineno, line in enumerate(path.read_text().splitlines(), start=1):
@@ -137,7 +138,7 @@ def profile_from_phases(phases, weights=None, n_harmonics: int = 8,
     p = np.asarray(phases, np.float64)
     w = np.ones_like(p) if weights is None else np.asarray(weights, np.float64)
     if p.size < 2 * n_harmonics:
-        raise ValueError(f"profile from data: {p.size} photons are too few for "
+        raise InputError(f"profile from data: {p.size} photons are too few for "
                          f"{n_harmonics} harmonics")
     k = np.arange(1, n_harmonics + 1)
     c = (w @ np.exp(-2j * np.pi * p[:, None] * k)) / np.sum(w)

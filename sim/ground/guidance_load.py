@@ -13,6 +13,7 @@ from functools import lru_cache
 import numpy as np
 
 from ephemeris.constants import DAY_S
+from ephemeris.errors import InputError
 from flightnav.bplane import BPlaneStatus, planet_relative_bplane
 
 REFERENCE = "ecliptic"
@@ -79,7 +80,7 @@ def guidance_config(scn, design):
     if not g.enabled:
         return GuidanceConfig(**kw)
     if design is None:
-        raise ValueError(f"{scn.source}: guidance.enabled needs trajectory.kind = cruise_to_mars")
+        raise InputError(f"{scn.source}: guidance.enabled needs trajectory.kind = cruise_to_mars")
     bt, br, t_ca, t_b = design_aim(str(design.get("design_version")))
     if not g.aim_from_design:
         bt, br = g.aim_b_t_km, g.aim_b_r_km

@@ -36,7 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ephemeris.errors import InputError
+from ephemeris.errors import DataMissing, InputError
 from ephemeris.timescales import MissionTime
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
@@ -377,7 +377,7 @@ def catalogue_par_path(name: str) -> Path:
 
     path = Path(ephemeris.__file__).parent / "data" / "pulsars" / f"{name}.par"
     if not path.is_file():
-        raise FileNotFoundError(f"no shipped .par file for pulsar {name!r} ({path.name})")
+        raise DataMissing(f"no shipped .par file for pulsar {name!r} ({path.name})")
     return path
 
 
