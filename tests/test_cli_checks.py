@@ -30,6 +30,12 @@ from sim.cli import main
     (["hil", "--fault-seed", "-1"], r"--fault-seed -1"),
     (["hil", "--faults", "stall_s=nan"], r"stall_s = nan out of range"),
     (["hil", "--faults", "garbage_max=1000000000000"], r"garbage_max = 1000000000000 out of"),
+    # output files written at the end of the work, checked before it (no OSError traceback)
+    (["hil", "--records", "no_such_dir_p13/r.npy"], r"--records .*no_such_dir_p13 does not exist"),
+    (["toa", "--events", "e.fits", "--par", "p.par", "--tim", "no_such_dir_p13/x.tim"],
+     r"--tim .*no_such_dir_p13 does not exist"),
+    (["par", "convert", "p.par", "--out", "no_such_dir_p13/c.par"],
+     r"--out .*no_such_dir_p13 does not exist"),
 ])
 def test_bad_flag_is_one_line_naming_it(argv, pattern, capsys):
     import re
@@ -47,3 +53,14 @@ def test_fifo_as_scenario_and_recording_is_refused(tmp_path, capsys):
     assert "not a regular file" in capsys.readouterr().err
     assert main(["replay", str(fifo)]) == 2
     assert "not a regular file" in capsys.readouterr().err
+
+
+def test_par_convert_out_is_a_file_that_may_exist(tmp_path, capsys):
+    """`par convert --out` names the file written (not a directory, as --out elsewhere)."""
+    src = tmp_path / "tzr.par"
+    src.write_text("PSR J0000+0000\nF0 100\nPEPOCH 55000\nRAJ 01:00:00\nDECJ 10:00:00\n"
+                   "TZRMJD 55000\nTZRSITE @\nTZRFRQ 0\n")
+    out = tmp_path / "converted.par"
+    out.write_text("old\n")
+    assert main(["par", "convert", str(src), "--out", str(out)]) == 0
+    assert "converted by PINT" in out.read_text()          # the old content replaced

@@ -119,8 +119,15 @@ def check_args(args) -> None:
     if get("velocity_kms") is not None:
         _vector_norm("--velocity-kms", get("velocity_kms"), MAX_SPEED_KMS, "km/s")
     if isinstance(get("out"), str):
-        check_out_dir("--out", get("out"))
+        if get("par_command") == "convert":      # there --out is the file written
+            check_out_file("--out", get("out"))
+        else:
+            check_out_dir("--out", get("out"))
     if isinstance(get("record"), str):
         check_out_file("--record", get("record"))
     if isinstance(get("plot"), str):
         check_out_file("--plot", get("plot"))
+    if isinstance(get("tim"), str):
+        check_out_file("--tim", get("tim"))
+    if isinstance(get("records"), str):
+        check_out_file("--records", get("records"))
