@@ -12,6 +12,7 @@ import math
 import os
 from pathlib import Path
 
+from ephemeris.errors import InputError
 from sim.scenario.limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
 
 MAX_TRIALS = 1_000_000         # Monte Carlo trials (budget, paper, toa)
@@ -21,8 +22,9 @@ MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
 
 
-class FlagError(ValueError):
-    """A command-line flag out of range: names the flag, the value and the limit."""
+class FlagError(InputError):
+    """A command-line flag that cannot be used (out of range, missing, or in a combination that
+    cannot run): names the flag, the value and the limit."""
 
 
 def _int_in(flag, v, lo, hi):
@@ -117,8 +119,15 @@ def check_args(args) -> None:
     if get("velocity_kms") is not None:
         _vector_norm("--velocity-kms", get("velocity_kms"), MAX_SPEED_KMS, "km/s")
     if isinstance(get("out"), str):
-        check_out_dir("--out", get("out"))
+        if get("par_command") == "convert":      # there --out is the file written
+            check_out_file("--out", get("out"))
+        else:
+            check_out_dir("--out", get("out"))
     if isinstance(get("record"), str):
         check_out_file("--record", get("record"))
     if isinstance(get("plot"), str):
         check_out_file("--plot", get("plot"))
+    if isinstance(get("tim"), str):
+        check_out_file("--tim", get("tim"))
+    if isinstance(get("records"), str):
+        check_out_file("--records", get("records"))

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 
 from ephemeris.constants import DAY_S
+from ephemeris.errors import InputError
 from sim.scenario.limits import MAX_CYCLES
 MAX_F0_HZ = 2000.0          # above the fastest known pulsar (716 Hz) with margin
 MAX_ABS_F1_HZ_S = 1e-8      # the Crab's |F1| is 3.7e-10 Hz/s
@@ -19,7 +20,7 @@ MAX_ABS_F2_HZ_S2 = 1e-18
 PEPOCH_MJD = (40_000.0, 70_000.0)   # 1968 .. 2050
 
 
-class RecordingError(ValueError):
+class RecordingError(InputError):
     """A recording that cannot be replayed: says which file and what is wrong."""
 
 

@@ -20,11 +20,12 @@ from __future__ import annotations
 import math
 
 from ephemeris.constants import AU_M, DAY_S, JD_J2000
+from ephemeris.errors import InputError
 from ephemeris.pulsars import PULSAR_NAMES  # noqa: F401  (the names a scenario may schedule)
 from sim.truth.spec import truth_margin_s
 
 
-class ScenarioError(ValueError):
+class ScenarioError(InputError):
     """A scenario file that cannot be run: says which file, which key and why."""
 
 

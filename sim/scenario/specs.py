@@ -11,6 +11,7 @@ from __future__ import annotations
 import dataclasses
 
 from ephemeris.constants import DAY_S
+from ephemeris.errors import InputError
 from ephemeris.pulsars import load_catalogue
 from ephemeris.timescales import MissionTime
 from flightnav import config as fc
@@ -141,7 +142,7 @@ def guidance_config(scn) -> fc.GuidanceConfig:
     if not g.enabled:
         return fc.GuidanceConfig(**kw)
     if scn.trajectory.kind != "cruise_to_mars":
-        raise ValueError(f"{scn.source}: guidance.enabled needs trajectory.kind = cruise_to_mars")
+        raise InputError(f"{scn.source}: guidance.enabled needs trajectory.kind = cruise_to_mars")
     design = cached_or_new_design()
     bt, br, t_ca, t_b = design_aim(str(design.get("design_version")))
     if not g.aim_from_design:

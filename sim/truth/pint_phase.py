@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.errors import DataMissing, InputError
 from ephemeris.timescales import MissionTime
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
@@ -52,7 +53,7 @@ DIRECTION_STEP_DAYS = 1.0
 BLOCK_DAYS = 64               # cache granule (days, aligned on MJD multiples)
 
 
-class PintParError(ValueError):
+class PintParError(InputError):
     """A .par line PINT cannot take (says file, line and key)."""
 
 
@@ -376,7 +377,7 @@ def catalogue_par_path(name: str) -> Path:
 
     path = Path(ephemeris.__file__).parent / "data" / "pulsars" / f"{name}.par"
     if not path.is_file():
-        raise FileNotFoundError(f"no shipped .par file for pulsar {name!r} ({path.name})")
+        raise DataMissing(f"no shipped .par file for pulsar {name!r} ({path.name})")
     return path
 
 

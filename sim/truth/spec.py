@@ -9,11 +9,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from ephemeris.errors import InputError
 from sim.truth.burn_execution import ExecutionErrorModel
 from sim.truth.mismatch import TruthMismatch
 
 
-class TruthInputError(ValueError):
+class TruthInputError(InputError):
     """An input the truth cannot fly (an OEM that does not cover the run, a run longer than the
     cruise): the message names the scenario file and key."""
 
