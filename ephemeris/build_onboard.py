@@ -31,6 +31,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from jplephem.spk import SPK
 
 from ephemeris.constants import DAY_S, GM_M3S2, JD_J2000
 from ephemeris.onboard import content_digest
@@ -93,8 +94,6 @@ class _Kernel:
     """DE421 positions (m) of the stored series, sampled at two-part TDB Julian dates."""
 
     def __init__(self, path=None):
-        from jplephem.spk import SPK
-
         self.path = Path(path) if path is not None else de421_path()
         self.spk = SPK.open(str(self.path))
 

@@ -13,6 +13,8 @@ def configure_astropy() -> None:
     global _configured
     if _configured:
         return
+    # lazy: importing this module stays free of astropy (ephemeris.timescales, which the flight
+    # software imports, imports it); only the call needs astropy
     from astropy.utils import data as astropy_data
     from astropy.utils import iers
 

@@ -17,7 +17,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ephemeris.constants import KPC_M
+from ephemeris.constants import JULIAN_YEAR_S, KPC_M
 from ephemeris.frames import icrf_unit_vector, sky_basis
 from ephemeris.par_keys import ParFileError
 
@@ -88,8 +88,6 @@ def drifted_direction(unit_vector, ra_rad, dec_rad, pm_ra_cosdec_rad_s, pm_dec_r
 
 def direction_icrf(par, t) -> np.ndarray:
     """ICRF unit vector(s) SSB -> pulsar at TDB MissionTime(s) t, as `Pulsar.direction_icrf`."""
-    from ephemeris.constants import JULIAN_YEAR_S
-
     astro = equatorial_astrometry(par)
     posepoch = par.get_mjd("POSEPOCH" if "POSEPOCH" in par else "PEPOCH")
     n, f = t.diff_parts(posepoch)

@@ -10,6 +10,7 @@ import functools
 from pathlib import Path
 
 import numpy as np
+from jplephem.spk import SPK
 
 from ephemeris.constants import DAY_S, GM_M3S2
 from ephemeris.timescales import MissionTime, TimeRangeError
@@ -43,7 +44,7 @@ GRAVITY_BODIES = ("sun", "mercury", "venus", "earth", "moon", "mars", "jupiter",
 def de421_path() -> Path:
     """Path of de421.bsp from the skyfield-data package; a clear error if it is missing."""
     try:
-        import skyfield_data
+        import skyfield_data  # lazy: a missing package is told as EphemerisDataMissing, on use
     except ImportError as exc:
         raise EphemerisDataMissing(
             "DE421 kernel not found: install the 'skyfield-data' package (pip install skyfield-data),"
@@ -68,8 +69,6 @@ class DE421:
     """SSB-centred positions (m) and velocities (m/s) of solar-system bodies from DE421."""
 
     def __init__(self, path: str | Path | None = None):
-        from jplephem.spk import SPK
-
         self.path = Path(path) if path is not None else de421_path()
         if not self.path.is_file():
             raise EphemerisDataMissing(f"SPK kernel not found: {self.path}")

@@ -16,6 +16,7 @@ from __future__ import annotations
 import numpy as np
 
 from ephemeris.constants import DAY_S, JD_J2000
+from ephemeris.offline import configure_astropy
 
 
 class TimeRangeError(ValueError):
@@ -162,9 +163,8 @@ class MissionTime:
 # ---- ground side: conversions through astropy/ERFA (offline) ----------------------------------
 
 def _astropy_time(value, scale: str, fmt: str | None = None):
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
+    # lazy: astropy (~0.2 s) is ground-only; the flight software imports this module for MissionTime
     from astropy.time import Time
 
     return Time(value, scale=scale, format=fmt)
@@ -172,7 +172,7 @@ def _astropy_time(value, scale: str, fmt: str | None = None):
 
 def utc_to_mission(utc) -> MissionTime:
     """UTC (ISO string(s) or astropy Time) to TDB MissionTime."""
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: ground-only, as in _astropy_time
 
     t = utc if isinstance(utc, Time) else _astropy_time(utc, "utc")
     tdb = t.tdb

@@ -50,6 +50,7 @@ import numpy as np
 
 from ephemeris.constants import C_MPS, DAY_S, JULIAN_YEAR_S
 from ephemeris.frames import icrf_to_ecliptic
+from ephemeris.pulsars import load_catalogue, timing_model_error_s
 from sim.analysis.dop import dilution_of_precision
 
 MAS_RAD = np.pi / (180.0 * 3600.0 * 1000.0)
@@ -285,16 +286,12 @@ def ecliptic_unit_vector(pulsar) -> np.ndarray:
 
 def default_timing_model_sigma_m(pulsar, windows: Mapping[str, float] = UPDATE_WINDOW_S) -> float:
     """c times ``timing_model_error_s`` at the end of the pulsar's update window."""
-    from ephemeris.pulsars import timing_model_error_s
-
     return C_MPS * float(timing_model_error_s(pulsar, windows[pulsar.kind]))
 
 
 def resolve_pulsars(names: Sequence[str], catalogue: Mapping | None = None) -> list:
     """Catalogue entries for ``names``; unknown names raise with the list of known ones."""
     if catalogue is None:
-        from ephemeris.pulsars import load_catalogue
-
         catalogue = load_catalogue()
     unknown = [name for name in names if name not in catalogue]
     if unknown:

@@ -24,10 +24,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.analysis.error_budget import Budget, BudgetInputError, catalogue_terms, propagate
+from ephemeris.constants import C_MPS
+from ephemeris.pulsars import load_catalogue, timing_model_error_s
+from sim.analysis.dop import dilution_of_precision
+from sim.analysis.error_budget import (UPDATE_WINDOW_S, Budget, BudgetInputError, catalogue_terms,
+                                       ecliptic_unit_vector, propagate, resolve_pulsars)
 from sim.analysis.paper_tables import (EFFECTIVE_POSITION_ERROR_MAS, SETS, SIMULATED_PULSARS, STATES, TABLE1,
                               TOBS_S, PaperCell, is_calibration_cell, paper_cells,
                               paper_instrument_sigma_m)
+from sim.analysis.toa_statistics import analytic_range_error_km, simulate_toa
 
 
 # --- our values -------------------------------------------------------------------------------
@@ -40,20 +45,10 @@ def analytic_instrument_sigma_m(name: str, tobs_s: float, instrument: str = "foc
     """Analytic range error (docs/physics.md section 4, ``sim.analysis.range_error``) in metres.
 
     The instrument's background and effective area live with the photons-to-TOA simulator, so
-    the value is taken from it: ``sim.analysis.toa_statistics.analytic_range_error_km`` when it offers one, else
-    the ``range_error_km_analytic`` key of a minimal ``simulate_toa`` run.
+    the value is taken from it: ``sim.analysis.toa_statistics.analytic_range_error_km``.
     """
-    from sim.analysis.error_budget import resolve_pulsars
-
     pulsar = resolve_pulsars([name], catalogue)[0]
-    from sim.analysis import toa_statistics as toa_sim
-
-    direct = getattr(toa_sim, "analytic_range_error_km", None)
-    if callable(direct):
-        return float(direct(pulsar, float(tobs_s), instrument)) * 1e3
-    out = toa_sim.simulate_toa(name, float(tobs_s), 2, instrument=instrument, seed=0,
-                               mode="binned")
-    return float(out["range_error_km_analytic"]) * 1e3
+    return float(analytic_range_error_km(pulsar, float(tobs_s), instrument)) * 1e3
 
 
 class SimulatedInstrument:
@@ -78,8 +73,6 @@ class SimulatedInstrument:
         """The raw ``simulate_toa`` record for (name, Tobs), cached."""
         key = (name, float(tobs_s))
         if key not in self.results:
-            from sim.analysis.toa_statistics import simulate_toa
-
             self.results[key] = simulate_toa(name, float(tobs_s), self.trials,
                                              instrument="focusing", seed=self.seed,
                                              mode=self.mode)
@@ -114,8 +107,6 @@ def _range_error_m_from_toa(out: Mapping) -> float:
             return float(out[key]) * 1e3
     for key in ("sigma_toa_sim_s", "sigma_toa_s"):
         if key in out and out[key] is not None:
-            from ephemeris.constants import C_MPS
-
             return float(out[key]) * C_MPS
     raise KeyError(f"simulate_toa result has no range-error key (keys: {', '.join(out)})")
 
@@ -191,18 +182,10 @@ def compute_cells(*, instrument: str = "simulated", trials: int = 20_000, seed: 
                   simulate_table1: bool = True,
                   timing_model=None, catalogue: Mapping | None = None) -> list[ComputedCell]:
     """Our value for every published cell, with notes where our physics differs."""
-    from ephemeris.pulsars import load_catalogue
-    from sim.analysis.dop import dilution_of_precision
-    from sim.analysis.error_budget import ecliptic_unit_vector
-
     catalogue = load_catalogue() if catalogue is None else catalogue
     simulator = None
     if simulate_table1 or instrument == "simulated":
-        try:
-            import sim.analysis.toa_statistics  # noqa: F401
-            simulator = SimulatedInstrument(trials=toa_trials, seed=seed, catalogue=catalogue)
-        except ImportError:
-            pass
+        simulator = SimulatedInstrument(trials=toa_trials, seed=seed, catalogue=catalogue)
     source = (simulator if instrument == "simulated" and simulator is not None
               else instrument_source(instrument, trials=toa_trials, seed=seed, catalogue=catalogue))
     budgets = compute_budgets(source, trials=trials, seed=seed,
@@ -285,10 +268,6 @@ class _Notes:
             parts.append("range-rate error = range error / Tobs, as the paper derives it "
                          "(a constant timing-model offset enters too)")
         if "B0531+21" in names and cell.source in ("instrument_and_timing_model", "total"):
-            from ephemeris.constants import C_MPS
-            from ephemeris.pulsars import timing_model_error_s
-            from sim.analysis.error_budget import UPDATE_WINDOW_S
-
             crab = self.catalogue["B0531+21"]
             km = C_MPS * float(timing_model_error_s(crab, UPDATE_WINDOW_S["fd"])) / 1e3
             parts.append(f"Crab timing-model error over 3 days from timing_model_error_s: "

@@ -10,7 +10,10 @@ from pathlib import Path
 import numpy as np
 
 
-def _pyplot():
+def agg_pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend (files only, no display)."""
+    # lazy: pyplot costs ~0.4 s at start-up and runs with --no-plots never draw; the Agg backend
+    # must be chosen before pyplot is imported
     import matplotlib
 
     matplotlib.use("Agg", force=True)
@@ -29,7 +32,7 @@ def error_figure(path, t_days, error, sigma, labels, unit: str, title: str) -> P
         In the plotted unit.
     labels : sequence of k str
     """
-    plt = _pyplot()
+    plt = agg_pyplot()
     t = np.asarray(t_days)
     error = np.asarray(error).reshape(len(t), -1)
     sigma = np.asarray(sigma).reshape(len(t), -1)
@@ -62,7 +65,7 @@ def error_figure(path, t_days, error, sigma, labels, unit: str, title: str) -> P
 
 def nis_figure(path, t_days, nis, accepted, bounds=None, gate=None, title="NIS") -> Path:
     """NIS of every processed dwell: accepted (dots), rejected (crosses), chi-square(1) lines."""
-    plt = _pyplot()
+    plt = agg_pyplot()
     t = np.asarray(t_days)
     nis = np.asarray(nis)
     acc = np.asarray(accepted, dtype=bool)

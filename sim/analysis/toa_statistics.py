@@ -29,8 +29,16 @@ import math
 import sys
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ephemeris.constants import AU_M, C_MPS
+from ephemeris.planets import default_de421
+from ephemeris.pulsars import get_pulsar, load_catalogue
+from ephemeris.timescales import utc_to_mission
+from flightnav.toa import STATUS_NAMES, STATUS_OK, DwellContext, PulseTemplate, ToaEstimator
+from sim.analysis.range_error import range_error_km
+from sim.truth.instrument import FocusingInstrument, TrueClock, generate_dwell, make_instrument
+from sim.truth.kinematics import LinearTrajectory
 from sim.truth.xray_sources import load_xray_inputs, pulsar_inputs
 
 EPOCH_UTC = "2027-01-01T00:00:00"
@@ -40,12 +48,6 @@ AUTO_EVENTS_MAX = 200_000
 def derive_effective_fluxes(column_km=None) -> dict:
     """Recompute the effective fluxes of the TOML from the analytic focusing column (for the
     pulsars whose source is that inference)."""
-    from scipy.optimize import brentq
-
-    from ephemeris.pulsars import load_catalogue
-    from sim.analysis.range_error import range_error_km
-    from sim.truth.instrument import FocusingInstrument
-
     recs = load_xray_inputs()
     bkg = FocusingInstrument().background_ph_cm2_s()
     out = {}
@@ -65,9 +67,6 @@ def derive_effective_fluxes(column_km=None) -> dict:
 
 def _static_context(pulsar, tobs_s):
     """A static craft at 1 AU (on the ecliptic, 90 deg from the pulsar's longitude)."""
-    from ephemeris.timescales import utc_to_mission
-    from sim.truth.kinematics import LinearTrajectory
-
     t_start = utc_to_mission(EPOCH_UTC)
     t0_s = float(t_start.to_seconds())
     r0 = np.array([0.0, AU_M, 0.0])
@@ -76,9 +75,6 @@ def _static_context(pulsar, tobs_s):
 
 
 def analytic_range_error_km(pulsar, tobs_s, instrument_name="focusing", inputs="table1"):
-    from sim.analysis.range_error import range_error_km
-    from sim.truth.instrument import make_instrument
-
     inst = make_instrument(instrument_name)
     p = pulsar_inputs(pulsar, inputs)
     return float(range_error_km(p["flux_ph_cm2_s"], p["pulsed_fraction_analytic"], p["width_s"],
@@ -92,10 +88,6 @@ def simulate_toa(pulsar_name: str, tobs_s: float, trials: int, instrument: str =
 
     `progress`, if given, is called as progress(done, total) after each trial.
     """
-    from ephemeris.pulsars import get_pulsar
-    from flightnav.toa import STATUS_NAMES, STATUS_OK, PulseTemplate, ToaEstimator
-    from sim.truth.instrument import make_instrument
-
     if not (tobs_s > 0 and math.isfinite(tobs_s)):
         raise ValueError(f"tobs_s must be a positive number of seconds, got {tobs_s!r}")
     if int(trials) < 1:
@@ -198,10 +190,6 @@ class _EventsRunner:
     """One dwell per trial: fake instrument -> events -> flight barycentring and estimation."""
 
     def __init__(self, psr, inst, p, tobs_s, est):
-        from ephemeris.planets import default_de421
-        from flightnav.toa import DwellContext
-        from sim.truth.instrument import TrueClock
-
         self.psr, self.inst, self.p, self.tobs_s, self.est = psr, inst, p, tobs_s, est
         self.t_start, self.traj = _static_context(psr, tobs_s)
         self.eph = default_de421()
@@ -223,8 +211,6 @@ class _EventsRunner:
         self.frequency_hz = float(self.ctx.predictor.frequency_ssb_hz)
 
     def trial(self, rng):
-        from sim.truth.instrument import generate_dwell
-
         dw = generate_dwell(rng, self.inst, self.psr, self.psr.timing_model, self.traj,
                             self.t_start, self.tobs_s, self.t_start, self.clock,
                             self.p["flux_ph_cm2_s"], self.p["pulsed_fraction"],

@@ -19,6 +19,9 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
+from importlib.metadata import entry_points
+
+from ephemeris.offline import configure_astropy
 
 # Order shown in `xnav --help` (registered subcommands follow, by name).
 SUBCOMMANDS = ("run", "ensemble", "replay", "catalog", "trajectory", "toa", "paper", "budget",
@@ -28,8 +31,6 @@ ENTRY_POINT_GROUP = "xnav.commands"
 
 def _registered():
     """(name, module) of the subcommands other packages register as entry points."""
-    from importlib.metadata import entry_points
-
     for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
         if ep.name in SUBCOMMANDS:
             raise ValueError(f"entry point {ENTRY_POINT_GROUP}:{ep.name} ({ep.value}) clashes "
@@ -55,8 +56,6 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
     parser = build_parser()
     args = parser.parse_args(argv)
@@ -64,7 +63,7 @@ def main(argv=None) -> int:
         parser.print_help()
         return 2
     try:
-        from sim.cli.checks import check_args
+        from sim.cli.checks import check_args  # lazy: ~40 ms (scenario limits), not for --help
 
         check_args(args)
         return int(args._run(args) or 0)

@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
+
+from ephemeris.constants import AU_M
+
 HELP = "navigation uncertainty budget (paper's Equation 2) for any pulsar set and craft state"
 
 
@@ -42,8 +48,6 @@ def add_arguments(parser) -> None:
 
 
 def _vector(text: str, option: str):
-    import numpy as np
-
     try:
         values = [float(x) for x in text.split(",")]
     except ValueError:
@@ -54,12 +58,10 @@ def _vector(text: str, option: str):
 
 
 def run(args) -> int:
-    import json
-
-    import numpy as np
-
-    from ephemeris.constants import AU_M
-    from sim.analysis.error_budget import BudgetInputError, catalogue_terms, propagate, resolve_pulsars
+    # lazy: the budget and paper modules cost ~0.5 s (pulsar catalogue, TOA simulator); every
+    # subcommand module is imported by `xnav --help`
+    from sim.analysis.error_budget import (BudgetInputError, catalogue_terms, propagate,
+                                           resolve_pulsars)
     from sim.analysis.paper import SimulatedInstrument, instrument_source
     from sim.analysis.paper_tables import EFFECTIVE_POSITION_ERROR_MAS
 
@@ -72,12 +74,6 @@ def run(args) -> int:
     r = _vector(args.position_au, "--position-au") * AU_M
     v = _vector(args.velocity_kms, "--velocity-kms") * 1e3
     source = args.instrument
-    if source in ("simulated", "analytic"):
-        try:
-            import sim.analysis.toa_statistics  # noqa: F401
-        except ImportError:
-            raise BudgetInputError(f"--instrument {source} needs sim.analysis.toa_statistics, which is not "
-                                   f"available; use --instrument paper") from None
     instrument = instrument_source(source, trials=args.toa_trials, seed=args.seed)
     terms = catalogue_terms(names, args.tobs, instrument,
                             position_error_mas=EFFECTIVE_POSITION_ERROR_MAS

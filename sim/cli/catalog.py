@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 HELP = "list the pulsar catalogue (type, period, ecliptic position, X-ray flux, ...)"
 
 COLUMNS = (
@@ -43,8 +45,7 @@ def format_table(records) -> str:
 
 
 def run(args) -> int:
-    import json
-
+    # lazy: the catalogue module costs ~0.15 s (astropy) and `xnav --help` imports this module
     from ephemeris.pulsars import load_catalogue
 
     records = [p.summary() for p in load_catalogue().values()]

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import os
+import tempfile
 from pathlib import Path
 
 from sim.scenario.limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
@@ -49,8 +50,6 @@ def _path_ok(flag, text) -> Path:
             raise FlagError(f"{flag} {text}: {anc} is a file, not a directory")
     existing = next((a for a in [p.parent, *p.parent.parents] if a.exists()), Path("."))
     try:          # a real probe: permission bits say nothing for root or on /proc, /sys
-        import tempfile
-
         tempfile.TemporaryDirectory(dir=existing).cleanup()
     except OSError as exc:
         raise FlagError(f"{flag} {text}: cannot create files under {existing} "

@@ -8,6 +8,18 @@ the mean over runs against its 95% chi-square interval.
 
 from __future__ import annotations
 
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from ephemeris.constants import DAY_S
+from sim.analysis.arrival_ensemble import write_arrival_outputs
+from sim.analysis.plots import agg_pyplot
+from sim.loop.progress import ProgressBar
+
 HELP = "run a scenario over many seeds: spread of the errors, ensemble NEES and NIS tests"
 
 ENGINES = ("process", "dask", "serial")
@@ -17,8 +29,6 @@ PER_RUN_KEYS = ("seed", "pos_err_rms_km", "pos_err_max_km", "vel_err_rms_mps", "
 
 
 def _cores() -> int:
-    import os
-
     return os.cpu_count() or 1
 
 
@@ -66,9 +76,7 @@ def add_arguments(parser) -> None:
 
 def summarise(ens: dict) -> dict:
     """Per-run figures, their spread, and the ensemble NEES / NIS tests."""
-    import numpy as np
-
-    from sim.analysis import consistency as analysis
+    from sim.analysis import consistency as analysis  # lazy: scipy.stats, ~0.5 s at start-up
 
     runs = [{k: s[k] for k in PER_RUN_KEYS} for s in ens["summaries"]]
     pos = np.array([r["pos_err_rms_km"] for r in runs])
@@ -99,8 +107,6 @@ def innovation_by_pulsar(ens: dict) -> dict:
     """Per pulsar: count, mean and standard error (std / sqrt(n)) of the accepted dwells'
     normalised innovations y / sqrt(S) over all runs, and the mean in standard errors (a bias
     test: |z| <= 3)."""
-    import numpy as np
-
     out = {}
     for i, name in enumerate(ens.get("pulsars", ())):
         u = ens["innov"][ens["innov_pulsar"] == i]
@@ -142,13 +148,11 @@ def format_table(name: str, s: dict) -> str:
 
 def ensemble_figure(path, ens: dict, s: dict, title: str):
     """Ensemble-mean NEES per cycle and NIS per measurement epoch against their 95% bands."""
-    import numpy as np
-
+    # lazy: scipy.stats costs ~0.5 s and `xnav --help` imports every subcommand module
     from sim.analysis import consistency as analysis
-    from sim.analysis.plots import _pyplot
 
-    plt = _pyplot()
-    days_per_cycle = ens["cycle_s"] / 86400.0
+    plt = agg_pyplot()
+    days_per_cycle = ens["cycle_s"] / DAY_S
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(10, 6.5), sharex=True)
     nees = ens["nees"][:, 1:]
     t = (np.arange(nees.shape[1]) + 1) * days_per_cycle
@@ -173,13 +177,11 @@ def ensemble_figure(path, ens: dict, s: dict, title: str):
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from sim.scenario import schema as scenario
+    # lazy: the scenario schema and the ensemble runner cost ~0.1 s; `xnav --help` imports this
+    # module
     from sim.loop.engines import EnsembleError
     from sim.loop.ensemble import aggregate, run_ensemble
-    from sim.loop.progress import ProgressBar
+    from sim.scenario import schema as scenario
 
     seeds = parse_seeds(args.seeds)
     if args.processes is not None and args.processes < 1:
@@ -219,8 +221,6 @@ def run(args) -> int:
 
 
 def _write_outputs(args, scn, out, ens: dict, failed_seeds: list) -> None:
-    import json
-
     s = summarise(ens)
     s["scenario"] = scn.name
     s["days"] = scn.days
@@ -241,8 +241,6 @@ def _write_outputs(args, scn, out, ens: dict, failed_seeds: list) -> None:
 
 def _arrival(out, ens, name) -> dict:
     """Arrival and schedule aggregates (sim.analysis.arrival_ensemble), written next to ensemble.json."""
-    from sim.analysis.arrival_ensemble import write_arrival_outputs
-
     return write_arrival_outputs(out, ens, name)
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 HELP = "reproduce the paper's Tables 1-5 (ours, paper, ratio, notes)"
 
 
@@ -37,31 +39,19 @@ def _fmt(value) -> str:
 
 
 def run(args) -> int:
-    import json
-
+    # lazy: the paper modules cost ~0.8 s (pulsar catalogue, TOA simulator); every subcommand
+    # module is imported by `xnav --help`
     from sim.analysis.error_budget import BudgetInputError
     from sim.analysis.paper import compute_cells
 
     if args.trials < 2:
         raise BudgetInputError(f"--trials must be at least 2, got {args.trials}")
     instrument = args.instrument
-    fallback = None
-    if instrument == "simulated":
-        try:
-            import sim.analysis.toa_statistics  # noqa: F401
-        except ImportError:
-            instrument, fallback = "paper", ("sim.analysis.toa_statistics is not available: Tables 2-5 use the "
-                                             "paper's own Table 1 range errors")
     cells = compute_cells(instrument=instrument, trials=args.trials, seed=args.seed,
                           toa_trials=args.toa_trials,
                           published_position_errors=args.published_position_errors)
     if args.json:
-        out = [c.as_dict() for c in cells]
-        if fallback:
-            for d in out:
-                if d["table"] != "1":
-                    d["note"] = "; ".join(x for x in (d.get("note"), fallback) if x)
-        print(json.dumps(out, indent=1))
+        print(json.dumps([c.as_dict() for c in cells], indent=1))
         return 0
 
     titles = {"1": "Table 1: pulsar parameters and range errors",
@@ -69,8 +59,7 @@ def run(args) -> int:
               "3": "Table 3: budget at 1 AU, four-pulsar set",
               "4": "Table 4: absolute navigation, PVT uncertainties and DOP",
               "5": "Table 5: delta correction, single pulsar"}
-    print(f"Instrument range errors for Tables 2-5: {instrument}"
-          + (f" ({fallback})" if fallback else "") + f"; {args.trials} Monte Carlo trials, "
+    print(f"Instrument range errors for Tables 2-5: {instrument}; {args.trials} Monte Carlo trials, "
           f"seed {args.seed}. Frame: ecliptic J2000. Ratio = ours / paper.")
     for table, title in titles.items():
         rows = [c for c in cells if c.cell.table == table]

@@ -12,6 +12,11 @@ PINT to an SSB infinite-frequency reference, which the flight-side model reads.
 
 from __future__ import annotations
 
+import json
+import re
+from collections import Counter
+from pathlib import Path
+
 HELP = "check a .par file (modelled / ignored / refused keys, vs PINT) or convert its TZR"
 
 
@@ -28,11 +33,11 @@ def add_arguments(parser) -> None:
 
 
 def _load(path) -> dict:
+    # lazy (here and below): the .par modules cost ~50 ms and `xnav --help` imports this module
+    from ephemeris.par_astrometry import distance_m, equatorial_astrometry
     from ephemeris.parfile import ParFile, ParFileError
     from ephemeris.timing_model import TimingModel
     from sim.ground.par_pint import needs_ground_conversion
-
-    from ephemeris.par_astrometry import distance_m, equatorial_astrometry
 
     try:
         par = ParFile.read(path)
@@ -50,8 +55,6 @@ def _load(path) -> dict:
 
 
 def check(path, against_pint: bool) -> dict:
-    from pathlib import Path
-
     from ephemeris.par_keys import survey
 
     text = Path(path).read_text(encoding="utf-8")
@@ -75,9 +78,6 @@ def check(path, against_pint: bool) -> dict:
 
 def _families(keys) -> str:
     """Numbered keys grouped: DMX_0001 .. DMX_0114 -> 'DMX_* (114)'."""
-    import re
-    from collections import Counter
-
     fam = Counter(re.sub(r"_\d+$", "_*", k) for k in keys)
     return " ".join(k if n == 1 else f"{k} ({n})" for k, n in fam.items()) or "-"
 
@@ -103,8 +103,6 @@ def _print(res: dict) -> None:
 
 
 def run(args) -> int:
-    import json
-
     if args.par_command == "convert":
         from ephemeris.parfile import ParFile
         from ephemeris.timing_model import TimingModel

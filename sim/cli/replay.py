@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import sys
+from pathlib import Path
+
+from sim.loop.progress import ProgressBar
+
 HELP = "replay a recorded run through the flight software and write its timeline"
 
 
@@ -15,11 +21,7 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
-    from sim.loop import closed_loop
-    from sim.loop.progress import ProgressBar
+    from sim.loop import closed_loop  # lazy: ~0.3 s and `xnav --help` imports this module
 
     bar = None if args.quiet else ProgressBar("xnav replay", stream=sys.stderr)
     result = closed_loop.replay_file(args.recording, out_dir=Path(args.out) if args.out else None,
@@ -27,8 +29,6 @@ def run(args) -> int:
     if bar is not None:
         bar.close()
     if args.json:
-        import json
-
         print(json.dumps(result))
         return 0
     print(f"replayed {result['n_cycles']} cycles of {result['scenario']!r} "

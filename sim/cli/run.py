@@ -2,6 +2,12 @@
 
 from __future__ import annotations
 
+import json
+import sys
+from pathlib import Path
+
+from sim.loop.progress import ProgressBar
+
 HELP = "run a closed-loop navigation scenario (default: the embedded cruise to Mars)"
 
 
@@ -21,14 +27,12 @@ def add_arguments(parser) -> None:
 
 
 def run(args) -> int:
-    import sys
-    from pathlib import Path
-
+    # lazy: the closed loop, the scenario schema and the summary cost ~0.35 s; `xnav --help`
+    # imports this module
+    from sim.analysis.arrival import format_arrival
+    from sim.analysis.summary import format_summary, json_safe
     from sim.loop import closed_loop
-
     from sim.scenario import schema as scenario
-    from sim.loop.progress import ProgressBar
-    from sim.analysis.summary import format_summary
 
     scn = scenario.load(args.scenario) if args.scenario else scenario.load_default()
     changes = {}
@@ -46,15 +50,9 @@ def run(args) -> int:
     if bar is not None:
         bar.close()
     if args.json:
-        import json
-
-        from sim.analysis.summary import json_safe
-
         print(json.dumps(json_safe({**result.summary, "out": str(out), **result.outputs})))
     else:
         print(format_summary(result.summary, out))
         if "arrival" in result.summary:
-            from sim.analysis.arrival import format_arrival
-
             print(format_arrival(result.summary["arrival"]))
     return 0

@@ -3,6 +3,12 @@ or, with --events, TOAs from a real OGIP event file (`sim.cli.toa_real`)."""
 
 from __future__ import annotations
 
+import json
+import math
+import sys
+
+from sim.cli.toa_real import add_real_data_arguments, run_real_data
+
 HELP = ("simulate TOA dwells of one pulsar through the flight TOA estimator (Table 1), or "
         "estimate TOAs from a real event file (--events)")
 
@@ -21,22 +27,15 @@ def add_arguments(parser) -> None:
                         help="effective inputs inferred from Table 1's analytic focusing column "
                              "(sim/data/xray_inputs.toml) or the public catalogue values")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    from sim.cli.toa_real import add_real_data_arguments
-
     add_real_data_arguments(parser)
 
 
 def run(args) -> int:
-    import json
-    import math
-    import sys
-
+    if args.events:
+        return run_real_data(args)
+    # lazy: the TOA simulator costs ~0.5 s and `xnav --help` imports this module
     from sim.analysis.toa_statistics import progress_printer, simulate_toa
 
-    if args.events:
-        from sim.cli.toa_real import run_real_data
-
-        return run_real_data(args)
     if not args.pulsar or args.tobs is None:
         raise ValueError("--pulsar and --tobs are required for simulated dwells "
                          "(or give --events FILE --par FILE for real data)")

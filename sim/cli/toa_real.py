@@ -3,6 +3,11 @@
 
 from __future__ import annotations
 
+import json
+import math
+
+from ephemeris.offline import configure_astropy
+
 
 def add_real_data_arguments(parser) -> None:
     g = parser.add_argument_group("real event data (instead of simulated dwells)")
@@ -28,12 +33,9 @@ def add_real_data_arguments(parser) -> None:
 
 
 def run_real_data(args) -> int:
-    import json
-    import math
-
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
+    # lazy: the readers and the TOA pipeline cost ~0.8 s (astropy.io.fits, scipy.interpolate)
+    # and `xnav --help` imports this module
     from sim.formats.ogip_events import read_events
     from sim.formats.orbit import read_orbit
     from sim.formats.templates import profile_from_phases, read_gauss_template

@@ -2,6 +2,15 @@
 
 from __future__ import annotations
 
+import json
+
+import numpy as np
+
+from ephemeris.constants import AU_M, DAY_S
+from ephemeris.frames import icrf_to_ecliptic
+from ephemeris.planets import default_de421
+from sim.analysis.plots import agg_pyplot
+
 HELP = "the Earth-to-Mars cruise: dates, C3, v-infinity, closest approach, and a plot"
 
 
@@ -16,16 +25,7 @@ def add_arguments(parser) -> None:
 
 def plot_cruise(cruise, path) -> str:
     """Ecliptic-projection plot of the Sun, Earth and Mars orbits and the cruise, as PNG."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-    import numpy as np
-
-    from ephemeris.constants import AU_M, DAY_S
-    from ephemeris.frames import icrf_to_ecliptic
-    from ephemeris.planets import default_de421
-
+    plt = agg_pyplot()
     de = default_de421()
 
     def ecl(r):
@@ -62,9 +62,7 @@ def plot_cruise(cruise, path) -> str:
 
 
 def run(args) -> int:
-    import json
-
-    from sim.truth import cruise_design as design
+    from sim.truth import cruise_design as design  # lazy: ~15 ms; `xnav --help` imports this module
 
     if args.redesign:
         design.CACHE_PATH.unlink(missing_ok=True)

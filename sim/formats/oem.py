@@ -16,10 +16,15 @@ SSB states), and the proper-time offset integrated from the Einstein rate along 
 
 from __future__ import annotations
 
+from datetime import datetime, timezone
 from pathlib import Path
 
+import erfa
 import numpy as np
+from astropy.time import Time
+from oem import OrbitEphemerisMessage
 
+from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, mission_to_astropy, mission_to_utc_iso
 from sim.formats import FormatError
 
@@ -91,8 +96,6 @@ def _kvn_rows(iso, values, layout: str) -> str:
 
 
 def _now_utc_iso() -> str:
-    from datetime import datetime, timezone
-
     return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")
 
 
@@ -102,8 +105,6 @@ def read_oem(path):
     CENTER_NAME SOLAR SYSTEM BARYCENTER or SUN (moved to the SSB with DE421), REF_FRAME ICRF or
     EME2000 (rotated to ICRF by the IAU 2000 frame bias, ERFA `bp00`: up to 23 mas, 17 km at
     1 AU), TIME_SYSTEM TDB and one segment; anything else is refused by keyword."""
-    from oem import OrbitEphemerisMessage
-
     path = Path(path)
     if not path.is_file():
         raise FileNotFoundError(f"OEM file not found: {path}")
@@ -131,8 +132,6 @@ def read_oem(path):
         xv = xv @ rot.T
         cov = None if cov is None else rot @ cov @ rot.T
     if str(md["CENTER_NAME"]).upper() == "SUN":
-        from ephemeris.planets import default_de421
-
         r_sun, v_sun = default_de421().posvel("sun", times.to_seconds())
         xv = xv + np.concatenate([r_sun, v_sun], axis=-1)
     return times, xv, cov
@@ -140,15 +139,11 @@ def read_oem(path):
 
 def _frame_bias() -> np.ndarray:
     """IAU 2000 frame-bias matrix B (v_EME2000 = B v_ICRF), ERFA bp00 (constant)."""
-    import erfa
-
     rb, _rp, _rbp = erfa.bp00(2451545.0, 0.0)
     return np.asarray(rb)
 
 
 def _times_from_astropy(epochs) -> MissionTime:
-    from astropy.time import Time
-
     t = Time(epochs).tdb
     return MissionTime.from_jd(t.jd1, t.jd2)
 

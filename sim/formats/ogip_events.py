@@ -30,6 +30,7 @@ from decimal import Decimal, InvalidOperation
 from pathlib import Path
 
 import numpy as np
+from astropy.io import fits
 
 from ephemeris.constants import MJD_J2000
 from ephemeris.timescales import MissionTime
@@ -256,8 +257,6 @@ def _weights(path, hdu, column):
 def open_fits(path: str, what: str):
     """The HDU list of a FITS file (read into memory); a missing or non-FITS file is one clear
     error naming `what` and the path."""
-    from astropy.io import fits
-
     if not Path(path).is_file():
         raise FileNotFoundError(f"{what} not found: {path}")
     try:

@@ -19,6 +19,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from ephemeris.timescales import MissionTime
 from sim.formats import FormatError
@@ -41,8 +42,6 @@ class OrbitFile:
     max_gap_s: float = DEFAULT_MAX_GAP_S
 
     def __post_init__(self):
-        from scipy.interpolate import CubicSpline
-
         self._t0 = self.times[0]
         x = self.times - self._t0
         order = np.argsort(x, kind="stable")

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import numpy as np
 
+from flightnav.toa import PulseTemplate
 from sim.formats import FormatError
 
 FWHM_PER_SIGMA = 2.0 * math.sqrt(2.0 * math.log(2.0))
@@ -55,8 +56,6 @@ class GaussianTemplate:
         return total / self._norm
 
     def pulse_template(self, n: int = 4096):
-        from flightnav.toa import PulseTemplate
-
         return PulseTemplate.from_function(self.density, n=n, n_table=n)
 
     def describe(self) -> dict:
@@ -118,8 +117,6 @@ class FourierTemplate:
         return (self._raw(phase) + self._floor) / (1.0 + self._floor)
 
     def pulse_template(self, n: int = 4096):
-        from flightnav.toa import PulseTemplate
-
         return PulseTemplate.from_function(self.density, n=n, n_table=n)
 
     def describe(self) -> dict:
