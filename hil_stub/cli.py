@@ -6,6 +6,18 @@ so the simulator's command line never imports this package.
 
 from __future__ import annotations
 
+import json
+import math
+import sys
+import tempfile
+from pathlib import Path
+
+import numpy as np
+
+from ephemeris.constants import DAY_S
+from hil_stub.faults import parse_spec
+from sim.loop.progress import ProgressBar
+
 HELP = ("hardware-in-the-loop stub: instrument and flight software in two processes over a "
         "loopback packet link, with optional fault injection")
 
@@ -60,20 +72,18 @@ _NOT_SHOWN = ("bytes_read", "read_errors", "eof", "bad_event_packets", "cycle_en
 
 
 def _shown_counters():
-    from hil_stub.event_packets import LINK_STATUS_NAMES
+    from hil_stub.event_packets import LINK_STATUS_NAMES  # lazy: ~25 ms, not for `xnav --help`
 
     return tuple(n for n in LINK_STATUS_NAMES if n not in _NOT_SHOWN)
 
 
 def run(args) -> int:
-    import json
-    import sys
-
-    from hil_stub.faults import parse_spec
+    # lazy: the harness, the closed loop and the scenario schema cost ~0.35 s; `xnav --help`
+    # imports this module (entry point)
     from hil_stub.harness import run_hil
+    from hil_stub.restart_plan import resets_as_run
     from sim.loop import closed_loop
     from sim.scenario import schema as scenario
-    from sim.loop.progress import ProgressBar
 
     spec = parse_spec(args.faults)        # a bad spec fails here, before any process starts
     scn = scenario.load(args.scenario or DEFAULT_SCENARIO)
@@ -100,8 +110,6 @@ def run(args) -> int:
     if bar is not None:
         bar.close()
     if args.records:
-        import numpy as np
-
         np.save(args.records, res.records)
     if res.status != "ok":
         return _report_fault(args, scn, res)
@@ -114,11 +122,6 @@ def run(args) -> int:
     if res.restarts:
         out["restarts"] = res.restarts
     if args.compare:
-        import tempfile
-        from pathlib import Path
-
-        from hil_stub.restart_plan import resets_as_run
-
         with tempfile.TemporaryDirectory(prefix="xnav-hil-ref-") as d:
             # recording makes the in-process loop hand uplinks through the same codec; the
             # resets at the cycles the HIL hosts really restarted at
@@ -167,9 +170,6 @@ EXIT_STATUS = {"instrument_lost": 3, "ground_lost": 4, "fsw_lost": 5}
 
 def _report_fault(args, scn, res) -> int:
     """One line (or one JSON object) for a run ended by a process fault; its exit status."""
-    import json
-    import sys
-
     kept = f"{res.received_cycles} cycles of records kept" + (
         f" in {args.records}" if args.records else "")
     if args.json:
@@ -185,10 +185,7 @@ def _report_fault(args, scn, res) -> int:
 
 def _with_fsw_kill(scn, day, checkpoint):
     """The scenario with `--kill-fsw-at-day` / `--restart-checkpoint` applied (validated)."""
-    import math
-
-    from ephemeris.constants import DAY_S
-    from sim.loop.closed_loop import n_cycles_for
+    from sim.loop.closed_loop import n_cycles_for  # lazy: ~0.3 s, not for `xnav --help`
 
     changes = {} if checkpoint is None else {"reset_checkpoint": checkpoint}
     if day is not None:

@@ -29,12 +29,16 @@ import time
 
 import numpy as np
 
+from ephemeris.offline import configure_astropy
+from ephemeris.onboard import OnboardEphemeris
+from ephemeris.pulsars import load_catalogue
 from flightnav.cycle import run_cycles
+from flightnav.interfaces import UPLINK_OK
 from flightnav.load import build_navigator, decode_uplink, encode_uplink
 from hil_stub import ccsds
 from hil_stub import event_packets as ep
 from hil_stub.driver import InstrumentDriver, LinkWriter
-
+from hil_stub.fsw_restart import restart_host, store_checkpoint
 
 EXIT_INSTRUMENT_LOST = 3
 EXIT_GROUND_LOST = 4
@@ -107,8 +111,6 @@ class _UplinkAudit:
         self._nav, self._counts, self.log = nav, counts, log
 
     def uplink(self, item):
-        from flightnav.interfaces import UPLINK_OK
-
         code = self._nav.uplink(item)
         if code is not None and code != UPLINK_OK:
             self._counts["uplinks_refused"] += 1
@@ -154,10 +156,8 @@ class FswHost:
                  watchdog_s: float | None = None, checkpoint_path=None,
                  checkpoint_every_cycles: int = 0, restart=None):
         if pulsars is None:
-            from ephemeris.pulsars import load_catalogue
             pulsars = load_catalogue()
         if ephemeris is None:
-            from ephemeris.onboard import OnboardEphemeris
             ephemeris = OnboardEphemeris.load_default()
         self.build = lambda: build_navigator(doc, pulsars, ephemeris)
         self.checkpoint_path = checkpoint_path
@@ -205,8 +205,6 @@ class FswHost:
         # its cycle's checkpoint is on file (a kill after it finds that one)
         if self.nav.last_checkpoint is not None:
             if self.checkpoint_path is not None:
-                from hil_stub.fsw_restart import store_checkpoint
-
                 try:
                     store_checkpoint(self.checkpoint_path, self.nav.last_checkpoint)
                 except OSError:             # the flight software goes on without it
@@ -240,8 +238,6 @@ class FswHost:
         self.uplinks_refused: list = []
         k_first = 0
         if self.restart is not None:
-            from hil_stub.fsw_restart import restart_host
-
             k_first = restart_host(       # restored or cold-started, the link in sync
                 self, lambda nav: _UplinkAudit(nav, drv.counts, self.uplinks_refused),
                 InstrumentLost)
@@ -284,8 +280,6 @@ def main(argv=None) -> int:
     p.add_argument("--tm-fd", type=int, required=True)
     p.add_argument("--restart", help="restart JSON: this host replaces one that died")
     a = p.parse_args(argv)
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
     load = json.loads(open(a.load, encoding="utf-8").read())
     restart = None if a.restart is None else json.loads(open(a.restart, encoding="utf-8").read())

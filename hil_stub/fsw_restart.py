@@ -27,6 +27,10 @@ import select
 import sys
 import time
 
+import numpy as np
+
+from flightnav.reset_restore import restart_navigator
+from flightnav.status import CheckpointStatus
 
 SYNC_RETRY_S = 1.0
 SYNC_TOKEN_BASE = 0xFFFF0000        # far above any cycle number (runs are bounded)
@@ -56,11 +60,6 @@ def restart_host(host, audit, lost) -> int:
     """Build `host.nav` for a restart (restore or cold start), resend the uplinks through
     `audit(nav)` (counting refusals), re-sync the link (raising `lost` when the instrument is
     gone); returns the first cycle to run. Writes the restart report (`report_path`)."""
-    import numpy as np
-
-    from flightnav.reset_restore import restart_navigator
-    from flightnav.status import CheckpointStatus
-
     r = host.restart
     k_now = int(r["k_now"])
     gs = r["ground_state"]

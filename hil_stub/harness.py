@@ -21,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import select
+import signal
 import socket
 import subprocess
 import sys
@@ -34,7 +35,13 @@ import numpy as np
 from hil_stub import event_packets as ep
 from hil_stub import faults
 from hil_stub.driver import CollectingReceiver
+from hil_stub.fsw_host import EXIT_GROUND_LOST, EXIT_INSTRUMENT_LOST, encode_uplinks
 from hil_stub.restart_plan import RestartPlan, close_quietly, merge_link_counts
+from sim.analysis.summary import summarise, truth_errors
+from sim.ground.flight_load import flight_load
+from sim.ground.uplinks import uplink_schedule
+from sim.loop.closed_loop import n_cycles_for
+from sim.truth.world import build_world
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 
@@ -79,16 +86,12 @@ def _last_line(log: Path) -> str:
 
 def _exit_text(rc) -> str:
     if isinstance(rc, int) and rc < 0:
-        import signal
-
         return f"killed by {signal.Signals(-rc).name}"
     return f"exit status {rc}"
 
 
 def _process_status(fsw, inst, wd: Path, got: np.ndarray) -> tuple[str, str]:
     """(status, one-line error) from the two processes' exit statuses after a run."""
-    from hil_stub.fsw_host import EXIT_GROUND_LOST, EXIT_INSTRUMENT_LOST
-
     for proc, timeout_s in ((fsw, 60.0), (inst, 60.0 if fsw.returncode == 0 else 2.0)):
         try:      # a stopped instrument (SIGSTOP) after a lost-instrument exit: not 60 s more
             proc.wait(timeout=timeout_s)
@@ -153,20 +156,12 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
     process, each followed by a new host that restores the checkpoint file (or cold-starts) and
     goes on (`hil_stub.restart_plan`); `restarts` says what each restart did.
     """
-    from sim.loop.closed_loop import n_cycles_for
-    from sim.ground.flight_load import flight_load
-    from sim.analysis.summary import summarise, truth_errors
-    from sim.ground.uplinks import uplink_schedule
-    from sim.truth.world import build_world
-
     if link not in ("pipe", "tcp"):
         raise ValueError(f"run_hil: link {link!r} is not 'pipe' or 'tcp'")
     spec = fault_spec if isinstance(fault_spec, faults.FaultSpec) else faults.parse_spec(fault_spec)
     wall0 = time.perf_counter()
     world = build_world(scn)
     doc = json.loads(json.dumps(flight_load(scn, world)))
-    from hil_stub.fsw_host import encode_uplinks
-
     uplinks = encode_uplinks(uplink_schedule(scn, world))
     n_cycles = n_cycles_for(scn)
     tmp = tempfile.TemporaryDirectory(prefix="xnav-hil-") if workdir is None else None
@@ -309,8 +304,6 @@ class _Telemetry:
     def collect(self, fsw, inst, tm_r) -> bool:
         """Telemetry of one FSW host to its end; True when the harness killed it (a planned
         flight-host reset: `RestartPlan.kill_due`)."""
-        import signal
-
         rx = CollectingReceiver(tm_r, ep.telemetry_link_filter())
         link_counts: dict = {}
         killed = False

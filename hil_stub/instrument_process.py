@@ -27,12 +27,16 @@ import time
 
 import numpy as np
 
+from ephemeris.offline import configure_astropy
 from ephemeris.timescales import MissionTime
 from hil_stub import event_packets as ep
 from hil_stub import faults
 from hil_stub import ccsds
 from hil_stub.ccsds import TYPE_TM
 from hil_stub.driver import CollectingReceiver, LinkWriter
+from sim.scenario import schema as scenario_mod
+from sim.truth.photons import PhotonSource
+from sim.truth.world import build_world
 
 
 class InstrumentServer:
@@ -53,9 +57,6 @@ class InstrumentServer:
 
     def __init__(self, scn, out, injector=None, per_packet: int = ep.DEFAULT_EVENTS_PER_PACKET,
                  pace_s: float = 0.0, cycle_end_copies: int = 2):
-        from sim.truth.photons import PhotonSource
-        from sim.truth.world import build_world
-
         self.scn = scn
         self.world = build_world(scn)
         self.photons = PhotonSource(scn, self.world)
@@ -209,9 +210,6 @@ def main(argv=None) -> int:
     p.add_argument("--connect", type=int, help="TCP port on 127.0.0.1 (instead of pipes)")
     p.add_argument("--summary-fd", type=int, help="write the summary JSON here at the end")
     a = p.parse_args(argv)
-    from ephemeris.offline import configure_astropy
-    from sim.scenario import schema as scenario_mod
-
     configure_astropy()
     run = json.loads(open(a.config, encoding="utf-8").read())
     scn = scenario_mod.from_dict(run["scenario"], source=a.config)

@@ -18,8 +18,13 @@ from __future__ import annotations
 import json
 import os
 from pathlib import Path
+from types import SimpleNamespace
 
+from ephemeris.constants import DAY_S
+from flightnav.dwell_frame import CycleGrid
+from flightnav.load import config_from_doc
 from hil_stub import event_packets as ep
+from sim.loop.resets import FaultHost, checkpoint_every_cycles, corrupt, reset_cycles
 
 # counters that are not sums over the hosts of a run
 _LAST = ("instrument_events_sent", "eof")
@@ -30,8 +35,6 @@ class RestartPlan:
     """Kill cycles, the checkpoint file, the restart documents of one HIL run."""
 
     def __init__(self, scn, world, doc, n_cycles: int, workdir: Path):
-        from sim.loop.resets import checkpoint_every_cycles, reset_cycles
-
         self.scn, self.world, self.doc = scn, world, doc
         self.kill_cycles = reset_cycles(scn, n_cycles)
         self.every_cycles = checkpoint_every_cycles(scn)
@@ -52,12 +55,6 @@ class RestartPlan:
     def _ground_state(self, k_now: int):
         """The ground's state uplink at k_now; its random draw is taken back when the restore
         succeeds, so that only cold starts consume the stream (as in the closed loop)."""
-        from types import SimpleNamespace
-
-        from flightnav.dwell_frame import CycleGrid
-        from flightnav.load import config_from_doc
-        from sim.loop.resets import FaultHost
-
         if self._ground is None:
             self._ground = FaultHost(None, self.scn, self.world)
             cfg = config_from_doc(self.doc["config"])
@@ -69,8 +66,6 @@ class RestartPlan:
 
     def _fault_checkpoint(self) -> bool:
         """Apply `faults.reset_checkpoint` to the file; True when a file was there."""
-        from sim.loop.resets import corrupt
-
         path = self.checkpoint_path
         if not path.exists():
             return False
@@ -138,8 +133,6 @@ def merge_link_counts(per_host: list) -> dict:
 def resets_as_run(scn, restarts: list):
     """The scenario with its resets at the cycles the HIL hosts really restarted at (a kill
     lands a little after the record that triggers it): the in-process closed loop's twin."""
-    from ephemeris.constants import DAY_S
-
     if not restarts:
         return scn
     days = [r["k_now"] * scn.filter.cycle_s / DAY_S for r in restarts]
