@@ -31,6 +31,10 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.constants import AU_M, C_MPS, GM_SUN_M3S2  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
+from ephemeris.planets import default_de421  # noqa: E402
+from ephemeris.pulsars import get_pulsar  # noqa: E402
+from ephemeris.timescales import utc_to_mission  # noqa: E402
+from flightnav import barycentre as bc  # noqa: E402
 
 DWELL_S = 1.0e5
 N_EVENTS = 20000
@@ -61,11 +65,6 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     configure_astropy()
-    from ephemeris.planets import default_de421
-    from ephemeris.pulsars import get_pulsar
-    from ephemeris.timescales import utc_to_mission
-    from flightnav import barycentre as bc
-
     eph = default_de421()
     t0 = float(utc_to_mission("2027-03-01T00:00:00").to_seconds())
     rng = np.random.default_rng(7)

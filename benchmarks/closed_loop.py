@@ -34,25 +34,25 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+T_START = time.perf_counter()             # startup_and_warmup_s counts the imports below
 
 from ephemeris.offline import configure_astropy  # noqa: E402
+from flightnav.config import DynamicsConfig  # noqa: E402
+from sim.loop import closed_loop  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
+from sim.truth.photons import PhotonSource  # noqa: E402
 
 TIMING_KEYS = ("wall_s", "cycle_cpu_us_p99")      # the only summary figures that are not seeded
 PER_DWELL_FIELD = "propagate_per_dwell"
 
 
 def per_dwell_field_available() -> bool:
-    from flightnav.config import DynamicsConfig
-
     return PER_DWELL_FIELD in {f.name for f in dataclasses.fields(DynamicsConfig)}
 
 
 @contextlib.contextmanager
 def previous_method(per_cycle_propagation: bool):
     """The baseline's switches, undone on exit; also counts the photon generator's CPU."""
-    from sim.loop import closed_loop
-    from sim.truth.photons import PhotonSource
-
     orig_load = closed_loop.flight_load
 
     def per_cycle_load(scn, world):
@@ -72,8 +72,6 @@ def previous_method(per_cycle_propagation: bool):
 
 @contextlib.contextmanager
 def photon_cpu_meter(total: list):
-    from sim.truth.photons import PhotonSource
-
     orig = PhotonSource._generate
 
     def timed(self, *args, **kwargs):
@@ -91,8 +89,6 @@ def photon_cpu_meter(total: list):
 
 
 def measure(scn) -> tuple[dict, object]:
-    from sim.loop import closed_loop
-
     photon_cpu = [0.0]
     with photon_cpu_meter(photon_cpu):
         w0, c0 = time.perf_counter(), time.process_time()
@@ -125,11 +121,9 @@ def compare(a, b) -> dict:
 
 
 def time_figures(res) -> float:
-    from sim.loop.closed_loop import write_figures
-
     with tempfile.TemporaryDirectory() as d:
         t0 = time.perf_counter()
-        write_figures(Path(d), res)
+        closed_loop.write_figures(Path(d), res)
         return round(time.perf_counter() - t0, 3)
 
 
@@ -144,18 +138,14 @@ def main():
     ap.add_argument("--no-baseline", action="store_true", help="time the default run only")
     ap.add_argument("--figures", action="store_true", help="also time the run figures")
     a = ap.parse_args()
-    t_start = time.perf_counter()
     configure_astropy()
-    from sim.loop import closed_loop
-
-    from sim.scenario import schema as scenario
     scn = scenario.load(a.scenario) if a.scenario else scenario.load_default()
     changes = {k: v for k, v in (("days", a.days), ("seed", a.seed)) if v is not None}
     scn = scn.replace(scenario=changes) if changes else scn
     closed_loop.simulate(scn.replace(scenario={"days": 1.0}))        # warm-up: imports, caches
     out = {"scenario": scn.name, "days": scn.days, "seed": scn.seed,
            "cpu_count": os.cpu_count(), "startup_and_warmup_s": 0.0}
-    out["startup_and_warmup_s"] = round(time.perf_counter() - t_start, 3)
+    out["startup_and_warmup_s"] = round(time.perf_counter() - T_START, 3)
     out["default"], res = measure(scn)
     if a.figures:
         out["default"]["figures_s"] = time_figures(res)

@@ -26,9 +26,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
+from flightnav.cycle import run_cycles  # noqa: E402
 from flightnav.status import RecordFlag  # noqa: E402
+from sim.ground.flight_load import flight_load, make_navigator  # noqa: E402
+from sim.ground.uplinks import uplink_schedule  # noqa: E402
 from sim.loop import closed_loop  # noqa: E402
-from sim.scenario import schema as scenario
+from sim.loop.instrument_driver import SimDriver  # noqa: E402
+from sim.loop.resets import checkpoint_every_cycles  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
+from sim.truth.photons import PhotonSource  # noqa: E402
+from sim.truth.world import build_world  # noqa: E402
 
 # (owner attribute on the navigator or "" for the navigator itself, method, label)
 WRAPPED = (("model", "step", "state model step (segment read: state, STM, TDB - tau)"),
@@ -96,14 +103,6 @@ class _Host:
 
 
 def probe(warmup_days: float, probe_days: float) -> dict:
-    from flightnav.cycle import run_cycles
-    from sim.loop.instrument_driver import SimDriver
-    from sim.ground.flight_load import flight_load, make_navigator
-    from sim.loop.resets import checkpoint_every_cycles
-    from sim.truth.photons import PhotonSource
-    from sim.ground.uplinks import uplink_schedule
-    from sim.truth.world import build_world
-
     scn = scenario.load_default().replace(scenario={"days": warmup_days + probe_days})
     world = build_world(scn)
     nav = make_navigator(json.loads(json.dumps(flight_load(scn, world))))

@@ -25,9 +25,10 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 from sim.loop import engines, ensemble  # noqa: E402
-from sim.scenario import schema as scenario
+from sim.scenario import schema as scenario  # noqa: E402
 
 TIMING_KEYS = ("wall_s", "cycle_cpu_us_p99")
 
@@ -60,7 +61,7 @@ def main():
     scn = scenario.load(a.scenario).replace(scenario={"days": a.days})
     jobs = engines.ensemble_jobs(scn, range(1, a.seeds + 1))
     # warm the parent with a short member: a quarter day, or one dwell where dwells are longer
-    warm_days = min(a.days, max(0.25, 1.01 * scn.schedule.dwell_s / 86400.0))
+    warm_days = min(a.days, max(0.25, 1.01 * scn.schedule.dwell_s / DAY_S))
     ensemble._ensemble_member(engines.ensemble_jobs(scn.replace(scenario={"days": warm_days}),
                                                        [0])[0].payload)
     names = [e for e in a.engines.split(",") if e]

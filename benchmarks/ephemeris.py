@@ -19,6 +19,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+from jplephem.spk import SPK
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -46,8 +47,6 @@ def jplephem_posvel(spk, body, t_s):
 
 
 def accuracy(eph, n_epochs, seed):
-    from jplephem.spk import SPK
-
     rng = np.random.default_rng(seed)
     t = rng.uniform(eph.start_s, eph.end_s, n_epochs)
     edges = []

@@ -32,7 +32,7 @@ from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 from flightnav.status import RecordFlag  # noqa: E402
 from sim.loop import closed_loop  # noqa: E402
-from sim.scenario import schema as scenario
+from sim.scenario import schema as scenario  # noqa: E402
 from sim.truth.world import record_epochs_s  # noqa: E402
 
 

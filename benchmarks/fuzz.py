@@ -16,8 +16,11 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
+import struct
 import subprocess
 import sys
+import tempfile
 import time
 from collections import Counter
 from pathlib import Path
@@ -26,6 +29,18 @@ import numpy as np
 
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
+
+from ephemeris.offline import configure_astropy  # noqa: E402
+from ephemeris.parfile import ParFile, ParFileError  # noqa: E402
+from ephemeris.timing_model import TimingModel  # noqa: E402
+from flightnav.interfaces import EVENT_DTYPE  # noqa: E402
+from flightnav.load import model_from_text  # noqa: E402
+from hil_stub import ccsds  # noqa: E402
+from hil_stub.event_packets import PacketWriter, decode_events, instrument_link_filter  # noqa: E402
+from sim.loop import closed_loop  # noqa: E402
+from sim.loop.record import RecordingError, load_recording  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
+
 CLASSES = ("clear_error", "ran_ok", "traceback", "hang", "silently_wrong")
 EXTREMES = ["nan", "inf", "-inf", "1e300", "-1e300", "1e-300", "0", "-1", "1e30", "''", "true",
             "[1, 2]", "99999999999999999999", "\"x\"", "1e400"]
@@ -53,21 +68,19 @@ def _mutate_lines(text: str, rng) -> str:
 
 
 def fuzz_scenarios(n, rng) -> Counter:
-    from sim.scenario import schema as sc
-
-    base = sc.packaged_path("cruise_to_mars").read_text(encoding="utf-8")
-    static = sc.packaged_path("static_1au_x").read_text(encoding="utf-8")
+    base = scenario.packaged_path("cruise_to_mars").read_text(encoding="utf-8")
+    static = scenario.packaged_path("static_1au_x").read_text(encoding="utf-8")
     out = Counter()
-    refs = {0: sc.loads(static).to_dict(), 1: sc.loads(base).to_dict()}
+    refs = {0: scenario.loads(static).to_dict(), 1: scenario.loads(base).to_dict()}
     for k in range(n):
         text = _mutate_lines(base if k % 2 else static, rng)
         try:
-            got = sc.loads(text, source="fuzz.toml")
+            got = scenario.loads(text, source="fuzz.toml")
             out["ran_ok"] += 1
             # accepted with a changed value: legal when inside the stated limits (counted, so
             # the report shows how many mutations were values the schema allows)
             out["accepted_changed"] += got.to_dict() != refs[k % 2]
-        except sc.ScenarioError:
+        except scenario.ScenarioError:
             out["clear_error"] += 1
         except Exception:
             out["traceback"] += 1
@@ -80,9 +93,6 @@ def _par_plausible(model) -> bool:
 
 
 def fuzz_par(n, rng) -> Counter:
-    from ephemeris.parfile import ParFile, ParFileError
-    from ephemeris.timing_model import TimingModel
-
     bases = [p.read_text() for p in sorted((ROOT / "ephemeris/data/pulsars").glob("*.par"))]
     out = Counter()
     for k in range(n):
@@ -103,12 +113,6 @@ def fuzz_packets(n, rng) -> Counter:
     """Each input: one event packet, mutated or not, through the driver's packet checks (header
     filter, CRC-16, then the event decoder) as `hil_stub.driver.PacketReceiver._parse` applies
     them. Accepted packets must decode to exactly the events sent."""
-    import struct
-
-    from flightnav.interfaces import EVENT_DTYPE
-    from hil_stub import ccsds
-    from hil_stub.event_packets import PacketWriter, decode_events, instrument_link_filter
-
     hdr, pec = struct.Struct(">HHH"), struct.Struct(">H")
     filt, writer = instrument_link_filter(), PacketWriter()
     out, buf = Counter(), np.zeros(4096, dtype=EVENT_DTYPE)
@@ -149,11 +153,6 @@ def fuzz_packets(n, rng) -> Counter:
 
 
 def fuzz_recordings(n, rng, workdir: Path) -> Counter:
-    from flightnav.load import model_from_text
-    from sim.loop import closed_loop
-    from sim.scenario import schema as scenario
-    from sim.loop.record import RecordingError, load_recording
-
     src = workdir / "base.fits"
     scn = scenario.load_default().replace(scenario={"days": 2.0})
     closed_loop.run_scenario(scn, out_dir=workdir / "out", record_path=src, plots=False)
@@ -201,8 +200,6 @@ CLI_CASES = [
 
 
 def fuzz_cli(n, rng, workdir: Path, timeout_s: float) -> tuple[Counter, list]:
-    import os
-
     fifo = workdir / "fifo.toml"
     if not fifo.exists():
         os.mkfifo(fifo)
@@ -248,10 +245,6 @@ def main() -> int:
     ap.add_argument("--cli", type=int, default=len(CLI_CASES))
     ap.add_argument("--cli-timeout-s", type=float, default=60.0)
     args = ap.parse_args()
-    import tempfile
-
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
     rng = np.random.default_rng(args.seed)
     result, t0 = {}, time.perf_counter()

@@ -39,14 +39,28 @@ import argparse
 import json
 import math
 import sys
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from ephemeris.constants import C_MPS  # noqa: E402
+import sim.loop.closed_loop as cl  # noqa: E402
+from ephemeris.constants import C_MPS, DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
+from ephemeris.planets import default_de421  # noqa: E402
+from ephemeris.pulsars import get_pulsar  # noqa: E402
+from flightnav import barycentre as bc  # noqa: E402
+from flightnav import interfaces as itf  # noqa: E402
+from flightnav.dwell_frame import DwellFrame  # noqa: E402
+from flightnav.navigator import Navigator  # noqa: E402
+from flightnav.toa import PulseTemplate, ToaEstimator  # noqa: E402
+from sim.analysis import toa_statistics as toa_sim  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
+from sim.truth.instrument import FocusingInstrument  # noqa: E402
+from sim.truth.light_time import true_direction_at, true_ssb_delay_s  # noqa: E402
+from sim.truth.photons import PhotonSource  # noqa: E402
 
 PARTS = ("u", "toa", "model", "prior", "prior_nav", "prior_dir", "remainder")
 BIN_PARTS = ("u", "toa", "model", "prior_nav", "prior_dir", "remainder")
@@ -63,12 +77,6 @@ class Probe:
         self.rows = []
 
     def install(self):
-        import sim.loop.closed_loop as cl
-        from flightnav.dwell_frame import DwellFrame
-        from flightnav.navigator import Navigator
-        from flightnav.toa import ToaEstimator
-        from sim.truth.photons import PhotonSource
-
         probe = self
         saved = [(cl, "build_world", cl.build_world),
                  (PhotonSource, "__init__", PhotonSource.__init__),
@@ -114,8 +122,6 @@ class Probe:
 
     # ---- one dwell against the truth
     def dwell_row(self, nav, i, x_mid, z, sigma_toa_m, t_mid, rec, code):
-        from flightnav import barycentre as bc
-
         ctx, ps, w = self.ctx, self.photons, self.world
         name = ps.target
         ev = ps.events["clock_ns"]
@@ -136,7 +142,7 @@ class Probe:
         he_dir = float(H[9:] @ e_dir)
         innov = float(rec["meas_innov_m"])
         s_m = float(rec["meas_innov_sigma_m"])
-        day = (float(t_mid.to_seconds()) - w.t0_s) / 86400.0
+        day = (float(t_mid.to_seconds()) - w.t0_s) / DAY_S
         return {"pulsar": name, "code": int(code), "day": day, "z_m": z, "innov_m": innov,
                 "s_m": s_m,
                 "r_m": float(rec["meas_r_sigma_m"]), "sigma_toa_m": sigma_toa_m,
@@ -146,22 +152,17 @@ class Probe:
 
     def true_ssb_epochs(self, name, t_start, x_rel):
         """The photon generator's own true SSB arrival of craft-TDB offsets x_rel."""
-        from ephemeris.planets import default_de421
-        from sim.truth.light_time import true_direction_at as _true_direction_at, true_ssb_delay_s
-
         w = self.world
         psr = w.true_geometry[name]
         ts = float(t_start.to_seconds()) + x_rel
         r, _ = w.trajectory.state(ts)
         sun = default_de421().posvel("sun", ts)[0]
-        delay = true_ssb_delay_s(r, sun, _true_direction_at(psr, ts), psr.distance_m)
+        delay = true_ssb_delay_s(r, sun, true_direction_at(psr, ts), psr.distance_m)
         return t_start + (x_rel + delay)
 
     def prior_error(self, nav, i, name, x_mid, t_mid):
         """True minus estimated state at the snapshot: navigation part, the whole angle-state
         part (zero but pulsar i's), and the update's measurement row."""
-        from sim.truth.light_time import true_direction_at as _true_direction_at
-
         w = self.world
         t_s = np.array([float(t_mid.to_seconds())])
         r, v = w.trajectory.state(t_s)
@@ -174,7 +175,7 @@ class Probe:
         d = nav.directions
         j = int(d.index[i])
         if j >= 0:
-            n_true = np.ravel(_true_direction_at(w.true_geometry[name], t_s))
+            n_true = np.ravel(true_direction_at(w.true_geometry[name], t_s))
             delta = n_true - d.n_hat[i]
             e_dir[j - 9] = float(delta @ d.e_ra[i]) - x_mid[j]
             e_dir[j - 8] = float(delta @ d.e_dec[i]) - x_mid[j + 1]
@@ -186,12 +187,10 @@ def _wrap(d):
 
 
 def run_seed(scn, seed):
-    from sim.loop.closed_loop import simulate
-
     probe = Probe()
     saved = probe.install()
     try:
-        res = simulate(scn.replace(scenario={"seed": int(seed)}))
+        res = cl.simulate(scn.replace(scenario={"seed": int(seed)}))
     finally:
         Probe.uninstall(saved)
     for r in probe.rows:
@@ -227,8 +226,6 @@ def report(rows, summaries):
     """Statistics over the accepted dwells (a gated innovation is a fit on the wrong peak, tens
     to hundreds of sigma: it is listed, not averaged). The prior part is correlated from dwell to
     dwell, so its standard error is also given from the spread of the per-seed means."""
-    from flightnav import interfaces as itf
-
     rows = [r for r in rows if np.isfinite(r["innov_m"]) and np.isfinite(r["s_m"])]
     gated = [r for r in rows if r["code"] != itf.MEAS_ACCEPTED]
     rows = [r for r in rows if r["code"] == itf.MEAS_ACCEPTED]
@@ -257,8 +254,6 @@ def report(rows, summaries):
 def report_bins(rows, edges_day):
     """Pooled and per pulsar, the accepted dwells of each time bin [edge_k, edge_k+1) of
     mid-dwell day (rows written before the day was recorded have none: refused by name)."""
-    from flightnav import interfaces as itf
-
     if any("day" not in r for r in rows):
         raise KeyError("rows: no 'day' field (written by an older innovation_bias.py); "
                        "--bins needs rows from this version")
@@ -321,8 +316,6 @@ def report_paired(rows, base_rows, edges_day):
 
 
 def _by_dwell(rows):
-    from flightnav import interfaces as itf
-
     return {(r["seed"], r["pulsar"], round(r["day"], 2)): r for r in rows
             if r["code"] == itf.MEAS_ACCEPTED and np.isfinite(r["innov_m"])
             and np.isfinite(r["s_m"])}
@@ -330,8 +323,6 @@ def _by_dwell(rows):
 
 def with_settings(scn, settings):
     """The scenario with each SECTION.KEY=VALUE (VALUE in TOML syntax) applied."""
-    import tomllib
-
     for item in settings:
         key, sep, value = item.partition("=")
         section, dot, name = key.strip().partition(".")
@@ -348,11 +339,6 @@ def estimator_chain(names, n_trials, seed=11, tobs_s=2000.0, scale=25.0):
     (`sim.analysis.toa_statistics._EventsRunner`), flux and background x `scale` in `tobs_s` (the counts of a
     5e4 s dwell in 2000 s). z / sigma is the estimator's normalised error; |u| > 5 (a fit on the
     wrong peak, gated in flight) are counted and left out of the mean."""
-    from ephemeris.pulsars import get_pulsar
-    from flightnav.toa import PulseTemplate, ToaEstimator
-    from sim.analysis import toa_statistics as toa_sim
-    from sim.truth.instrument import FocusingInstrument
-
     rng = np.random.default_rng(seed)
     out = {}
     for name in names:
@@ -399,8 +385,6 @@ def main(argv=None):
                     help="also the TOA chain alone: this many dwells per pulsar (default 0)")
     a = ap.parse_args(argv)
     configure_astropy()
-    from sim.scenario import schema as scenario
-
     scn = scenario.load(a.scenario)
     if a.days is not None:
         scn = scn.replace(scenario={"days": a.days})

@@ -28,22 +28,25 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from benchmarks.innovation_bias import with_settings  # noqa: E402
+from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
+from sim.analysis.consistency import chi2_interval  # noqa: E402
+from sim.loop.closed_loop import simulate  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
 
 STATE_NAMES = ("x", "y", "z", "vx", "vy", "vz", "clock_bias", "clock_drift", "srp_scale")
 
 
 def run_seed(scn, seed, truth_cr=None):
     """One run: (days of each cycle after the first, NEES, e / sigma per state)."""
-    from sim.loop.closed_loop import simulate
-
     changes = {"scenario": {"seed": int(seed)}}
     if truth_cr is not None:
         changes["truth"] = {"cr": float(truth_cr)}
     res = simulate(scn.replace(**changes))
     n = int(res.records["n_state"][0])
     sd = np.sqrt(np.diagonal(res.records["P"], axis1=1, axis2=2)[:, :n])
-    days = np.arange(len(res.nees)) * scn.filter.cycle_s / 86400.0
+    days = np.arange(len(res.nees)) * scn.filter.cycle_s / DAY_S
     return days[1:], res.nees[1:], (res.errors[:, :n] / sd)[1:]
 
 
@@ -56,8 +59,6 @@ def srp_truth_crs(scn, n_runs, seed):
 
 
 def report(days, nees, ez, edges_day):
-    from sim.analysis.consistency import chi2_interval
-
     n_runs, n_state = ez.shape[0], ez.shape[2]
     lo, hi = chi2_interval(n_state, n_runs)
     mean = np.nanmean(nees, axis=0)
@@ -91,9 +92,6 @@ def main(argv=None):
     ap.add_argument("--srp-seed", type=int, default=12345)
     a = ap.parse_args(argv)
     configure_astropy()
-    from benchmarks.innovation_bias import with_settings
-    from sim.scenario import schema as scenario
-
     scn = with_settings(scenario.load(a.scenario).replace(scenario={"days": a.days}), a.set)
     seeds = list(range(a.first_seed, a.first_seed + a.seeds))
     crs = srp_truth_crs(scn, len(seeds), a.srp_seed) if a.srp_from_prior else [None] * len(seeds)

@@ -34,13 +34,19 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
+from ephemeris.par_astrometry import distance_m, equatorial_astrometry  # noqa: E402
+from ephemeris.parfile import ParFile, ParFileError  # noqa: E402
+from ephemeris.timing_model import TimingModel  # noqa: E402
+from sim.ground import par_pint  # noqa: E402
+from sim.ground.par_pint import needs_ground_conversion  # noqa: E402
+
 PROBE_DIR = ROOT / "tests" / "data" / "par_probes"
 LIMIT_NS = 1.0
 MIN_EFFECT_NS = 1000.0
 
 
 def corpus_files() -> list[Path]:
-    import pint
+    import pint  # lazy: PINT is set up offline first (main); only its example files are read
 
     examples = Path(pint.__file__).parent / "data" / "examples"
     return sorted(Path(p) for p in glob.glob(str(examples / "*.par*")))
@@ -63,11 +69,6 @@ def expectation(path: Path):
 def our_refusal(path: Path):
     """The ParFileError our reader/model raises for this file (None if it loads, possibly after
     the ground-side TZR conversion)."""
-    from ephemeris.par_astrometry import distance_m, equatorial_astrometry
-    from ephemeris.parfile import ParFile, ParFileError
-    from ephemeris.timing_model import TimingModel
-    from sim.ground.par_pint import needs_ground_conversion
-
     try:
         par = ParFile.read(path)
         equatorial_astrometry(par)
@@ -79,8 +80,6 @@ def our_refusal(path: Path):
 
 
 def evaluate_file(path: Path, n_epochs: int = 200, effects: bool = True) -> dict:
-    from sim.ground import par_pint
-
     expect, expect_key = expectation(path)
     rec = {"file": path.name, "kind": "probe" if expect else "corpus"}
     refusal = our_refusal(path)
@@ -143,8 +142,6 @@ def main(argv=None) -> int:
     parser.add_argument("--no-effects", action="store_true",
                         help="skip the probes' feature-effect runs (half the time)")
     args = parser.parse_args(argv)
-    from sim.ground import par_pint
-
     par_pint.setup_pint_offline()
     t0 = time.perf_counter()
     records = [evaluate_file(p, args.n_epochs, not args.no_effects)

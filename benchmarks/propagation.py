@@ -28,10 +28,17 @@ import time
 from pathlib import Path
 
 import numpy as np
+from scipy.integrate import solve_ivp
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.constants import DAY_S  # noqa: E402
+from ephemeris.offline import configure_astropy  # noqa: E402
+from ephemeris.onboard import OnboardEphemeris  # noqa: E402
+from flightnav.dynamics import Dynamics  # noqa: E402
+from flightnav.propagator import FixedStepPropagator  # noqa: E402
+from sim.truth.cruise_design import default_cruise, load_design  # noqa: E402
+from sim.truth.dynamics import TruthForceModel, propagate_truth  # noqa: E402
 
 
 def _best_time(fn, repeats=3):
@@ -45,8 +52,6 @@ def _best_time(fn, repeats=3):
 
 
 def _dop853(dyn, x0, t0, dt, rtol, with_stm):
-    from scipy.integrate import solve_ivp
-
     a = np.zeros(3)
     G = np.zeros((3, 3))
     Gv = np.zeros((3, 3))
@@ -91,8 +96,6 @@ def _stm_fd_error(prop, x0, t0, dt):
 
 
 def method_table(dyn, x0, t0, ref30):
-    from flightnav.propagator import FixedStepPropagator
-
     rows = []
     for method, step_s, nodes in [("rk4", 3600.0, 0), ("rk4", 10800.0, 0), ("rk8", 43200.0, 0),
                                   ("rk8", DAY_S, 0), ("rk8", 2 * DAY_S, 0),
@@ -115,20 +118,9 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--table", action="store_true", help="also measure the method/step table")
     args = ap.parse_args(argv)
-
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
-    from ephemeris.onboard import OnboardEphemeris
-    from flightnav.dynamics import Dynamics
-    from flightnav.propagator import FixedStepPropagator
-    from sim.truth.cruise_design import load_design
-    from sim.truth.dynamics import TruthForceModel, propagate_truth
-
     design = load_design()
     if design is None:
-        from sim.truth.cruise_design import default_cruise
-
         default_cruise()
         design = load_design()
     eph = OnboardEphemeris.load_default()

@@ -32,10 +32,16 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
+from flightnav.cycle import run_cycles  # noqa: E402
 from flightnav.status import MeasCode, RecordFlag  # noqa: E402
+from sim.ground.flight_load import flight_load, make_navigator  # noqa: E402
+from sim.ground.uplinks import uplink_schedule  # noqa: E402
 from sim.loop import closed_loop  # noqa: E402
-from sim.scenario import schema as scenario
-from sim.truth.world import record_epochs_s  # noqa: E402
+from sim.loop.instrument_driver import SimDriver  # noqa: E402
+from sim.loop.resets import checkpoint_every_cycles  # noqa: E402
+from sim.scenario import schema as scenario  # noqa: E402
+from sim.truth.photons import PhotonSource  # noqa: E402
+from sim.truth.world import build_world, record_epochs_s  # noqa: E402
 
 
 def _windows(res, window_days):
@@ -102,14 +108,6 @@ class _ProbeHost:
 
 
 def _probe(scn, warmup_days, probe_days):
-    from sim.loop.instrument_driver import SimDriver
-    from sim.ground.flight_load import flight_load, make_navigator
-    from sim.loop.resets import checkpoint_every_cycles
-    from sim.truth.photons import PhotonSource
-    from sim.ground.uplinks import uplink_schedule
-    from sim.truth.world import build_world
-    from flightnav.cycle import run_cycles
-
     scn = scn.replace(scenario={"days": warmup_days + probe_days})
     world = build_world(scn)
     doc = json.loads(json.dumps(flight_load(scn, world)))

@@ -21,9 +21,16 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from ephemeris.constants import DAY_S  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
-
-DAY_S = 86_400.0
+from ephemeris.onboard import OnboardEphemeris  # noqa: E402
+from flightnav.bplane import planet_relative_bplane  # noqa: E402
+from flightnav.dynamics import Dynamics  # noqa: E402
+from flightnav.guidance import BPlaneTargeter, TargetingConfig  # noqa: E402
+from flightnav.propagator import FixedStepPropagator  # noqa: E402
+from sim.truth.cruise_design import load_design  # noqa: E402
+from sim.truth.dynamics import (Manoeuvre, TruthForceModel, default_positions,  # noqa: E402
+                                propagate_truth)
 
 
 def main(argv=None):
@@ -33,14 +40,6 @@ def main(argv=None):
     ap.add_argument("--cr", type=float, default=1.3)
     args = ap.parse_args(argv)
     configure_astropy()
-    from ephemeris.onboard import OnboardEphemeris
-    from flightnav.bplane import planet_relative_bplane
-    from flightnav.dynamics import Dynamics
-    from flightnav.guidance import BPlaneTargeter, TargetingConfig
-    from flightnav.propagator import FixedStepPropagator
-    from sim.truth.cruise_design import load_design
-    from sim.truth.dynamics import Manoeuvre, TruthForceModel, default_positions, propagate_truth
-
     d = load_design()
     r0, v0, t0, t_b = np.array(d["r0_m"]), np.array(d["v0_mps"]), d["t_start_s"], d["t_end_s"]
     de = default_positions()

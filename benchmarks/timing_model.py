@@ -23,16 +23,22 @@ timing fields written by our ParFile writer).
 from __future__ import annotations
 
 import argparse
+import io
 import json
-import logging
 import sys
 import time
 import warnings
 from pathlib import Path
 
 import numpy as np
+from astropy.time import Time
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+from ephemeris.constants import DAY_S  # noqa: E402
+from ephemeris.pulsars import get_pulsar  # noqa: E402
+from ephemeris.timescales import MissionTime  # noqa: E402
+from sim.truth.pint_offline import setup_pint_offline as setup_project_pint  # noqa: E402
 
 PULSARS = ("B1937+21", "J0437-4715", "J1012+5307")
 PINT_KEYS = ("PSR", "RAJ", "DECJ", "PMRA", "PMDEC", "PX", "POSEPOCH", "F0", "F1", "F2",
@@ -53,10 +59,8 @@ def pint_par_text(par) -> str:
 
 def setup_pint_offline():
     """The project's offline PINT set-up, and no warnings in the benchmark's JSON output."""
-    from sim.truth.pint_offline import setup_pint_offline as setup
-
     warnings.filterwarnings("ignore")
-    setup()
+    setup_project_pint()
 
 
 def epochs(n: int, seed: int = 2027):
@@ -68,13 +72,9 @@ def epochs(n: int, seed: int = 2027):
 
 
 def compare(name: str, mjd_int, mjd_frac):
-    from astropy.time import Time
+    # lazy: PINT is imported only after setup_pint_offline (its warnings and logging quietened)
     from pint.models import get_model
     from pint.toa import get_TOAs_array
-    import io
-
-    from ephemeris.pulsars import get_pulsar
-    from ephemeris.timescales import MissionTime
 
     psr = get_pulsar(name)
     ours_model = psr.timing_model
@@ -102,7 +102,7 @@ def compare(name: str, mjd_int, mjd_frac):
     # numerical derivative) against our frequency_hz.
     phases = []
     for sign in (1, -1):
-        ts = Time(mjd_int.astype(np.float64), mjd_frac + sign * H_S / 86400.0, format="mjd",
+        ts = Time(mjd_int.astype(np.float64), mjd_frac + sign * H_S / DAY_S, format="mjd",
                   scale="tdb")
         p = model.phase(get_TOAs_array(ts, obs="@", scale="tdb", ephem="de421",
                                        include_bipm=False, planets=False), abs_phase=False)

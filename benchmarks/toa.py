@@ -29,6 +29,10 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from ephemeris.offline import configure_astropy  # noqa: E402
+from ephemeris.pulsars import get_pulsar  # noqa: E402
+from flightnav.toa import STATUS_OK, PulseTemplate, ToaEstimator  # noqa: E402
+from sim.analysis import toa_statistics as toa_sim  # noqa: E402
+from sim.truth.instrument import FocusingInstrument, generate_dwell  # noqa: E402
 
 N_SOURCE = 400
 N_BACKGROUND = 1000
@@ -36,8 +40,6 @@ TRIALS = 1000
 
 
 def ml_efficiency(psr, rng):
-    from flightnav.toa import STATUS_OK, PulseTemplate, ToaEstimator
-
     tpl = PulseTemplate(psr.profile.evaluate(np.arange(4096) / 4096.0))
     est = ToaEstimator(tpl, max_events=N_SOURCE + N_BACKGROUND + 10)
     # independent sampler: inverse CDF of the analytic profile on a fine grid
@@ -71,10 +73,6 @@ def ml_efficiency(psr, rng):
 
 
 def crab_dwell(psr, rng):
-    from flightnav.toa import PulseTemplate, ToaEstimator
-    from sim.analysis import toa_statistics as toa_sim
-    from sim.truth.instrument import FocusingInstrument
-
     tobs = 5e4
     inst = FocusingInstrument()
     p = toa_sim.pulsar_inputs(psr, "catalogue")
@@ -82,7 +80,6 @@ def crab_dwell(psr, rng):
     est = ToaEstimator(tpl, max_events=5_000_000)
     runner = toa_sim._EventsRunner(psr, inst, p, tobs, est)
     runner.trial(np.random.default_rng(1))           # warm caches (DE421 segments, tables)
-    from sim.truth.instrument import generate_dwell
     t_a = time.perf_counter()
     dw = generate_dwell(rng, inst, psr, psr.timing_model, runner.traj, runner.t_start, tobs,
                         runner.t_start, runner.clock, p["flux_ph_cm2_s"], p["pulsed_fraction"],
@@ -108,8 +105,6 @@ def main(argv=None):
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args(argv)
     configure_astropy()
-    from ephemeris.pulsars import get_pulsar
-
     psr = get_pulsar("B0531+21")
     rng = np.random.default_rng(2026)
     out = {}

@@ -23,7 +23,6 @@ rebuild `ephemeris/data/onboard_de421_2026_2032.npz`.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import io
 import math
 import sys

@@ -22,9 +22,7 @@ several times faster than numpy calls on arrays of a dozen elements (measured by
 from __future__ import annotations
 
 import hashlib
-import math
 import zipfile
-from operator import mul
 from pathlib import Path
 
 import numpy as np

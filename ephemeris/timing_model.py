@@ -30,15 +30,14 @@ Ground-station uploads: `rebased(new_pepoch)` re-expresses F0/F1/PHOFF at anothe
 
 from __future__ import annotations
 
+import math
+import re
 from decimal import Decimal, localcontext
 
 import numpy as np
 
-import math
-import re
-
-from ephemeris.binary_models import (BINARY_MODELS, DDBinary, ELL1Binary,  # noqa: F401
-                                     T_SUN_SHAPIRO_S, solve_kepler)
+from ephemeris.binary_models import (BINARY_MODELS, T_SUN_SHAPIRO_S, DDBinary,  # noqa: F401
+                                     ELL1Binary, solve_kepler)
 from ephemeris.double_double import dd_add, dd_from_decimal, dd_mul, two_sum, wrap_phase
 from ephemeris.par_keys import MAX_SPIN_DERIVATIVE, is_frequency_dependent
 from ephemeris.parfile import (BARYCENTRE_SITES, ParFile, ParFileError, _is_number,

@@ -29,9 +29,8 @@ import numpy as np
 
 from ephemeris.offline import configure_astropy
 from ephemeris.timescales import MissionTime
+from hil_stub import ccsds, faults
 from hil_stub import event_packets as ep
-from hil_stub import faults
-from hil_stub import ccsds
 from hil_stub.ccsds import TYPE_TM
 from hil_stub.driver import CollectingReceiver, LinkWriter
 from sim.scenario import schema as scenario_mod

@@ -13,10 +13,10 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
+from ephemeris.constants import DAY_S
 from flightnav.bplane import BPlaneStatus, bplane, mars_pole_icrf, planet_relative_bplane
 
 MU_MARS = 4.282_837_58e13
-DAY_S = 86_400.0
 
 
 def _two_body(t, y):

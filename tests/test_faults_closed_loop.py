@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from ephemeris.constants import DAY_S
 from flightnav import interfaces as itf
 from flightnav.load import model_from_text
 from sim.loop import closed_loop
@@ -10,15 +11,13 @@ from sim.scenario import schema as scenario
 from sim.truth.world import record_epochs_s
 from sim.cli import main
 
-DAY = 86_400.0
-
 
 def _short(**changes):
     return scenario.load("short_consistency").replace(**changes)
 
 
 def _days(res):
-    return (record_epochs_s(res.records) - res.world.t0_s) / DAY
+    return (record_epochs_s(res.records) - res.world.t0_s) / DAY_S
 
 
 def _along_sigma_m(res):

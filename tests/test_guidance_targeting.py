@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 from scipy.optimize import minimize_scalar
 
+from ephemeris.constants import DAY_S
 from ephemeris.onboard import OnboardEphemeris
 from flightnav.bplane import planet_relative_bplane
 from flightnav.dynamics import Dynamics
@@ -24,7 +25,6 @@ from flightnav.propagator import FixedStepPropagator
 from sim.truth.cruise_design import load_design
 from sim.truth.dynamics import Manoeuvre, TruthForceModel, default_positions, propagate_truth
 
-DAY_S = 86_400.0
 DV_PERTURB_MPS = np.array([0.6, -0.5, 0.6]) / np.linalg.norm([0.6, -0.5, 0.6])   # 1 m/s
 
 

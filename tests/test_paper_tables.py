@@ -137,3 +137,17 @@ def test_cli_paper_json_lists_every_cell(capsys):
     assert set(dops) == {"PDOP", "GDOP"}
     for c in cells:
         assert {"table", "row", "column", "unit", "paper", "ours", "ratio"} <= set(c)
+
+
+def test_paper_instrument_sigma_refuses_unsimulated_cases_with_a_budget_error():
+    """The paper simulated five pulsars at Tobs 5e3 and 5e4 s only; anything else is an input
+    error (BudgetInputError, one line through the CLI), not a NameError."""
+    from sim.analysis.error_budget import BudgetInputError
+    from sim.analysis.paper_tables import SIMULATED_PULSARS, paper_instrument_sigma_m
+
+    unsimulated = next(name for name in TABLE1 if name not in SIMULATED_PULSARS)
+    with pytest.raises(BudgetInputError, match="simulated no range error"):
+        paper_instrument_sigma_m(unsimulated, 5e3)
+    with pytest.raises(BudgetInputError, match="5e3 and 5e4 s only"):
+        paper_instrument_sigma_m(SIMULATED_PULSARS[0], 1e4)
+    assert paper_instrument_sigma_m(SIMULATED_PULSARS[0], 5e3) > 0

@@ -29,9 +29,9 @@ from ephemeris.pulsars import load_catalogue, timing_model_error_s
 from sim.analysis.dop import dilution_of_precision
 from sim.analysis.error_budget import (UPDATE_WINDOW_S, Budget, BudgetInputError, catalogue_terms,
                                        ecliptic_unit_vector, propagate, resolve_pulsars)
-from sim.analysis.paper_tables import (EFFECTIVE_POSITION_ERROR_MAS, SETS, SIMULATED_PULSARS, STATES, TABLE1,
-                              TOBS_S, PaperCell, is_calibration_cell, paper_cells,
-                              paper_instrument_sigma_m)
+from sim.analysis.paper_tables import (EFFECTIVE_POSITION_ERROR_MAS, SETS, SIMULATED_PULSARS,
+                                       STATES, TABLE1, TOBS_S, PaperCell, is_calibration_cell,
+                                       paper_cells, paper_instrument_sigma_m)
 from sim.analysis.toa_statistics import analytic_range_error_km, simulate_toa
 
 

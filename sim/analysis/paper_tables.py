@@ -13,6 +13,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ephemeris.constants import AU_M
+from sim.analysis.error_budget import BudgetInputError
 
 # --- Table 1 ------------------------------------------------------------------------------------
 

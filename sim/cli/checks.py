@@ -9,7 +9,6 @@ line, through the CLI's ValueError handler). Output paths are checked before the
 from __future__ import annotations
 
 import math
-import os
 import tempfile
 from pathlib import Path
 

@@ -59,8 +59,8 @@ def run(args) -> int:
               "3": "Table 3: budget at 1 AU, four-pulsar set",
               "4": "Table 4: absolute navigation, PVT uncertainties and DOP",
               "5": "Table 5: delta correction, single pulsar"}
-    print(f"Instrument range errors for Tables 2-5: {instrument}; {args.trials} Monte Carlo trials, "
-          f"seed {args.seed}. Frame: ecliptic J2000. Ratio = ours / paper.")
+    print(f"Instrument range errors for Tables 2-5: {instrument}; {args.trials} Monte Carlo "
+          f"trials, seed {args.seed}. Frame: ecliptic J2000. Ratio = ours / paper.")
     for table, title in titles.items():
         rows = [c for c in cells if c.cell.table == table]
         notes: dict[str, int] = {}
