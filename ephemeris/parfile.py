@@ -32,6 +32,7 @@ from ephemeris.constants import MJD_J2000
 from ephemeris.par_astrometry import OBLIQUITY_ARCSEC, equatorial_astrometry
 from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MJD_RANGE,  # noqa: F401
                                 ParFileError, canonical, classify)
+from ephemeris.text_files import read_utf8_text
 from ephemeris.timescales import MissionTime
 
 
@@ -184,12 +185,7 @@ class ParFile:
     @classmethod
     def read(cls, path) -> "ParFile":
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ParFileError(str(path), None, None, "file not found") from None
-        except UnicodeDecodeError as exc:
-            raise ParFileError(str(path), None, None, f"not UTF-8 text ({exc.reason})") from None
+        text = read_utf8_text(path, lambda why: ParFileError(str(path), None, None, why))
         return cls.parse(text, source=str(path))
 
     @classmethod

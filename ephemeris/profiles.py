@@ -28,6 +28,8 @@ from pathlib import Path
 import numpy as np
 from scipy.special import i0e
 
+from ephemeris.text_files import read_utf8_text
+
 
 class ProfileFileError(ValueError):
     """A malformed profile template file (says which file, line and why)."""
@@ -160,10 +162,7 @@ class PulseProfile:
     @classmethod
     def read(cls, path) -> "PulseProfile":
         path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ProfileFileError(f"{path}: profile template file not found") from None
+        text = read_utf8_text(path, lambda why: ProfileFileError(f"{path}: profile template {why}"))
         comps = []
         constant = 0.0
         notes = []

@@ -115,6 +115,21 @@ def test_missing_file_is_a_parfile_error(tmp_path):
         ParFile.read(tmp_path / "nope.par")
 
 
+def test_missing_or_non_utf8_text_files_are_the_readers_own_errors(tmp_path):
+    """.par files and profile templates share one reader (ephemeris.text_files): a missing or
+    non-UTF-8 file is a ParFileError / ProfileFileError naming the file, not an OSError."""
+    from ephemeris.profiles import ProfileFileError, PulseProfile
+
+    latin1 = tmp_path / "latin1.txt"
+    latin1.write_bytes("PSR J0000+0000 caf\xe9\n".encode("latin-1"))
+    with pytest.raises(ParFileError, match="not UTF-8 text"):
+        ParFile.read(latin1)
+    with pytest.raises(ProfileFileError, match="nope.prof: profile template file not found"):
+        PulseProfile.read(tmp_path / "nope.prof")
+    with pytest.raises(ProfileFileError, match="latin1.txt: profile template not UTF-8 text"):
+        PulseProfile.read(latin1)
+
+
 numbers = st.floats(allow_nan=False, allow_infinity=False, width=64)
 
 

@@ -1,0 +1,17 @@
+"""Reading the project's text data files (.par timing models, profile templates): UTF-8 only,
+and a missing or undecodable file is the reader's own error, not an OSError traceback."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+
+def read_utf8_text(path: Path, refuse: Callable[[str], Exception]) -> str:
+    """The text of `path`; a missing or non-UTF-8 file raises `refuse(reason)` instead."""
+    try:
+        return path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise refuse("file not found") from None
+    except UnicodeDecodeError as exc:
+        raise refuse(f"not UTF-8 text ({exc.reason})") from None
