@@ -23,7 +23,6 @@ rebuild `ephemeris/data/onboard_de421_2026_2032.npz`.
 from __future__ import annotations
 
 import argparse
-import hashlib
 import io
 import math
 import sys
@@ -31,6 +30,7 @@ import zipfile
 from pathlib import Path
 
 import numpy as np
+from jplephem.spk import SPK
 
 from ephemeris.constants import DAY_S, GM_M3S2, JD_J2000
 from ephemeris.onboard import content_digest
@@ -93,8 +93,6 @@ class _Kernel:
     """DE421 positions (m) of the stored series, sampled at two-part TDB Julian dates."""
 
     def __init__(self, path=None):
-        from jplephem.spk import SPK
-
         self.path = Path(path) if path is not None else de421_path()
         self.spk = SPK.open(str(self.path))
 

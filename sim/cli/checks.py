@@ -9,7 +9,7 @@ line, through the CLI's ValueError handler). Output paths are checked before the
 from __future__ import annotations
 
 import math
-import os
+import tempfile
 from pathlib import Path
 
 from ephemeris.errors import InputError
@@ -51,8 +51,6 @@ def _path_ok(flag, text) -> Path:
             raise FlagError(f"{flag} {text}: {anc} is a file, not a directory")
     existing = next((a for a in [p.parent, *p.parent.parents] if a.exists()), Path("."))
     try:          # a real probe: permission bits say nothing for root or on /proc, /sys
-        import tempfile
-
         tempfile.TemporaryDirectory(dir=existing).cleanup()
     except OSError as exc:
         raise FlagError(f"{flag} {text}: cannot create files under {existing} "
