@@ -1,7 +1,7 @@
 """The observation schedule: round robin (or information-driven) with skips and the Sun exclusion.
 
 Order "information" (`ScheduleConfig.order`): the next pulsar is chosen by
-`flightnav.info_choice.InformationChoice` (attached by the navigator) among the pulsars neither
+`flightnav.scheduler_information.InformationChoice` (attached by the navigator) among the pulsars neither
 skipped nor Sun-excluded; round robin stays the default.
 
 Modes per cycle: DWELL (observing `target` for `n_dwell` cycles, `ScheduleConfig.dwell_cycles`),
@@ -76,7 +76,7 @@ class Scheduler:
     def attach_information(self, nav) -> None:
         """Information order: choose through the navigator's covariance and measurement rows."""
         if self.order == "information":
-            from flightnav.info_choice import InformationChoice
+            from flightnav.scheduler_information import InformationChoice
 
             self.info = InformationChoice(nav, self.max_holdoff)
 

@@ -16,6 +16,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
+from flightnav.dwell_frame import whole_cycles
 from hil_stub.faults import parse_spec
 from sim.loop.progress import ProgressBar
 
@@ -192,7 +193,7 @@ def _with_fsw_kill(scn, day, checkpoint):
     if day is not None:
         n = n_cycles_for(scn)
         cycle_s = scn.filter.cycle_s
-        k = int(round(day * DAY_S / cycle_s)) if math.isfinite(day) else -1
+        k = whole_cycles(day * DAY_S, cycle_s) if math.isfinite(day) else -1
         if not (0.0 < day < scn.days and 1 <= k < n):
             raise InputError(f"--kill-fsw-at-day {day:g}: not inside the run (a cycle after the "
                              f"first and before the last of its {n} cycles of {cycle_s:g} s, "

@@ -1,5 +1,5 @@
 """Information-driven choice of the next pulsar, wired to the navigator (schedule order
-"information"; the criterion is `flightnav.info_scheduler.choose_next`).
+"information"; the criterion is `flightnav.information_gain.choose_next`).
 
 At each dwell start the candidates are the pulsars that are neither skipped nor Sun-excluded
 (`flightnav.scheduler`) and whose current timing model is present, not suspect and valid to the
@@ -7,7 +7,7 @@ dwell's end (`observability_mask`). Each candidate's measurement row is the navi
 first-order row (`flightnav.measurement.guard_row`: -n on position along the estimated direction,
 +1 on c b, plus its direction-error angle columns), with the filter's covariance P now; its R is
 the variance of that pulsar's last measurement (TOA plus timing-model error, from the record).
-The dwell-length set is the one configured length (a single P serves it; see info_scheduler).
+The dwell-length set is the one configured length (a single P serves it; see flightnav.information_gain).
 A pulsar never measured yet has no R: the first pass serves those in index order.
 Hold-off: `ScheduleConfig.max_holdoff_dwells` (clock and direction states not starved).
 """
@@ -17,7 +17,7 @@ from __future__ import annotations
 import numpy as np
 
 from flightnav import measurement as meas
-from flightnav.info_scheduler import (ScheduleStatus, advance_holdoff, choose_next,
+from flightnav.information_gain import (ScheduleStatus, advance_holdoff, choose_next,
                                       observability_mask)
 from flightnav.status import MeasCode
 

@@ -1,4 +1,4 @@
-"""Information-driven scheduler (flightnav.info_scheduler) against brute-force numpy.
+"""Information-driven scheduler (flightnav.information_gain) against brute-force numpy.
 
 Reference: for every candidate the full Joseph-form covariance update
 ``(I - K H) P (I - K H)' + K R K'`` is formed explicitly with numpy and the position-block trace
@@ -11,7 +11,7 @@ import math
 import numpy as np
 import pytest
 
-from flightnav.info_scheduler import (ScheduleStatus, advance_holdoff, choose_next,
+from flightnav.information_gain import (ScheduleStatus, advance_holdoff, choose_next,
                                       observability_mask)
 
 
