@@ -28,6 +28,7 @@ import zlib
 
 import numpy as np
 
+from flightnav.scheduler import MODE_DWELL, MODE_IDLE
 from flightnav.status import CheckpointStatus
 
 MAGIC = b"XNCK"
@@ -179,8 +180,6 @@ def navigator_state(nav, to_text) -> dict:
 
 def set_navigator_state(nav, d: dict, from_text) -> None:
     """Write a decoded state into a freshly built navigator (same load document)."""
-    from flightnav.scheduler import MODE_DWELL, MODE_IDLE
-
     n = nav.n_filter
     x = np.array(d["x"], dtype=np.float64)
     P = np.array(d["P"], dtype=np.float64).reshape(n, n)

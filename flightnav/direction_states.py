@@ -20,7 +20,8 @@ import math
 
 import numpy as np
 
-from ephemeris.frames import sky_basis
+from ephemeris.frames import icrf_unit_vector, sky_basis
+from ephemeris.par_astrometry import equatorial_astrometry
 from flightnav.measurement import MAS_TO_RAD
 
 _MAS_YR_TO_RAD_S = MAS_TO_RAD / (365.25 * 86_400.0)
@@ -76,8 +77,6 @@ class DirectionStates:
         par = getattr(model, "par", None)
         if not self.proper_motion or par is None or id(model) == self._model_id[i]:
             return
-        from ephemeris.frames import icrf_unit_vector
-        from ephemeris.par_astrometry import equatorial_astrometry
 
         if not (("RAJ" in par and "DECJ" in par) or ("ELONG" in par and "ELAT" in par)):
             return                        # a model without astrometry: keep the catalogue's

@@ -26,6 +26,7 @@ from ephemeris.timescales import MissionTime
 from flightnav import config as fc
 from flightnav.interfaces import Command, GlitchNotice, TimingModelUpload
 from flightnav.model_codec import model_from_text, model_to_text  # noqa: F401 (codec's home)
+from flightnav.navigator import Navigator
 from flightnav.upload_covariance import CovarianceError, checked_covariance
 
 
@@ -136,8 +137,6 @@ def build_navigator(doc: dict, pulsars, ephemeris):
         The catalogue (read by the host); the document's pulsars are taken from it, in order.
     ephemeris : ephemeris.onboard.OnboardEphemeris
     """
-    from flightnav.navigator import Navigator
-
     unknown = sorted(set(doc) - {"config", "x0", "P0", "pulsars", "templates"})
     if unknown:
         raise LoadError(f"load document: unknown key {unknown[0]}")

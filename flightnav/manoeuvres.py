@@ -26,8 +26,10 @@ from typing import NamedTuple
 
 import numpy as np
 
+from flightnav.dynamics import Dynamics
 from flightnav.guidance import (BPlaneTargeter, TargetingConfig, TargetingStatus,
                                 execution_covariance)
+from flightnav.propagator import FixedStepPropagator
 from flightnav.status import RecordFlag, UplinkCode
 
 BURN_TABLE_CAPACITY = 16
@@ -63,9 +65,6 @@ class Manoeuvres:
         self.targeter = self._build_targeter(config, ephemeris) if self._tcm else None
 
     def _build_targeter(self, config, ephemeris):
-        from flightnav.dynamics import Dynamics
-        from flightnav.propagator import FixedStepPropagator
-
         d = config.dynamics
         cr = d.cr_apriori if self.estimate_srp else d.cr_apriori * d.srp_scale_apriori
         dyn = Dynamics(ephemeris, area_to_mass_m2kg=d.area_to_mass_m2_kg, cr=cr, srp=True,

@@ -3,6 +3,9 @@ checkpoint (`flightnav.checkpoint`), so a restored table holds the bits an uploa
 
 from __future__ import annotations
 
+from ephemeris.parfile import ParFile
+from ephemeris.timing_model import TimingModel
+
 
 def model_to_text(model) -> str:
     """A timing model as its par-file text (what goes up the link)."""
@@ -10,7 +13,4 @@ def model_to_text(model) -> str:
 
 
 def model_from_text(text: str):
-    from ephemeris.parfile import ParFile
-    from ephemeris.timing_model import TimingModel
-
     return TimingModel(ParFile.parse(text, source="<uplink>"))

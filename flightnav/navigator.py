@@ -34,6 +34,7 @@ import math
 
 import numpy as np
 
+from ephemeris.pulsars import timing_model_error_s
 from ephemeris.timescales import MissionTime
 from flightnav import ekf as E
 from flightnav import interfaces as itf
@@ -51,7 +52,7 @@ from flightnav.status import (CommandKind, EkfStatus, Health, MeasCode, RecordFl
                               UplinkCode)
 from flightnav.telemetry import fill_record
 from flightnav.timing_manager import TimingModelManager
-from flightnav.toa import ToaResult
+from flightnav.toa import PulseTemplate, ToaEstimator, ToaResult
 
 # Strict mode default of new navigators: re-raise what the last-line-of-defence handler of `step`
 # would count. Off in flight; the test suite turns it on (tests/conftest.py).
@@ -191,13 +192,9 @@ class Navigator(ResetRestoreMixin):
         return self.model.step(x, t_s, dt_s)[:3]
 
     def _catalogue_model_error_s(self, i, age_s):
-        from ephemeris.pulsars import timing_model_error_s
-
         return timing_model_error_s(self.pulsars[i], age_s)
 
     def _build_toa_estimators(self, templates):
-        from flightnav.toa import PulseTemplate, ToaEstimator
-
         cap = int(self.config.schedule.dwell_buffer_events)
         # from_profile places the profile's bin means at bin centres (no half-bin TOA shift);
         # uploaded samples are point values at k/n

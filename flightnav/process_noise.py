@@ -15,6 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ephemeris.constants import C_MPS
+
 
 def velocity_random_walk_to_q(sigma_v_mps: float, per_s: float) -> float:
     """Spectral density q (m^2/s^3) of a velocity random walk of ``sigma_v_mps`` per ``per_s``.
@@ -86,7 +88,6 @@ class ProcessNoise:
             raise ValueError(f"ProcessNoise: srp_scale_psd_1_s must be >= 0, got {srp_scale_psd_1_s}")
         if clock is not None and not (clock[0] >= 0 and clock[1] >= 0):
             raise ValueError(f"ProcessNoise: clock coefficients must be >= 0, got {clock}")
-        from ephemeris.constants import C_MPS
 
         self.q = float(q_m2s3)
         self.clock = None if clock is None else (float(clock[0]), float(clock[1]))

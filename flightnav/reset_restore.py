@@ -13,15 +13,16 @@ Counters: `n_restores` (carried in the checkpoint), `n_cold_starts`, `n_state_up
 
 from __future__ import annotations
 
-from flightnav.status import RecordFlag, SuspectReason
+from flightnav import checkpoint as ck
+from flightnav.model_codec import model_from_text, model_to_text
+from flightnav.nav_fault_monitor import NavFaultMonitor
+from flightnav.status import CheckpointStatus, RecordFlag, SuspectReason
 
 
 class ResetRestoreMixin:
     """Checkpoint, restore, cold start and the navigation-fault response of the navigator."""
 
     def _init_reset_state(self):
-        from flightnav.nav_fault_monitor import NavFaultMonitor
-
         self.nav_monitor = NavFaultMonitor(len(self.pulsars))
         self.n_restores = 0             # restores from a checkpoint (kept in the checkpoint)
         self.n_cold_starts = 0          # cold starts after a refused checkpoint
@@ -38,9 +39,6 @@ class ResetRestoreMixin:
 
     def checkpoint(self, to_text=None) -> bytes:
         """The critical state as a checkpoint blob (header, JSON payload, CRC32)."""
-        from flightnav import checkpoint as ck
-        from flightnav.model_codec import model_to_text
-
         state = ck.navigator_state(self, to_text or model_to_text)
         return ck.encode(state, self.n_filter, self.pulsar_names, self.config)
 
@@ -48,10 +46,6 @@ class ResetRestoreMixin:
         """Restore a checkpoint into this freshly built navigator, then carry it to cycle
         `k_now` (prediction only). Returns a CheckpointStatus; on anything but OK the host
         cold-starts a fresh navigator (`cold_start`)."""
-        from flightnav import checkpoint as ck
-        from flightnav.model_codec import model_from_text
-        from flightnav.status import CheckpointStatus
-
         status, state = ck.decode(blob, self.n_filter, self.pulsar_names, self.config)
         if status == CheckpointStatus.OK:
             try:
@@ -68,8 +62,6 @@ class ResetRestoreMixin:
 
     def cold_start(self, x0, P0, k_now: int, tdb_minus_tau_s: float, restore_status=-1):
         """Start at cycle `k_now` from an uplinked state (x0, P0 there; the ground's TDB - tau)."""
-        from flightnav import checkpoint as ck
-
         ck.cold_start(self, x0, P0, k_now, tdb_minus_tau_s)
         self.n_cold_starts += 1
         self.last_restore_status = int(restore_status)
@@ -77,8 +69,6 @@ class ResetRestoreMixin:
 
     def reinitialise(self, x0, P0, tdb_minus_tau_s: float):
         """A state uplinked into the running navigator (e.g. after a navigation fault)."""
-        from flightnav import checkpoint as ck
-
         ck.cold_start(self, x0, P0, self.k, tdb_minus_tau_s)
         self.n_state_uplinks += 1
 
@@ -104,9 +94,6 @@ def restart_navigator(build, blob, k_now: int, uplinks, ground_state, every_cycl
     the checkpoint's cycle or -1, the uplink items to resend, in order); the caller sends them
     (and audits the codes).
     """
-    from flightnav import checkpoint as ck
-    from flightnav.status import CheckpointStatus
-
     nav = build()
     nav.checkpoint_every_cycles = int(every_cycles)
     status = -1

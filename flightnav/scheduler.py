@@ -17,6 +17,8 @@ import math
 
 import numpy as np
 
+from flightnav.scheduler_information import InformationChoice
+
 MODE_DWELL = 0
 MODE_SLEW = 1
 MODE_IDLE = 2
@@ -76,7 +78,6 @@ class Scheduler:
     def attach_information(self, nav) -> None:
         """Information order: choose through the navigator's covariance and measurement rows."""
         if self.order == "information":
-            from flightnav.scheduler_information import InformationChoice
 
             self.info = InformationChoice(nav, self.max_holdoff)
 

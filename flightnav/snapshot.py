@@ -46,6 +46,7 @@ import scipy.linalg
 
 from ephemeris.constants import C_MPS
 from flightnav.chi2 import quantile as chi2_quantile
+from flightnav.interfaces import IDX_CLOCK_BIAS, IDX_CLOCK_DRIFT, IDX_R, IDX_SRP_SCALE, IDX_V
 from flightnav.status import SnapshotStatus, name_of
 
 
@@ -370,9 +371,6 @@ def nav_state_from_snapshot(solution: SnapshotSolution, velocity_mps, velocity_c
     x : ndarray (9,)
     P : ndarray (9, 9)
     """
-    from flightnav.interfaces import (IDX_CLOCK_BIAS, IDX_CLOCK_DRIFT, IDX_R, IDX_SRP_SCALE,
-                                      IDX_V)
-
     x = np.full(9, np.nan)
     p = np.full((9, 9), np.nan)
     if solution.status != SnapshotStatus.OK:

@@ -26,6 +26,10 @@ import numpy as np
 
 from ephemeris.constants import C_MPS
 from flightnav import interfaces as itf
+from flightnav.dynamics import Dynamics
+from flightnav.grid_segment import GridSegment
+from flightnav.process_noise import clock_q, snc_q
+from flightnav.propagator import FixedStepPropagator
 from flightnav.status import PropagationStatus
 
 
@@ -42,9 +46,6 @@ class StateModel:
     """
 
     def __init__(self, config, ephemeris, n_filter: int):
-        from flightnav.dynamics import Dynamics
-        from flightnav.propagator import FixedStepPropagator
-
         d = config.dynamics
         self.estimate_srp = bool(config.filter.estimate_srp_scale)
         self.n_state = 9 if self.estimate_srp else 8
@@ -59,7 +60,6 @@ class StateModel:
                                               estimate_srp_scale=self.estimate_srp)
         self.segment = None
         if d.propagate_per_dwell and self.propagator.method == "picard":
-            from flightnav.grid_segment import GridSegment
 
             sch = config.schedule
             n_seg = sch.dwell_cycles(config.cycle_s) + sch.slew_cycles(config.cycle_s)
@@ -117,8 +117,6 @@ class StateModel:
 
     def process_noise(self, dt_s: float):
         """Q over `dt_s` for the filter state (the direction-error states have none)."""
-        from flightnav.process_noise import clock_q, snc_q
-
         q = self.noise
         out = self._q
         out[:] = 0.0

@@ -16,12 +16,13 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim.analysis.arrival import ellipse_3sigma_km
+
 
 def aggregate(summaries) -> dict:
     """The ensemble's arrival table (empty dict when no run has arrival products)."""
     from scipy.stats import chi2
 
-    from sim.analysis.arrival import ellipse_3sigma_km
 
     arr = [s["arrival"] for s in summaries if "arrival" in s]
     pos = np.array([s["pos_err_rms_km"] for s in summaries])

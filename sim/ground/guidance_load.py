@@ -14,6 +14,8 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from flightnav.bplane import BPlaneStatus, planet_relative_bplane
+from sim.truth.cruise_design import load_design
+from sim.truth.dynamics import default_positions, propagate_truth, TruthForceModel
 
 REFERENCE = "ecliptic"
 
@@ -25,8 +27,6 @@ def tcm_epochs_s(tcm_days, design) -> tuple:
 
 
 def _mars(t_s):
-    from sim.truth.dynamics import default_positions
-
     de = default_positions()
     i = list(de.bodies).index("mars")
     rb, vb = np.zeros((len(de.bodies), 3)), np.zeros((len(de.bodies), 3))
@@ -45,9 +45,6 @@ def bplane_km(r, v, t_b):
 @lru_cache(maxsize=2)
 def design_aim(design_version: str):
     """(B.T km, B.R km, closest-approach TDB s, t_b) of the design cruise (design forces)."""
-    from sim.truth.cruise_design import load_design
-    from sim.truth.dynamics import TruthForceModel, propagate_truth
-
     d = load_design()
     t_b = float(d["t_end_s"])
     tr = propagate_truth(np.array(d["r0_m"]), np.array(d["v0_mps"]), d["t_start_s"], t_b + 60.0,

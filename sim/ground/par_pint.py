@@ -29,9 +29,13 @@ from pathlib import Path
 
 import numpy as np
 
+from ephemeris.par_astrometry import direction_icrf, distance_m
+from ephemeris.par_keys import CATALOGUE
 from ephemeris.parfile import ParFile, ParFileError, mission_to_mjd_decimal
 from ephemeris.timescales import MissionTime
 from ephemeris.timing_model import TimingModel
+from flightnav.barycentre import ssb_delay_s
+from sim.ground.tzr import geocentre_tzr_to_ssb, is_geocentre, with_ssb_reference
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
 N_EPOCHS = 200
@@ -43,8 +47,6 @@ NEWTON_STEPS = 4
 def pint_text(text: str) -> str:
     """The .par text PINT is given: this project's catalogue fields (XFLUX, DIST_KPC, ...) and
     trailing '# comments', which PINT does not read, left out."""
-    from ephemeris.par_keys import CATALOGUE
-
     lines = [ln if ln.lstrip().startswith("#") else ln.partition("#")[0].rstrip()
              for ln in text.splitlines()]
     return "\n".join(ln for ln in lines
@@ -97,8 +99,6 @@ def _without_clock_files(site: str) -> None:
 def convert_tzr(par: ParFile, model=None) -> ParFile:
     """A copy of `par` whose TZR reference is at the SSB at infinite frequency: a geocentric
     reference with at most a DM delay without PINT (`sim.ground.tzr`), any other with PINT."""
-    from sim.ground.tzr import geocentre_tzr_to_ssb, is_geocentre
-
     if is_geocentre(par["TZRSITE"]):
         try:
             return geocentre_tzr_to_ssb(par)
@@ -125,7 +125,6 @@ def convert_tzr_with_pint(par: ParFile, model=None) -> ParFile:
         t = t + d / float(ours.frequency_hz(t))
         if abs(d) < 1e-13:
             break
-    from sim.ground.tzr import with_ssb_reference
 
     site, freq = par["TZRSITE"], par.get_str("TZRFRQ", "inf")
     return with_ssb_reference(par, t, f"SSB reference converted by PINT from TZRMJD "
@@ -184,9 +183,6 @@ def compare_ssb_phase(path, n: int = N_EPOCHS) -> dict:
 
 def compare_astrometry(path, n: int = 50) -> dict:
     """Our SSB delay (flight formula) vs PINT's geometric + solar Shapiro delay, geocentre."""
-    from ephemeris.par_astrometry import direction_icrf, distance_m
-    from flightnav.barycentre import ssb_delay_s
-
     setup_pint_offline()
     par = ParFile.read(path)
     toas, pint_delay = pint_geocentre_delay(Path(path).read_text(encoding="utf-8"),

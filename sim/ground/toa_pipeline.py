@@ -22,12 +22,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, GM_M3S2, JULIAN_YEAR_S
-from ephemeris.parfile import BARYCENTRE_SITES, ParFile
+from ephemeris.parfile import BARYCENTRE_SITES, mission_to_mjd_decimal, ParFile
 from ephemeris.observer_time import tt_to_mission_at_observer
+from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, tt_to_mission
 from ephemeris.timing_model import TimingModel
+from flightnav.status import names, ToaStatus
+from flightnav.toa import ToaEstimator
 from sim.formats import FormatError
 from sim.formats.ogip_events import EventList
+from sim.ground.par_pint import convert_tzr
+from sim.ground.weighted_toa import estimate_weighted
 
 PLANET_SHAPIRO_BODIES = ("venus", "jupiter", "saturn", "uranus", "neptune")
 MAS_RAD = math.radians(1.0 / 3.6e6)
@@ -83,8 +88,6 @@ def ssb_delay_s(par: ParFile, t_obs: MissionTime, r_obs_m, eph) -> np.ndarray:
 
 def barycentre(events: EventList, par: ParFile, orbit=None, ephemeris=None) -> MissionTime:
     """SSB TDB of each photon (steps 1-2)."""
-    from ephemeris.planets import default_de421
-
     if events.timeref == "SOLARSYSTEM":
         return events.times
     eph = ephemeris if ephemeris is not None else default_de421()
@@ -112,7 +115,6 @@ def ground_reference(par: ParFile) -> ParFile:
     file's absolute phases, as PINT's are with its AbsPhase component."""
     if "TZRMJD" not in par or str(par["TZRSITE"]).upper() in BARYCENTRE_SITES:
         return par
-    from sim.ground.par_pint import convert_tzr
 
     return convert_tzr(par)
 
@@ -178,10 +180,6 @@ def span_indices(t: MissionTime, span_s: float | None):
 def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm=1e-3,
                   max_sigma_cycles=0.05) -> list[dict]:
     """One record per span: TOA (SSB TDB), sigma, H-test, mismatch chi-square, status."""
-    from flightnav.status import ToaStatus, names
-    from flightnav.toa import ToaEstimator
-    from sim.ground.weighted_toa import estimate_weighted
-
     tpl = template_obj.pulse_template()
     weights = phot.events.weights
     est = ToaEstimator(tpl, max_events=max(len(phot.phase_frac), 1),
@@ -216,6 +214,5 @@ def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm
 def _mjd(t: MissionTime) -> str:
     from decimal import Decimal
 
-    from ephemeris.parfile import mission_to_mjd_decimal
 
     return str(mission_to_mjd_decimal(t).quantize(Decimal("1e-15")))

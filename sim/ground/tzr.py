@@ -19,7 +19,13 @@ from __future__ import annotations
 import math
 from decimal import Decimal
 
+from ephemeris.offline import configure_astropy
+from ephemeris.par_astrometry import direction_icrf, distance_m
 from ephemeris.parfile import ParFile, ParFileError, mission_to_mjd_decimal
+from ephemeris.planets import default_de421
+from ephemeris.timescales import MissionTime
+from ephemeris.timing_model import _frequency_dependent_terms
+from flightnav.barycentre import ssb_delay_s
 
 GEOCENTRE_SITES = ("COE", "0", "GEO", "GEOCENTER", "GEOCENTRE")
 DM_CONST_S_MHZ2 = 1.0 / 2.41e-4     # s MHz^2 cm^3 / pc (PINT's DMconst, TEMPO's convention)
@@ -33,8 +39,6 @@ def is_geocentre(site: str) -> bool:
 def dispersion_delay_s(par: ParFile, doppler: float = 1.0) -> float:
     """DM delay (s) at TZRFRQ seen at the SSB (times `doppler` = 1 - n.v/c, as PINT);
     refuses other frequency-dependent terms by name."""
-    from ephemeris.timing_model import _frequency_dependent_terms
-
     freq = par.get_str("TZRFRQ", "inf")
     if freq.lower() == "inf" or not 0.0 < float(freq.replace("D", "E")) < math.inf:
         return 0.0
@@ -51,11 +55,6 @@ def geocentre_tzr_to_ssb(par: ParFile, ephemeris=None) -> ParFile:
     """A copy of `par` with its geocentric TZR reference moved to the SSB (see module)."""
     from astropy.time import Time
 
-    from ephemeris.offline import configure_astropy
-    from ephemeris.par_astrometry import direction_icrf, distance_m
-    from ephemeris.planets import default_de421
-    from ephemeris.timescales import MissionTime
-    from flightnav.barycentre import ssb_delay_s
 
     configure_astropy()
     site = par["TZRSITE"]

@@ -9,15 +9,15 @@ from __future__ import annotations
 import numpy as np
 
 from flightnav.status import MeasCode
-from sim.scenario.schema import Scenario
+from sim.loop.closed_loop import simulate
+from sim.loop.engines import ensemble_jobs, map_members
+from sim.scenario.schema import from_dict, Scenario
 
 
 def _ensemble_member(args, progress=None):
     """One member: (scenario dict, source, seed) -> its NEES, NIS, innovations and summary.
     `progress(fraction_done)` (optional) is told as the run's cycles complete."""
     scn_dict, source, seed = args
-    from sim.loop.closed_loop import simulate
-    from sim.scenario.schema import from_dict
 
     scn = from_dict(scn_dict, source=source).replace(scenario={"seed": int(seed)})
     cycles = None if progress is None else (lambda done, total: progress(done / max(total, 1)))
@@ -41,8 +41,6 @@ def run_ensemble(scn: Scenario, seeds, engine: str = "process", workers: int | N
 
     Raises `sim.loop.engines.EnsembleError` if members failed; its `.results` holds the survivors
     (None at the failed places), which `aggregate` accepts once the Nones are dropped."""
-    from sim.loop.engines import ensemble_jobs, map_members
-
     if engine == "process":
         _preload()
     out = map_members(_ensemble_member, ensemble_jobs(scn, seeds), engine=engine,

@@ -13,6 +13,7 @@ import math
 
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
+from ephemeris.parfile import ParFile
 from sim.scenario.limits import MAX_CYCLES
 MAX_F0_HZ = 2000.0          # above the fastest known pulsar (716 Hz) with margin
 MAX_ABS_F1_HZ_S = 1e-8      # the Crab's |F1| is 3.7e-10 Hz/s
@@ -26,7 +27,6 @@ class RecordingError(InputError):
 
 def checked_model_from_text(model_from_text, where: str):
     """`model_from_text` behind a par-file sanity check (F0, F1, F2, PEPOCH finite and in range)."""
-    from ephemeris.parfile import ParFile
     def build(text: str):
         try:
             par = ParFile.parse(text, source=where)

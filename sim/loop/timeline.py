@@ -12,7 +12,7 @@ import io
 import numpy as np
 
 from ephemeris.constants import DAY_S
-from ephemeris.timescales import MissionTime
+from ephemeris.timescales import mission_to_utc_iso, MissionTime
 from flightnav.status import MeasCode, names
 from sim.truth.world import record_epochs_s
 
@@ -43,7 +43,6 @@ def timeline_rows(records: np.ndarray, t0: MissionTime, every_s: float) -> np.nd
 def _utc_iso(records: np.ndarray) -> list[str]:
     if len(records) == 0:
         return []
-    from ephemeris.timescales import mission_to_utc_iso
 
     t = MissionTime(np.asarray(records["t_sec"]), np.asarray(records["t_frac"]))
     return [str(u) for u in np.atleast_1d(mission_to_utc_iso(t, precision=3))]

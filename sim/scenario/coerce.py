@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 
+from flightnav.status import CommandKind, names
 from sim.scenario.limits import MAX_DV_MPS, PULSAR_NAMES, ScenarioError
 
 
@@ -60,7 +61,6 @@ def coerce(kind, value, where: str):
             out.append((day, dv))
         return tuple(out)
     if kind == "commands":
-        from flightnav.status import CommandKind, names
 
         out = []
         for i, m in enumerate(value):

@@ -21,7 +21,12 @@ import math
 
 from ephemeris.constants import AU_M, DAY_S, JD_J2000
 from ephemeris.errors import InputError
+from ephemeris.frames import ecliptic_to_icrf
+from ephemeris.planets import default_de421
 from ephemeris.pulsars import PULSAR_NAMES  # noqa: F401  (the names a scenario may schedule)
+from ephemeris.timescales import MissionTime, utc_to_mission
+from sim.scenario.ground_keys import check_ground
+from sim.truth.cruise_design import load_design
 from sim.truth.spec import truth_margin_s
 
 
@@ -62,13 +67,11 @@ def _onboard_window_s():
 def run_start_s(s: dict, source: str):
     """Start epoch (TDB s since J2000) of a run, or None when unknown (no cruise design cached)."""
     if s["trajectory"].kind == "cruise_to_mars":
-        from sim.truth.cruise_design import load_design
 
         design = load_design()
         if design is None:
             return None
         return design["t_start_s"] + s["trajectory"].cruise_offset_days * DAY_S
-    from ephemeris.timescales import utc_to_mission
 
     text = s["scenario"].start_utc or "2027-01-01T00:00:00"
     import warnings
@@ -111,7 +114,6 @@ def check_run(s: dict, source: str) -> None:
         fail(f"schedule.min_events: {s['schedule'].min_events} is above "
              f"schedule.dwell_buffer_events = {s['schedule'].dwell_buffer_events}")
     _check_commands(s, fail)
-    from sim.scenario.ground_keys import check_ground
 
     check_ground(s, fail)
     t0_s = run_start_s(s, source)
@@ -156,9 +158,6 @@ def _check_window(s: dict, t0_s: float, fail) -> None:
 def _check_bodies(s: dict, t0_s: float, fail) -> None:
     import numpy as np
 
-    from ephemeris.frames import ecliptic_to_icrf
-    from ephemeris.planets import default_de421
-    from ephemeris.timescales import MissionTime
 
     r_m = ecliptic_to_icrf(np.array(s["trajectory"].position_au) * AU_M)
     eph = default_de421()

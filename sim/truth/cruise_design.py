@@ -27,6 +27,8 @@ import numpy as np
 
 from ephemeris.constants import DAY_S, GM_M3S2
 from ephemeris.errors import SolveError
+from ephemeris.planets import default_de421
+from ephemeris.timescales import mission_to_utc_iso, MissionTime, utc_to_mission
 from sim.truth.lambert import LambertError, lambert
 from sim.truth.dynamics import TruthForceModel, TruthTrajectory, propagate_truth
 
@@ -68,8 +70,6 @@ class Cruise:
     trajectory: TruthTrajectory
 
     def summary(self) -> dict:
-        from ephemeris.timescales import MissionTime, mission_to_utc_iso
-
         def utc(t):
             return str(mission_to_utc_iso(MissionTime.from_seconds(t), precision=0))
 
@@ -105,9 +105,6 @@ def _transfer(de, t_dep_s, tof_s):
 
 def porkchop(de=None, dep_range_s=None, dep_step_days=DEPARTURE_STEP_DAYS, tof_days=TOF_DAYS):
     """C3 (km^2/s^2) and arrival v-infinity (km/s) over a departure x time-of-flight grid."""
-    from ephemeris.planets import default_de421
-    from ephemeris.timescales import utc_to_mission
-
     de = de if de is not None else default_de421()
     if dep_range_s is None:
         dep_range_s = tuple(float(utc_to_mission(u).to_seconds()) for u in WINDOW_DEPARTURE_UTC)
@@ -130,7 +127,6 @@ def min_c3_transfer(de=None):
     """(departure_s, tof_s) of the minimum-C3 transfer of the 2026 window."""
     from scipy.optimize import minimize
 
-    from ephemeris.planets import default_de421
 
     de = de if de is not None else default_de421()
     deps, tofs, c3, _ = porkchop(de)
@@ -209,8 +205,6 @@ def _soi_entry(traj, de, t0_s, t1_s):
 def design_cruise(force: TruthForceModel | None = None, de=None, tol_m: float = 1e3,
                   max_iter: int = 10, log=None) -> dict:
     """Run the full design (porkchop, Lambert, truth correction); returns the cache dictionary."""
-    from ephemeris.planets import default_de421
-
     force = force if force is not None else TruthForceModel()
     de = de if de is not None else default_de421()
     t_dep, tof = min_c3_transfer(de)

@@ -33,8 +33,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime
 from sim.truth.light_time import true_direction_at, true_ssb_delay_s
+from sim.truth.photon_segments import events_batched, events_per_segment, SegmentGrid
 from sim.truth.true_clock import TrueClock
 
 EVENT_DTYPE = np.dtype([("clock_ns", np.int64), ("energy_kev", np.float32), ("flags", np.uint8)])
@@ -205,14 +207,11 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
         f(r_m (N, 3), t_s (N,), n_hat (N, 3)) -> seconds added to the craft-to-SSB transfer
         t_SSB - t_craft (`sim.truth.mismatch.delay_hooks`); None: nothing added.
     """
-    from sim.truth.photon_segments import SegmentGrid, events_batched, events_per_segment
-
     area = instrument.effective_area_cm2
     rate_src = source_flux_ph_cm2_s * pulsed_fraction * area
     rate_bkg = (instrument.background_ph_cm2_s() + extra_background_ph_cm2_s
                 + source_flux_ph_cm2_s * (1.0 - pulsed_fraction)) * area
     if sun_position is None:
-        from ephemeris.planets import default_de421
         eph = default_de421()
 
         def sun_position(ts):

@@ -13,7 +13,8 @@ from typing import Protocol, runtime_checkable
 
 import numpy as np
 
-from ephemeris.constants import C_MPS, L_B
+from ephemeris.constants import C_MPS, GM_M3S2, L_B
+from ephemeris.planets import default_de421, GRAVITY_BODIES
 
 
 @runtime_checkable
@@ -32,9 +33,6 @@ class Trajectory(Protocol):
 
 def potential_m2s2(r_m, t_s, ephemeris=None, bodies=None):
     """Newtonian potential U = sum GM_i / |r - r_i| (m^2/s^2, positive) at r_m (..., 3)."""
-    from ephemeris.constants import GM_M3S2
-    from ephemeris.planets import GRAVITY_BODIES, default_de421
-
     eph = ephemeris if ephemeris is not None else default_de421()
     bodies = GRAVITY_BODIES if bodies is None else bodies
     r_m = np.asarray(r_m, dtype=np.float64)

@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S, GM_M3S2, KPC_M
+from ephemeris.planets import default_de421
 
 # Parallax 1-sigma (mas), stated (U): Reardon et al. 2016 for J0437-4715; others as recalled.
 PARALLAX_SIGMA_MAS = {"J0437-4715": 0.09, "J0030+0451": 0.08, "J1012+5307": 0.3,
@@ -109,7 +110,6 @@ def jupiter_shapiro_delay_s(r_craft_m, t_s, n_hat, jupiter_position=None):
     """-2 GM_J/c^3 ln((|r| - r.n)/AU), r = Jupiter (DE421) - craft; positive when behind it.
     n_hat is one direction (3,) or one per epoch (..., 3)."""
     if jupiter_position is None:
-        from ephemeris.planets import default_de421
 
         eph = default_de421()
         jupiter_position = eph.posvel("jupiter", np.asarray(t_s, dtype=np.float64))[0]
@@ -193,7 +193,6 @@ def delay_hooks(real: TruthRealisation | None):
     extra_transfer_s is added to t_SSB - t_craft: minus Jupiter's Shapiro delay."""
     if real is None:
         return None, None
-    from ephemeris.planets import default_de421
 
     eph = default_de421()
     sun = extra = None

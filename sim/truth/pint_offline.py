@@ -9,6 +9,9 @@ from __future__ import annotations
 import logging
 import warnings
 
+from ephemeris.offline import configure_astropy
+from ephemeris.planets import de421_path
+
 _READY: list = []
 
 
@@ -16,8 +19,6 @@ def setup_pint_offline() -> None:
     """Astropy downloads off, PINT's logging at ERROR, DE421 from skyfield-data (once per process)."""
     if _READY:
         return
-    from ephemeris.offline import configure_astropy
-    from ephemeris.planets import de421_path
 
     configure_astropy()
     warnings.filterwarnings("ignore", module=r"pint(\.|$)")   # PINT's notices, not ours

@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+import ephemeris
 from ephemeris.errors import DataMissing, InputError
 from ephemeris.timescales import MissionTime
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
@@ -373,8 +374,6 @@ def _segment_from_text(par_text: str) -> int:
 
 def catalogue_par_path(name: str) -> Path:
     """The shipped .par file of a catalogue pulsar."""
-    import ephemeris
-
     path = Path(ephemeris.__file__).parent / "data" / "pulsars" / f"{name}.par"
     if not path.is_file():
         raise DataMissing(f"no shipped .par file for pulsar {name!r} ({path.name})")
