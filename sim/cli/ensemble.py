@@ -34,7 +34,7 @@ def _cores() -> int:
 
 def parse_seeds(text: str) -> list[int]:
     """'6' -> seeds 1..6; '3-8' -> 3..8; '1,4,9' -> those."""
-    from sim.cli.checks import FlagError
+    from sim.cli.checks import FlagError  # lazy: it loads the scenario schema (~0.17 s)
 
     text = text.strip()
     try:

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import sys
 
+from ephemeris.offline import configure_astropy
 import sim.scenario.schema as scenario_module
 
 # Values for the required keys, only so that the loader can apply every other default.
@@ -109,8 +110,6 @@ def render() -> str:
 
 
 def main() -> int:
-    from ephemeris.offline import configure_astropy
-
     configure_astropy()
     sys.stdout.write(render())
     return 0
