@@ -13,6 +13,8 @@ The ground-side conversions at the bottom use astropy/ERFA and are offline (see 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ephemeris.constants import DAY_S, JD_J2000
@@ -37,6 +39,35 @@ def _normalise(sec, frac):
     return sec, frac
 
 
+# Scalar fast path (the flight cycle's epochs): the same IEEE operations as `_normalise` on Python
+# floats, for whole seconds that fit int64 and a fraction whose floor is exact as an integer.
+_INT64_MIN, _INT64_MAX = -(1 << 63), (1 << 63) - 1
+_FAST_FRAC_LIMIT = 4.0e15          # |frac| below 2**52: floor(frac) and frac - floor exact
+_SCALAR_INT = (int, np.integer)
+_SCALAR_REAL = (float, int, np.floating, np.integer)
+
+
+def _normalise_scalar(sec: int, frac: float):
+    """`_normalise` of one epoch in Python arithmetic: (int, float) or None when out of range.
+
+    Same results bit for bit: floor is exact; ``frac - floor(frac)`` is the same IEEE
+    subtraction; numpy's ``floor(-0.0) = -0.0`` makes ``-0.0 - -0.0 = +0.0`` where Python's
+    integer floor would leave -0.0, hence the zero fix; the wrap at 1.0 is the same test."""
+    if not -_FAST_FRAC_LIMIT < frac < _FAST_FRAC_LIMIT:        # also False for NaN
+        return None
+    carry = math.floor(frac)
+    frac = frac - carry
+    if frac == 0.0:
+        frac = 0.0
+    if frac >= 1.0:
+        frac -= 1.0
+        carry += 1
+    sec = sec + carry
+    if not _INT64_MIN <= sec <= _INT64_MAX:
+        return None
+    return sec, frac
+
+
 class MissionTime:
     """TDB epoch(s) as int64 seconds since J2000.0 TDB plus a float64 fraction in [0, 1)."""
 
@@ -44,6 +75,14 @@ class MissionTime:
     __array_priority__ = 1000  # so that ndarray + MissionTime defers to __radd__
 
     def __init__(self, sec, frac=0.0):
+        if isinstance(sec, _SCALAR_INT) and isinstance(frac, _SCALAR_REAL):
+            # one epoch: the same normalised parts (and types: an int64 scalar and a 0-d
+            # float64 array) without the array round trip
+            parts = _normalise_scalar(int(sec), float(frac))
+            if parts is not None:
+                self.sec = np.int64(parts[0])
+                self.frac = np.array(parts[1])
+                return
         if not np.all(np.isfinite(frac)):
             raise ValueError("MissionTime: fraction of a second must be finite")
         self.sec, self.frac = _normalise(sec, frac)
@@ -113,6 +152,15 @@ class MissionTime:
 
     # -- arithmetic ---------------------------------------------------------------------------
     def __add__(self, seconds) -> "MissionTime":
+        if isinstance(seconds, _SCALAR_REAL) and self.frac.ndim == 0:
+            # one epoch plus scalar seconds: the ops below on Python floats (same bits)
+            s = float(seconds)
+            if -_FAST_FRAC_LIMIT < s < _FAST_FRAC_LIMIT:
+                whole = math.floor(s)
+                part = s - whole
+                if part == 0.0:
+                    part = 0.0              # numpy: s - floor(s) is never -0.0
+                return MissionTime(int(self.sec) + whole, float(self.frac) + part)
         s = np.asarray(seconds, dtype=np.float64)
         whole = np.floor(s)
         return MissionTime(self.sec + whole.astype(np.int64), self.frac + (s - whole))

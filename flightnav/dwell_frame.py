@@ -52,11 +52,13 @@ class CycleGrid:
         self.t0_s = float(t0.to_seconds())
         self.cycle_s = float(cycle_s)
         self.cycle_ns = int(round(cycle_s * 1e9))
+        self._t0_sec = int(t0.sec)          # the parts as Python numbers: `epoch` then does the
+        self._t0_frac = float(t0.frac)      # same int64 / float64 operations without numpy scalars
 
     def epoch(self, k: int):
         """G_k as a MissionTime (exact: whole ns from t0)."""
         whole_s, rem_ns = divmod(int(k) * self.cycle_ns, 1_000_000_000)
-        return MissionTime(self.t0.sec + np.int64(whole_s), self.t0.frac + rem_ns * 1e-9)
+        return MissionTime(self._t0_sec + whole_s, self._t0_frac + rem_ns * 1e-9)
 
     def seconds(self, k: int) -> float:
         return self.t0_s + k * self.cycle_s

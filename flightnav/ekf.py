@@ -172,7 +172,7 @@ class NavEKF:
         """The covariance half of `predict` for a propagation already made (status, x_new, Phi
         over `dt_s`): the executive propagates through its state model, which also returns the
         clock's TDB - tau increment. Same returns as `predict`."""
-        if status != 0 or not np.all(np.isfinite(x_new)) or not np.all(np.isfinite(phi)):
+        if status != 0 or not _all_finite(x_new) or not _all_finite(phi):
             return EkfStatus.PROPAGATION_FAILED
         np.copyto(self.F, phi)
         np.copyto(self.Q, self.process_noise(dt_s))
@@ -350,10 +350,26 @@ def _symmetrise(P, work):
     P *= 0.5
 
 
+def _all_finite(a) -> bool:
+    """np.all(np.isfinite(a)) through the array methods (no `np.all` dispatch)."""
+    return bool(np.isfinite(a).all())
+
+
+_POTRF = scipy.linalg.lapack.dpotrf
+
+
 def is_positive_definite(P) -> bool:
-    """True when a Cholesky factorisation of P succeeds (and P is finite)."""
-    if not np.all(np.isfinite(P)):
+    """True when a Cholesky factorisation of P succeeds (and P is finite).
+
+    LAPACK's dpotrf (lower) through `scipy.linalg.lapack`, the routine `scipy.linalg.cho_factor`
+    of the vector update calls: a status (`info` > 0: not positive definite) instead of an
+    exception, without `np.linalg.cholesky`'s checks and error-state set-up. Other than float64
+    square matrices go through `np.linalg.cholesky` as before."""
+    P = np.asarray(P)
+    if not _all_finite(P):
         return False
+    if P.dtype == np.float64 and P.ndim == 2 and P.shape[0] == P.shape[1] and P.shape[0] > 0:
+        return _POTRF(P, lower=1, clean=0)[1] == 0
     try:
         np.linalg.cholesky(P)
     except np.linalg.LinAlgError:

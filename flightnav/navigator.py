@@ -49,7 +49,7 @@ from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW, Scheduler  # n
 from flightnav.state_model import InjectedStateModel, StateModel
 from flightnav.status import (CommandKind, EkfStatus, Health, MeasCode, RecordFlag, ToaStatus,
                               UplinkCode)
-from flightnav.telemetry import fill_record
+from flightnav.telemetry import copy_record, fill_record
 from flightnav.timing_manager import TimingModelManager
 from flightnav.toa import ToaResult
 
@@ -297,7 +297,7 @@ class Navigator(ResetRestoreMixin):
                 raise
             self._count_fault(k, exc)
         self._checkpoint_if_due()
-        return self._rec.copy()
+        return copy_record(self._rec)
 
     def _count_fault(self, k, exc):
         name = type(exc).__name__

@@ -71,6 +71,9 @@ class StateModel:
         self._q = np.zeros((n, n))
         self._q6 = np.zeros((6, 6))
         self._q2 = np.zeros((2, 2))
+        self._q.flags.writeable = False     # handed out: a caller cannot alter the cached Q
+        self._q_key = None                  # the inputs `_q` was computed from (see process_noise)
+        self.n_q_computed = 0               # times Q was computed (not served from the cache)
 
     def invalidate(self) -> None:
         """The filter state changed outside `step`: the next step propagates afresh."""
@@ -116,10 +119,29 @@ class StateModel:
         return 0, x_new, phi, float(d_i)
 
     def process_noise(self, dt_s: float):
-        """Q over `dt_s` for the filter state (the direction-error states have none)."""
+        """Q over `dt_s` for the filter state (the direction-error states have none).
+
+        The returned array is the model's own, read-only. Q depends only on `dt_s` and the noise
+        coefficients: for the same inputs as the last call (the constant cycle step) the Q
+        computed then is returned as it is, i.e. the same bits; any other input recomputes it."""
+        q = self.noise
+        key = (float(dt_s), q.accel_psd_m2_s3, q.clock_h0_s, q.clock_h_minus2_hz, q.srp_scale_psd_1_s,
+               self.estimate_srp)
+        if key == self._q_key:
+            return self._q
+        self._q_key = None
+        self._q.flags.writeable = True
+        try:
+            out = self._compute_q(q, dt_s)
+        finally:
+            self._q.flags.writeable = False
+        self._q_key = key
+        self.n_q_computed += 1
+        return out
+
+    def _compute_q(self, q, dt_s: float):
         from flightnav.process_noise import clock_q, snc_q
 
-        q = self.noise
         out = self._q
         out[:] = 0.0
         snc_q(q.accel_psd_m2_s3, dt_s, out=self._q6)

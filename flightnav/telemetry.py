@@ -10,6 +10,14 @@ from flightnav import interfaces as itf
 from flightnav.status import MeasCode
 
 
+def copy_record(rec) -> np.ndarray:
+    """A copy of a 0-d record, the same bytes: the element assignment of a whole structured
+    value (one copy of the item) instead of `ndarray.copy`, which goes field by field."""
+    out = np.empty((), dtype=rec.dtype)
+    out[()] = rec
+    return out
+
+
 def fill_record(rec, nav, k: int, status: int, meas_code: int, observing: bool) -> None:
     """Write cycle k's record into `rec` (0-d NAV_SOLUTION_DTYPE) from navigator `nav`."""
     n = nav.n_state
@@ -23,9 +31,12 @@ def fill_record(rec, nav, k: int, status: int, meas_code: int, observing: bool) 
         x[n:] = 0.0
         x[itf.IDX_SRP_SCALE] = nav.srp_scale_fixed
     P = rec["P"]
-    P[:] = 0.0
+    if n < itf.NAV_STATE_DIM:
+        P[:] = 0.0                    # with all states estimated the copy below writes every entry
     P[:n, :n] = nav.ekf.P[:n, :n]
-    rec["sigma"] = np.sqrt(np.maximum(np.diagonal(P), 0.0))
+    sigma = rec["sigma"]
+    np.maximum(np.diagonal(P), 0.0, out=sigma)
+    np.sqrt(sigma, out=sigma)
     rec["n_state"] = n
     rec["status"] = status
     rec["health"] = nav.health()
