@@ -12,14 +12,28 @@ measured, then the previous method (one propagation per cycle) on the same input
 process (`per_cycle`, and the ratio of the mean cycle costs); `--per-cycle-propagation` measures
 the previous method alone.
 
+The EKF step against filterpy (`ekf_step`, `ekf_step_ratio_filterpy_over_ours`): one prediction
+with a given F and Q plus one scalar TOA update in the Joseph form, on the same linearised 9- and
+15-state problems (tests/test_ekf_filterpy_reference.py: position/velocity, clock, SRP scale,
+direction-error states) fed the same measurements of one simulated truth. filterpy:
+`KalmanFilter.predict(F, Q)` + `KalmanFilter.update(z, R, H)` (its update is the Joseph form, as
+is `ExtendedKalmanFilter.update`, also timed); ours: `NavEKF.predict` through the injected
+propagate/process-noise callables + `NavEKF.update(z, h, R, hx, gate=True)`. Ours does more per
+step: the NIS gate (filterpy has none; ours is timed with it), the finite-input checks, the
+symmetrisation and the Cholesky check of both covariances, and no inv(S). Blocks of steps of
+the filters alternate (interleaved repetitions, the order swapped every block); figures are the
+median per-step cost over the blocks. `--ekf-only` skips the navigator cycles.
+
     python benchmarks/navigator_step.py [--json] [--cycles N] [--cycle-s S] [--events-per-dwell M]
-                                        [--per-cycle-propagation]
+                                        [--per-cycle-propagation] [--ekf-only]
+                                        [--ekf-blocks B] [--ekf-block-steps S]
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -109,6 +123,128 @@ def measure(n_cycles: int, cycle_s: float, events_per_dwell: int, seed: int = 0,
     }
 
 
+# ---- the EKF step against filterpy ---------------------------------------------------------------
+
+EKF_DT_S = 600.0
+EKF_GATE_PROBABILITY = 1.0 - 1e-7
+
+
+def ekf_problem(n_state: int, seed: int):
+    """The linearised XNAV problem of tests/test_ekf_filterpy_reference.py: (rng, F, Q, P0, x0)."""
+    rng = np.random.default_rng(seed)
+    F = np.eye(n_state)
+    F[0:3, 3:6] = EKF_DT_S * np.eye(3)
+    F[6, 7] = EKF_DT_S
+    sig0 = np.concatenate([[3e4] * 3, [0.3] * 3, [3e3, 3e-2, 0.1], [50.0] * (n_state - 9)])
+    corr = np.eye(n_state) + 0.1 * rng.uniform(-1, 1, (n_state, n_state))
+    corr = 0.5 * (corr + corr.T) @ (0.5 * (corr + corr.T)).T
+    d = np.sqrt(np.diag(corr))
+    P0 = (corr / np.outer(d, d)) * np.outer(sig0, sig0)
+    qd = np.concatenate([[1e-2] * 3, [1e-9] * 3, [1.0, 1e-8, 1e-12], [1e-6] * (n_state - 9)])
+    Q = np.diag(qd * EKF_DT_S)
+    x0 = rng.normal(size=n_state) * sig0
+    return rng, F, Q, P0, x0
+
+
+def ekf_measurements(rng, F, Q, P0, x0, n_steps: int, r_m2: float = 1e4):
+    """One truth run of the linear model and its TOA measurements: rows h_k, z_k."""
+    n = F.shape[0]
+    x_true = x0 + np.linalg.cholesky(P0) @ rng.normal(size=n)
+    Lq = np.linalg.cholesky(Q)
+    H = np.zeros((n_steps, n))
+    z = np.zeros(n_steps)
+    for k in range(n_steps):
+        x_true = F @ x_true + Lq @ rng.normal(size=n)
+        u = rng.normal(size=3)
+        H[k, 0:3] = u / np.linalg.norm(u)
+        H[k, 6] = -1.0
+        H[k, 9:] = rng.normal(size=n - 9) * (rng.uniform(size=n - 9) < 0.5)
+        z[k] = H[k] @ x_true + np.sqrt(r_m2) * rng.normal()
+    return H, z
+
+
+def measure_ekf_step(n_state: int, blocks: int = 300, block_steps: int = 20, seed: int = 0) -> dict:
+    """Median per-step cost (us) of ours and filterpy's on the same problem, interleaved."""
+    from filterpy.kalman import ExtendedKalmanFilter, KalmanFilter
+
+    from flightnav.ekf import NavEKF
+    from flightnav.status import EkfStatus
+
+    rng, F, Q, P0, x0 = ekf_problem(n_state, seed)
+    r = 1e4
+    n_total = blocks * block_steps
+    Hs, zs = ekf_measurements(rng, F, Q, P0, x0, n_total, r)
+    R = np.array([[r]])
+
+    # the gate is formed and tested every step; at this probability it passes every measurement
+    # of the run, so that both filters see the same updates and their results can be compared
+    ours = NavEKF(n_state, lambda x, t_s, dt_s: (0, F @ x, F), lambda dt_s: Q,
+                  gate_probability=EKF_GATE_PROBABILITY)
+    assert ours.initialise(x0, P0) == EkfStatus.OK
+    kf = KalmanFilter(dim_x=n_state, dim_z=1)
+    kf.x, kf.P = x0.reshape(-1, 1).copy(), P0.copy()
+    ekf = ExtendedKalmanFilter(dim_x=n_state, dim_z=1)
+    ekf.x, ekf.P, ekf.F, ekf.Q = x0.reshape(-1, 1).copy(), P0.copy(), F.copy(), Q.copy()
+    rows = [Hs[k].reshape(1, -1) for k in range(n_total)]
+    accepted = [0]
+
+    def run_ours(k0):
+        for k in range(k0, k0 + block_steps):
+            ours.predict(0.0, EKF_DT_S)
+            h = Hs[k]
+            st = ours.update(zs[k], h, r, hx=float(h @ ours.x), gate=True)
+            accepted[0] += st == EkfStatus.OK
+
+    def run_kf(k0):
+        for k in range(k0, k0 + block_steps):
+            kf.predict(F=F, Q=Q)
+            kf.update(zs[k], R=R, H=rows[k])
+
+    def run_ekf(k0):
+        for k in range(k0, k0 + block_steps):
+            ekf.predict()
+            H = rows[k]
+            ekf.update(zs[k], lambda x, H=H: H, lambda x, H=H: H @ x, R=R)
+
+    runners = {"ours": run_ours, "filterpy_kf": run_kf, "filterpy_ekf": run_ekf}
+    names = list(runners)
+    per_step = {name: np.zeros(blocks) for name in names}
+    for b in range(blocks):
+        order = names if b % 2 == 0 else names[::-1]
+        for name in order:
+            t1 = time.perf_counter()
+            runners[name](b * block_steps)
+            per_step[name][b] = (time.perf_counter() - t1) / block_steps * 1e6
+    med = {name: float(np.median(v)) for name, v in per_step.items()}
+    sig = np.sqrt(np.diag(kf.P))
+    dev_x = float(np.max(np.abs(ours.x - kf.x.ravel()) / sig))
+    dev_p = float(np.max(np.abs(ours.P - kf.P) / np.outer(sig, sig)))
+    return {
+        "n_state": n_state,
+        "steps": n_total,
+        "blocks": blocks,
+        "ours_us_p50": med["ours"],
+        "filterpy_kf_us_p50": med["filterpy_kf"],
+        "filterpy_ekf_us_p50": med["filterpy_ekf"],
+        "ekf_step_ratio_filterpy_over_ours": med["filterpy_kf"] / med["ours"],
+        "ekf_step_ratio_filterpy_ekf_over_ours": med["filterpy_ekf"] / med["ours"],
+        "ours_accepted": int(accepted[0]),
+        "ours_gated": True,
+        "ours_gate_probability": EKF_GATE_PROBABILITY,
+        "filterpy_gated": False,
+        "max_dev_x_sigma_vs_filterpy": dev_x,
+        "max_dev_P_corr_vs_filterpy": dev_p,
+    }
+
+
+def measure_ekf(blocks: int, block_steps: int) -> dict:
+    sizes = {str(n): measure_ekf_step(n, blocks, block_steps) for n in (9, 15)}
+    return {"ekf_step": sizes,
+            "ekf_step_ratio_filterpy_over_ours": {
+                n: v["ekf_step_ratio_filterpy_over_ours"] for n, v in sizes.items()},
+            "load_average_1min": os.getloadavg()[0]}
+
+
 def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -117,9 +253,19 @@ def main(argv=None) -> int:
     ap.add_argument("--events-per-dwell", type=int, default=400)
     ap.add_argument("--per-cycle-propagation", action="store_true",
                     help="measure only the previous method (one propagation per cycle)")
+    ap.add_argument("--ekf-only", action="store_true",
+                    help="only the EKF step against filterpy (no navigator cycles)")
+    ap.add_argument("--ekf-blocks", type=int, default=300)
+    ap.add_argument("--ekf-block-steps", type=int, default=20)
     a = ap.parse_args(argv)
+    ekf_out = measure_ekf(a.ekf_blocks, a.ekf_block_steps)
+    if a.ekf_only:
+        out = {"benchmark": "navigator_step", **ekf_out}
+        print(json.dumps(out) if a.json else "\n".join(f"{k:32s} {v}" for k, v in out.items()))
+        return 0
     out = measure(a.cycles, a.cycle_s, a.events_per_dwell,
                   per_cycle_propagation=a.per_cycle_propagation)
+    out.update(ekf_out)
     if not a.per_cycle_propagation:
         old = measure(a.cycles, a.cycle_s, a.events_per_dwell, per_cycle_propagation=True)
         out["per_cycle"] = {k: old[k] for k in ("step_us_mean", "step_us_p50", "step_us_p99",

@@ -28,6 +28,8 @@ arrays; nothing grows from cycle to cycle.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import scipy.linalg
 
@@ -128,6 +130,7 @@ class NavEKF:
         self._pht = np.zeros(n)
         self._cross = np.zeros(n)
         self._k = np.zeros(n)
+        self._k_col = self._k[:, None]      # column view: k k' and k h' as broadcast products
         self._pm_post = np.zeros((n, n))
         self.nis = np.nan
         self.log = RejectionLog(reject_log_capacity)
@@ -149,13 +152,14 @@ class NavEKF:
         self._save_post()
         return EkfStatus.OK
 
+    # copies by slice assignment (np.copyto's dispatch costs more than the copy itself here)
     def _save_prior(self):
-        np.copyto(self.x_prior, self.x)
-        np.copyto(self.P_prior, self.P)
+        self.x_prior[...] = self.x
+        self.P_prior[...] = self.P
 
     def _save_post(self):
-        np.copyto(self.x_post, self.x)
-        np.copyto(self.P_post, self.P)
+        self.x_post[...] = self.x
+        self.P_post[...] = self.P
 
     # -- prediction ---------------------------------------------------------------------------
     def predict(self, t_s: float = 0.0, dt_s: float = 0.0) -> int:
@@ -172,20 +176,23 @@ class NavEKF:
         """The covariance half of `predict` for a propagation already made (status, x_new, Phi
         over `dt_s`): the executive propagates through its state model, which also returns the
         clock's TDB - tau increment. Same returns as `predict`."""
-        if status != 0 or not _all_finite(x_new) or not _all_finite(phi):
+        if status != 0 or not _all_true(_isfinite(x_new), None) or not _all_true(_isfinite(phi), None):
             return EkfStatus.PROPAGATION_FAILED
-        np.copyto(self.F, phi)
-        np.copyto(self.Q, self.process_noise(dt_s))
-        np.copyto(self.x, x_new)
-        np.matmul(self.F, self.P, out=self._tmp)
-        np.matmul(self._tmp, self.F.T, out=self.P)
-        self.P += self.Q
-        _symmetrise(self.P, self._tmp)
+        F, P, Q, tmp, x = self.F, self.P, self.Q, self._tmp, self.x
+        F[...] = phi
+        Q[...] = self.process_noise(dt_s)
+        x[...] = x_new
+        _matmul(F, P, tmp)
+        _matmul(tmp, F.T, P)
+        P += Q
+        _add(P, P.T, tmp)                   # _symmetrise, inline
+        _multiply(tmp, 0.5, P)
         status = EkfStatus.OK
-        if not is_positive_definite(self.P):
+        if not (_all_true(_isfinite(P), None) and _POTRF(P, 1, 0)[1] == 0):    # _positive_definite
             self.repair_covariance()
             status = EkfStatus.NOT_PD
-        self._save_prior()
+        self.x_prior[...] = x               # _save_prior
+        self.P_prior[...] = P
         return status
 
     def repair_covariance(self) -> None:
@@ -239,8 +246,7 @@ class NavEKF:
         """
         H = np.asarray(H, dtype=np.float64)
         if H.ndim == 1:
-            status = self._update_scalar(float(z), H, float(np.asarray(R).reshape(())),
-                                         float(np.asarray(hx).reshape(())), gate, P_ref, Phi)
+            status = self._update_scalar(float(z), H, _scalar(R), _scalar(hx), gate, P_ref, Phi)
         else:
             status = self._update_vector(np.asarray(z, dtype=np.float64), H,
                                          np.asarray(R, dtype=np.float64),
@@ -254,13 +260,16 @@ class NavEKF:
 
     def _update_scalar(self, z, h, r, hx, gate, P_ref, Phi) -> int:
         self.nis = np.nan
-        if not (np.isfinite(z) and np.isfinite(r) and r >= 0.0 and np.isfinite(hx)
-                and np.all(np.isfinite(h)) and h.shape == self.x.shape):
+        x, P = self.x, self.P
+        if not (math.isfinite(z) and math.isfinite(r) and r >= 0.0 and math.isfinite(hx)
+                and h.shape == x.shape and _all_true(_isfinite(h), None)):
             return EkfStatus.BAD_INPUT
-        self._save_prior()
-        Pm = self.P if P_ref is None else P_ref
-        np.matmul(Pm, h, out=self._pht)                 # P_m H'
-        s = float(np.dot(h, self._pht)) + r
+        self.x_prior[...] = x                           # _save_prior
+        self.P_prior[...] = P
+        Pm = P if P_ref is None else P_ref
+        pht, k, k_col, ikh, tmp = self._pht, self._k, self._k_col, self._ikh, self._tmp
+        _matmul(Pm, h, pht)                             # P_m H'
+        s = float(np.dot(h, pht)) + r
         y = z - hx
         self.H[0] = h
         self.R[0, 0] = r
@@ -272,29 +281,44 @@ class NavEKF:
         if gate and self.nis > self.gate_threshold:
             return EkfStatus.REJECTED_GATE
         # gain at the measurement epoch: K_m = P_m H' / S
-        np.divide(self._pht, s, out=self._k)
+        _divide(pht, s, k)
         # Joseph form at the measurement epoch: (I - K H) P_m (I - K H)' + K R K'
-        np.outer(self._k, h, out=self._ikh)
-        np.subtract(self._I, self._ikh, out=self._ikh)
-        np.matmul(self._ikh, Pm, out=self._tmp)
-        np.matmul(self._tmp, self._ikh.T, out=self._pm_post)
-        np.outer(self._k, self._k, out=self._tmp)
-        self._tmp *= r
-        self._pm_post += self._tmp
+        # (np.outer(a, b) is the broadcast product a[:, None] * b[None, :]: the same products;
+        # ufunc outputs are positional, which numpy parses faster than out=)
+        _multiply(k_col, h, ikh)
+        _subtract(self._I, ikh, ikh)
+        _matmul(ikh, Pm, tmp)
+        # undelayed: the posterior goes straight into P (tmp already holds (I - K H) P)
+        pm_post = P if P_ref is None else self._pm_post
+        _matmul(tmp, ikh.T, pm_post)
+        _multiply(k_col, k, tmp)
+        tmp *= r
+        pm_post += tmp
+        cross = self._cross
         if P_ref is None:
-            self.K[:, 0] = self._k
-            self.x += self._k * y
-            np.copyto(self.P, self._pm_post)
+            self.K[:, 0] = k
+            _multiply(k, y, cross)
+            x += cross
         else:
             # carry to now: K = Phi K_m, P = P + Phi (P_m+ - P_m) Phi'
-            np.matmul(Phi, self._k, out=self._cross)
-            self.K[:, 0] = self._cross
-            self.x += self._cross * y
-            np.subtract(self._pm_post, P_ref, out=self._tmp2)
-            np.matmul(Phi, self._tmp2, out=self._tmp)
-            np.matmul(self._tmp, Phi.T, out=self._tmp2)
-            self.P += self._tmp2
-        return self._finish_update()
+            tmp2 = self._tmp2
+            _matmul(Phi, k, cross)
+            self.K[:, 0] = cross
+            x += cross * y
+            _subtract(pm_post, P_ref, tmp2)
+            _matmul(Phi, tmp2, tmp)
+            _matmul(tmp, Phi.T, tmp2)
+            P += tmp2
+        # _finish_update, inline: symmetrise; keep if positive definite, else restore the prior
+        _add(P, P.T, tmp)
+        _multiply(tmp, 0.5, P)
+        if not (_all_true(_isfinite(P), None) and _POTRF(P, 1, 0)[1] == 0):
+            x[...] = self.x_prior
+            P[...] = self.P_prior
+            return EkfStatus.NOT_PD
+        self.x_post[...] = x
+        self.P_post[...] = P
+        return EkfStatus.OK
 
     def _update_vector(self, z, H, R, hx, gate, P_ref, Phi) -> int:
         self.nis = np.nan
@@ -335,27 +359,44 @@ class NavEKF:
     def _finish_update(self) -> int:
         """Symmetrise the posterior; keep it if positive definite, else restore the prior."""
         _symmetrise(self.P, self._tmp)
-        if not is_positive_definite(self.P):
-            np.copyto(self.x, self.x_prior)
-            np.copyto(self.P, self.P_prior)
+        if not _positive_definite(self.P):
+            self.x[...] = self.x_prior
+            self.P[...] = self.P_prior
             return EkfStatus.NOT_PD
         self._save_post()
         return EkfStatus.OK
 
 
 def _symmetrise(P, work):
-    """P <- (P + P') / 2 in place (work: same shape scratch)."""
-    np.copyto(work, P.T)
-    P += work
-    P *= 0.5
+    """P <- (P + P') / 2 in place (work: same shape scratch): each entry P_ij + P_ji, then
+    halved, as the copy-add-scale it replaces."""
+    np.add(P, P.T, work)
+    np.multiply(work, 0.5, P)
+
+
+def _scalar(v) -> float:
+    """float of a scalar or a one-element array (R, h(x) of a scalar update)."""
+    if isinstance(v, float):
+        return float(v)
+    return float(np.asarray(v).reshape(()))
 
 
 def _all_finite(a) -> bool:
-    """np.all(np.isfinite(a)) through the array methods (no `np.all` dispatch)."""
-    return bool(np.isfinite(a).all())
+    """np.all(np.isfinite(a)) as one ufunc reduction (`np.all` and `ndarray.all` go through
+    Python wrappers that cost more than the test). A sum-first test would be cheaper still but
+    warns on overflow, which isfinite never does."""
+    return bool(_all_true(_isfinite(a), None))
 
 
 _POTRF = scipy.linalg.lapack.dpotrf
+_isfinite, _matmul, _multiply, _subtract, _divide, _add = (np.isfinite, np.matmul, np.multiply,
+                                                          np.subtract, np.divide, np.add)
+_all_true = np.logical_and.reduce           # (array, None): every element true
+
+
+def _positive_definite(P) -> bool:
+    """`is_positive_definite` of the filter's own float64 square covariance (no input checks)."""
+    return _all_finite(P) and _POTRF(P, 1, 0)[1] == 0      # (a, lower, clean)
 
 
 def is_positive_definite(P) -> bool:
@@ -369,7 +410,7 @@ def is_positive_definite(P) -> bool:
     if not _all_finite(P):
         return False
     if P.dtype == np.float64 and P.ndim == 2 and P.shape[0] == P.shape[1] and P.shape[0] > 0:
-        return _POTRF(P, lower=1, clean=0)[1] == 0
+        return _POTRF(P, 1, 0)[1] == 0                      # (a, lower, clean)
     try:
         np.linalg.cholesky(P)
     except np.linalg.LinAlgError:
