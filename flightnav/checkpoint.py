@@ -49,11 +49,12 @@ def config_crc(config) -> int:
     return _crc(repr(config).encode("utf-8"))
 
 
-def encode(state: dict, n_filter: int, names, config) -> bytes:
-    """The blob of a state dictionary (`Navigator.checkpoint` builds the dictionary)."""
+def encode(state: dict, n_filter: int, names, config, crcs=None) -> bytes:
+    """The blob of a state dictionary (`Navigator.checkpoint` builds the dictionary); `crcs`:
+    (pulsar_crc(names), config_crc(config)) when the caller already has them."""
     payload = json.dumps(state, separators=(",", ":")).encode("utf-8")
-    head = _HEADER.pack(MAGIC, VERSION, int(n_filter), len(payload), pulsar_crc(names),
-                        config_crc(config))
+    p_crc, c_crc = crcs if crcs is not None else (pulsar_crc(names), config_crc(config))
+    head = _HEADER.pack(MAGIC, VERSION, int(n_filter), len(payload), p_crc, c_crc)
     body = head + payload
     return body + _CRC.pack(_crc(body))
 

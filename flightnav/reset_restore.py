@@ -37,12 +37,38 @@ class ResetRestoreMixin:
             self.last_checkpoint = self.checkpoint()
 
     def checkpoint(self, to_text=None) -> bytes:
-        """The critical state as a checkpoint blob (header, JSON payload, CRC32)."""
+        """The critical state as a checkpoint blob (header, JSON payload, CRC32).
+
+        The same bytes as building everything afresh, with what does not change between
+        checkpoints kept: the header's CRCs of the pulsar names and of the configuration (for
+        these very objects) and, with the default codec, the par text of each timing-model
+        object (models are replaced on upload, never altered)."""
         from flightnav import checkpoint as ck
+
+        key = (self.pulsar_names, self.config)
+        cached = getattr(self, "_ck_crcs", None)
+        if cached is None or cached[0][0] is not key[0] or cached[0][1] is not key[1]:
+            cached = self._ck_crcs = (key, (ck.pulsar_crc(key[0]), ck.config_crc(key[1])))
+        state = ck.navigator_state(self, to_text or self._model_text)
+        return ck.encode(state, self.n_filter, self.pulsar_names, self.config, crcs=cached[1])
+
+    def _model_text(self, model) -> str:
+        """model_to_text(model), kept per model object (identity checked: the cache holds the
+        model, so its id cannot be reused meanwhile); bounded, cleared when it outgrows the
+        table and its pending slots."""
         from flightnav.model_codec import model_to_text
 
-        state = ck.navigator_state(self, to_text or model_to_text)
-        return ck.encode(state, self.n_filter, self.pulsar_names, self.config)
+        cache = getattr(self, "_ck_text", None)
+        if cache is None:
+            cache = self._ck_text = {}
+        hit = cache.get(id(model))
+        if hit is not None and hit[0] is model:
+            return hit[1]
+        text = model_to_text(model)
+        if len(cache) > 64 + 8 * len(self.pulsar_names):      # bounded: start afresh
+            cache.clear()
+        cache[id(model)] = (model, text)
+        return text
 
     def restore(self, blob, k_now=None, from_text=None) -> int:
         """Restore a checkpoint into this freshly built navigator, then carry it to cycle
