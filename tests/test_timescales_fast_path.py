@@ -95,6 +95,7 @@ def test_add_of_whole_nanoseconds_over_a_mission_equals_array_path():
         _check_same(t0 + rem_ns * 1e-9, *_array_add(t0, rem_ns * 1e-9))
 
 
+@pytest.mark.filterwarnings("ignore:invalid value:RuntimeWarning")   # the array path's, as before
 def test_non_finite_still_raises_and_arrays_still_take_the_array_path():
     for bad in (math.nan, math.inf, -math.inf):
         with pytest.raises(ValueError):
