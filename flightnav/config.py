@@ -15,6 +15,7 @@ from dataclasses import dataclass, field, fields
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
 from ephemeris.timescales import MissionTime
+from flightnav.cycle_grid import whole_cycles
 
 
 class ConfigError(InputError):
@@ -83,7 +84,7 @@ class ScheduleConfig:
 
     def dwell_cycles(self, cycle_s: float) -> int:
         """Whole executive cycles in one dwell (the dwell length rule; at least two)."""
-        return max(2, int(round(self.dwell_s / cycle_s)))
+        return max(2, whole_cycles(self.dwell_s, cycle_s))
 
     def slew_cycles(self, cycle_s: float) -> int:
         """Whole executive cycles of one slew (rounded up; 0 without a slew)."""

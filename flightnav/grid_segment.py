@@ -33,6 +33,7 @@ import math
 
 import numpy as np
 
+from flightnav.cycle_grid import cycle_at_s
 from flightnav.propagator import MAX_PICARD_STEP_S
 from flightnav.status import PropagationStatus
 
@@ -75,7 +76,7 @@ class GridSegment:
             raise ValueError(f"GridSegment: needs the Picard propagator, got {propagator.method!r}")
         self.prop = propagator
         self.cycle_s = float(cycle_s)
-        limit = max(1, int(math.floor(MAX_PICARD_STEP_S / self.cycle_s + 1e-9)))
+        limit = max(1, cycle_at_s(MAX_PICARD_STEP_S, self.cycle_s))   # whole cycles in a step
         self.max_cycles = max(1, min(int(max_cycles), limit))
         n = propagator.n
         self._E, self._I = [], []

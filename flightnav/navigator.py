@@ -42,11 +42,11 @@ from flightnav import measurement as meas
 from flightnav.clock import ProperTimeIntegral
 from flightnav.config import ConfigError, NavigatorConfig
 from flightnav.direction_states import DirectionStates
-from flightnav.dwell_frame import (MAX_READS_PER_CYCLE, SCRATCH_EVENTS,  # noqa: F401 (old home)
-                                   CycleGrid, DwellFrame)
+from flightnav.cycle_grid import CycleGrid
+from flightnav.dwell_frame import DwellFrame
 from flightnav.manoeuvres import Manoeuvres
 from flightnav.reset_restore import ResetRestoreMixin
-from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW, Scheduler  # noqa: F401
+from flightnav.scheduler import MODE_IDLE, MODE_SLEW, Scheduler
 from flightnav.state_model import InjectedStateModel, StateModel
 from flightnav.status import (CommandKind, EkfStatus, Health, MeasCode, RecordFlag, ToaStatus,
                               UplinkCode)

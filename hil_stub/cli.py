@@ -16,7 +16,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
-from flightnav.dwell_frame import whole_cycles
+from flightnav.cycle_grid import whole_cycles
 from hil_stub.faults import parse_spec
 from sim.loop.progress import ProgressBar
 

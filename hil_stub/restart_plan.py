@@ -21,7 +21,7 @@ from pathlib import Path
 from types import SimpleNamespace
 
 from ephemeris.constants import DAY_S
-from flightnav.dwell_frame import CycleGrid
+from flightnav.cycle_grid import CycleGrid
 from flightnav.load import config_from_doc
 from hil_stub import event_packets as ep
 from sim.loop.resets import FaultHost, checkpoint_every_cycles, corrupt, reset_cycles

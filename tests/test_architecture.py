@@ -182,7 +182,67 @@ def test_detector_sim_layers():
     assert len(found) == 4, found                       # the downward ones are allowed
 
 
+DAY_CONSTANT_HOMES = {("ephemeris/constants.py", "DAY_S"),
+                      # integer seconds per day for exact integer MJD arithmetic
+                      ("sim/truth/pint_phase.py", "DAY_S_INT")}
+CYCLE_CONVERSION_HOME = "flightnav/cycle_grid.py"
+
+
+def day_constants(tree: ast.AST) -> list[tuple[str, int]]:
+    """(name, line) of module-level names bound to the number of seconds in a day."""
+    out = []
+    for n in getattr(tree, "body", []):
+        if isinstance(n, (ast.Assign, ast.AnnAssign)) and isinstance(n.value, ast.Constant) \
+                and not isinstance(n.value.value, bool) and n.value.value in (86400, 86400.0):
+            targets = n.targets if isinstance(n, ast.Assign) else [n.target]
+            out += [(t.id, n.lineno) for t in targets if isinstance(t, ast.Name)]
+    return out
+
+
+def hand_cycle_conversions(tree: ast.AST) -> list[int]:
+    """Lines rounding (round, floor) a quotient by a `cycle_s`: a duration or epoch turned into
+    cycles by hand instead of through flightnav/cycle_grid.py."""
+    def by_cycle(node):
+        return any(isinstance(d, ast.BinOp) and isinstance(d.op, ast.Div)
+                   and ((isinstance(d.right, ast.Name) and d.right.id.endswith("cycle_s"))
+                        or (isinstance(d.right, ast.Attribute) and d.right.attr.endswith("cycle_s")))
+                   for d in ast.walk(node))
+    out = []
+    for n in ast.walk(tree):
+        if isinstance(n, ast.Call):
+            f = n.func
+            name = f.id if isinstance(f, ast.Name) else f.attr if isinstance(f, ast.Attribute) else ""
+            if name in ("round", "floor", "rint") and any(by_cycle(a) for a in n.args):
+                out.append(n.lineno)
+    return out
+
+
+def test_detector_day_constants_and_cycle_conversions():
+    tree = ast.parse("DAY = 86_400.0\nX = 86400\nY = 3600.0\nflag = True\n"
+                     "def f(d, cycle_s, g):\n"
+                     "    a = int(round(d * DAY / cycle_s))\n"
+                     "    b = int(np.floor(d / g.cycle_s + 1e-9))\n"
+                     "    c = int(math.ceil(d / cycle_s - 1e-9))\n"
+                     "    return round(d / 7.0)\n")
+    assert day_constants(tree) == [("DAY", 1), ("X", 2)]
+    assert hand_cycle_conversions(tree) == [6, 7]
+
+
 # -- the rules -----------------------------------------------------------------------------------
+def test_one_day_constant_and_one_cycle_conversion():
+    copies, by_hand = [], []
+    for pkg in PACKAGES:
+        for p in _py_files(pkg):
+            rel = str(p.relative_to(ROOT))
+            tree = _parse(p)
+            copies += [f"{rel}:{line} {name}" for name, line in day_constants(tree)
+                       if (rel, name) not in DAY_CONSTANT_HOMES]
+            if rel != CYCLE_CONVERSION_HOME:
+                by_hand += [f"{rel}:{line}" for line in hand_cycle_conversions(tree)]
+    assert not copies, "seconds-per-day constants outside ephemeris.constants:\n" + "\n".join(copies)
+    assert not by_hand, "day/epoch -> cycle by hand (use flightnav.cycle_grid):\n" + "\n".join(by_hand)
+
+
 def test_sim_sub_packages_import_only_downward():
     graph = project_import_graph()
     found = upward_sim_imports(graph)
@@ -192,6 +252,10 @@ def test_sim_sub_packages_import_only_downward():
 def test_no_module_directly_in_sim_but_its_init():
     loose = sorted(p.name for p in (ROOT / "sim").glob("*.py") if p.name != "__init__.py")
     assert not loose, f"modules directly in sim/ (belong in a sub-package): {loose}"
+    # sim/__init__ imports nothing: a re-export there would let a low layer reach a high one
+    # through `from sim import x` without an arrow between sub-packages
+    init_imports = imports_of(_parse(ROOT / "sim" / "__init__.py"), "sim", True)
+    assert not init_imports, f"sim/__init__.py imports {init_imports}"
     subs = {p.parent.name for p in (ROOT / "sim").glob("*/__init__.py")}
     layers = set(_import_layers().SIM_LAYERS)
     assert subs == layers, f"sim sub-packages {sorted(subs)} != SIM_LAYERS {sorted(layers)}"

@@ -202,3 +202,20 @@ def test_installed_command_shows_a_programming_error_with_traceback_and_exit_1(t
     assert proc.returncode == 1
     assert "Traceback (most recent call last)" in proc.stderr
     assert "KeyError: 'no such key'" in proc.stderr and "broken_survey" in proc.stderr
+
+
+@pytest.mark.parametrize("error", ["SolveError", "RunError", "XnavError"])
+def test_project_errors_that_are_not_the_users_keep_their_traceback(monkeypatch, error):
+    """Only InputError and DataError become one line: a failed solve, a failed run or a bare
+    XnavError raised by a command propagates (exit 1 with its traceback)."""
+    import ephemeris.errors
+    import sim.cli.catalog
+
+    cls = getattr(ephemeris.errors, error)
+
+    def failing(args):
+        raise cls("the design found no transfer")
+
+    monkeypatch.setattr(sim.cli.catalog, "run", failing)
+    with pytest.raises(cls, match="no transfer"):
+        main(["catalog"])

@@ -147,6 +147,47 @@ def test_every_status_has_one_name_in_flightnav():
     assert not found, found
 
 
+def _alias_assignments(source: str, enum_names: set) -> list:
+    """Module-level names the source binds to a status member written out (`X = Code.OK`,
+    `X = int(Code.OK)`) or to a table of them (`{"ok": Code.OK, ...}`): second names that the
+    object check above cannot see once they are plain ints or dict values."""
+    def member(v):
+        if isinstance(v, ast.Call) and isinstance(v.func, ast.Name) and v.func.id == "int" \
+                and len(v.args) == 1:
+            v = v.args[0]
+        return isinstance(v, ast.Attribute) and isinstance(v.value, ast.Name) \
+            and v.value.id in enum_names
+    found = []
+    for n in ast.parse(source).body:
+        if not isinstance(n, (ast.Assign, ast.AnnAssign)) or n.value is None:
+            continue
+        v = n.value
+        table = isinstance(v, ast.Dict) and v.values and all(member(x) for x in v.values)
+        if member(v) or table:
+            targets = n.targets if isinstance(n, ast.Assign) else [n.target]
+            found += [f"{t.id} (line {n.lineno})" for t in targets if isinstance(t, ast.Name)]
+    return found
+
+
+STATUS_ENUMS = {name for name, v in vars(status).items()
+                if isinstance(v, type) and issubclass(v, enum.Enum)}
+
+
+def test_alias_assignment_finder_sees_ints_and_tables():
+    src = ("from flightnav.status import EkfStatus, MeasCode\n"
+           "EKF_OK = int(EkfStatus.OK)\nGATE = MeasCode.GATE\n"
+           "NAMES = {'ok': EkfStatus.OK, 'gate': MeasCode.GATE}\n"
+           "LIMIT = 3\nCODES = (MeasCode.GATE, MeasCode.NO_MODEL)\n")
+    assert _alias_assignments(src, STATUS_ENUMS) == ["EKF_OK (line 2)", "GATE (line 3)",
+                                                     "NAMES (line 4)"]
+
+
+def test_no_flightnav_module_writes_a_status_alias():
+    found = [f"{p.name}: {a}" for p in sorted(FLIGHTNAV.glob("*.py")) if p.name != "status.py"
+             for a in _alias_assignments(p.read_text(), STATUS_ENUMS)]
+    assert not found, found
+
+
 def test_status_values_fit_their_record_fields():
     for cls, dtype in ((status.MeasCode, np.uint8), (status.Health, np.uint8),
                        (status.ToaStatus, np.uint8), (status.RecordFlag, np.uint32)):

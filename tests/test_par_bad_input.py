@@ -116,3 +116,25 @@ def test_unphysical_values_are_refused_by_name(replace, key, reason):
            ("F1", "above 1e-08 Hz/s"): "F0 100.0\nF1 1e10"}[(key, reason)]
     err = _error(BASE.replace(replace, new))
     assert err.key == key and reason in err.reason
+
+
+@pytest.mark.parametrize("kind", ["directory", "fifo"])
+@pytest.mark.parametrize("argv", [["par", "check"], ["par", "convert", "--out", "OUT"],
+                                  ["toa", "--events", "EVENTS", "--par"]])
+def test_a_par_that_is_not_a_regular_file_is_one_line_not_a_traceback_or_a_hang(
+        tmp_path, capsys, kind, argv):
+    """A directory or a FIFO given as the .par file: refused before it is opened (a FIFO would
+    block the read for ever), one line naming it, exit 2."""
+    import os
+
+    par = tmp_path / "model.par"
+    if kind == "directory":
+        par.mkdir()
+    else:
+        os.mkfifo(par)
+    events = "tests/data/real/J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
+    args = [str(tmp_path / "out.par") if a == "OUT" else events if a == "EVENTS" else a
+            for a in argv]
+    assert main(args + [str(par)] if argv[0] == "toa" else argv[:2] + [str(par)] + args[2:]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not a regular file" in err[0] and str(par) in err[0], err

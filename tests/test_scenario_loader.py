@@ -118,3 +118,15 @@ def test_commands_parse_and_validate():
     assert sc.from_dict(s.to_dict()).uploads.commands == s.uploads.commands
     with pytest.raises(ScenarioError, match=r"uploads\.commands\[0\]\.command: unknown command"):
         sc.loads(MINIMAL + '[[uploads.commands]]\nday = 1.0\ncommand = "self_destruct"\n')
+
+
+def test_timeline_spacing_must_be_a_whole_number_of_cycles():
+    """output.timeline_every_s is refused unless it is a whole number of navigator cycles
+    (short_consistency: filter.cycle_s = 2000 s)."""
+    from sim.scenario import load
+
+    scn = load("short_consistency")
+    assert scn.filter.cycle_s == 2000.0
+    assert scn.replace(output={"timeline_every_s": 4000.0}).output.timeline_every_s == 4000.0
+    with pytest.raises(ScenarioError, match="timeline_every_s: 3000.0 s is not a whole number"):
+        scn.replace(output={"timeline_every_s": 3000.0})

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import DAY_S
-from flightnav.dwell_frame import cycle_at_s, whole_cycles
+from flightnav.cycle_grid import cycle_at_s, whole_cycles
 from sim.ground.spec import GroundSpec
 from sim.loop import closed_loop
 from sim.scenario import schema
@@ -87,6 +87,14 @@ def test_cycle_conversions_keep_the_two_rounding_rules_of_before():
     assert cycle_at_s(25 * cycle_s * (1 - 1e-12), cycle_s) == 25   # a hair before a boundary
     assert whole_cycles(2.0 * DAY_S, cycle_s) == 69
     assert whole_cycles(1.0 * DAY_S, cycle_s) == 35        # 34.56 rounds up
+    # the edges, written out by hand: the slack is 1e-9 of a cycle, no more (5e-8 of a cycle
+    # before a boundary is still the cycle before), and a half cycle rounds to even as Python's
+    # round() does (the rule the replaced code used), not up
+    assert cycle_at_s((25 - 5e-8) * cycle_s, cycle_s) == 24
+    assert cycle_at_s(25 * cycle_s * (1 + 1e-12), cycle_s) == 25
+    assert whole_cycles(2.5 * cycle_s, cycle_s) == 2
+    assert whole_cycles(3.5 * cycle_s, cycle_s) == 4
+    assert whole_cycles(2.5000001 * cycle_s, cycle_s) == 3
     rng = np.random.default_rng(0)
     for day in rng.uniform(0, 400, 200):
         for cyc in (2500.0, 600.0, 86.4):

@@ -127,5 +127,6 @@ def check_args(args) -> None:
         check_out_file("--plot", get("plot"))
     if isinstance(get("tim"), str):
         check_out_file("--tim", get("tim"))
-    if isinstance(get("records"), str):
-        check_out_file("--records", get("records"))
+    if isinstance(get("records"), str):        # numpy.save appends .npy when it is missing
+        records = get("records")
+        check_out_file("--records", records if records.endswith(".npy") else records + ".npy")

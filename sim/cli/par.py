@@ -56,13 +56,9 @@ def _load(path) -> dict:
 
 def check(path, against_pint: bool) -> dict:
     from ephemeris.par_keys import ParFileError, survey
+    from ephemeris.text_files import read_utf8_text
 
-    try:
-        text = Path(path).read_text(encoding="utf-8")
-    except FileNotFoundError:      # the reasons ParFile.read gives
-        raise ParFileError(str(path), None, None, "file not found") from None
-    except UnicodeDecodeError as exc:
-        raise ParFileError(str(path), None, None, f"not UTF-8 text ({exc.reason})") from None
+    text = read_utf8_text(Path(path), lambda why: ParFileError(str(path), None, None, why))
     rows = survey(text)
     result = {"file": str(path),
               "modelled": sorted({k for _, k, c, _ in rows if c == "modelled"}),

@@ -7,7 +7,7 @@ import numpy as np
 from ephemeris.constants import DAY_S
 from flightnav import interfaces as itf
 from flightnav.status import CommandKind, names
-from flightnav.dwell_frame import cycle_at_s
+from flightnav.cycle_grid import cycle_at_s
 from sim.ground.spec import GroundSpec
 from sim.ground.template_offset import run_template_offsets
 from sim.ground.timing_fit import earn_upload

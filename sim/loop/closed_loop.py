@@ -31,7 +31,7 @@ from scipy.stats import chi2
 from ephemeris.constants import C_MPS, DAY_S
 from flightnav import interfaces as itf
 from flightnav.cycle import run_cycles
-from flightnav.dwell_frame import cycle_at_s
+from flightnav.cycle_grid import cycle_at_s
 from flightnav.load import model_from_text, model_to_text, round_trip_upload, time_from_json
 from flightnav.status import MeasCode
 from sim.analysis import plots

@@ -23,7 +23,7 @@ import numpy as np
 
 from ephemeris.constants import DAY_S
 from flightnav.cycle import run_cycles
-from flightnav.dwell_frame import whole_cycles
+from flightnav.cycle_grid import whole_cycles
 from flightnav.reset_restore import restart_navigator
 from flightnav.status import RecordFlag
 from sim.ground.flight_load import initial_sigmas, make_navigator

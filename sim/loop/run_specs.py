@@ -10,7 +10,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ephemeris.constants import DAY_S
-from flightnav.dwell_frame import cycle_at_s
+from flightnav.cycle_grid import cycle_at_s
 from sim.ground.spec import GroundSpec
 from sim.truth.spec import TruthSpec
 

@@ -21,6 +21,7 @@ from pathlib import Path
 
 import sim.scenario.limits as lim
 from ephemeris.constants import DAY_S
+from flightnav.cycle_grid import whole_cycles
 from sim.scenario.coerce import coerce
 from sim.scenario.faults_keys import FAULTS
 from sim.scenario.guidance_keys import GUIDANCE
@@ -215,7 +216,7 @@ def _cross_checks(s: dict, source: str) -> None:
         raise ScenarioError(f"{source}: schedule.dwell_s: {sched.dwell_s} s must span at least "
                             f"two navigator cycles (filter.cycle_s = {f.cycle_s} s)")
     every = s["output"].timeline_every_s
-    if every > 0 and abs(every / f.cycle_s - round(every / f.cycle_s)) > 1e-9:
+    if every > 0 and abs(every / f.cycle_s - whole_cycles(every, f.cycle_s)) > 1e-9:
         raise ScenarioError(f"{source}: output.timeline_every_s: {every} s is not a whole number "
                             f"of navigator cycles (filter.cycle_s = {f.cycle_s} s)")
     for day, _dv in s["truth"].manoeuvres:
