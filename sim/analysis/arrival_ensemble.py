@@ -14,6 +14,9 @@ From each run's summary["arrival"] (`sim.analysis.arrival`):
 
 from __future__ import annotations
 
+import json
+from pathlib import Path
+
 import numpy as np
 
 from sim.analysis.arrival import ellipse_3sigma_km
@@ -21,6 +24,7 @@ from sim.analysis.arrival import ellipse_3sigma_km
 
 def aggregate(summaries) -> dict:
     """The ensemble's arrival table (empty dict when no run has arrival products)."""
+    # lazy: scipy.stats ~0.9 s at import; the closed loop does not need it
     from scipy.stats import chi2
 
 
@@ -69,10 +73,10 @@ def _ellipse_xy(C, k=3.0, n=200):
 
 def bplane_figure(path, summaries, title: str):
     """B-plane plot: delivery errors of the runs, their 3-sigma dispersion, the filter's ellipse."""
-    import matplotlib
+    import matplotlib  # lazy: matplotlib ~0.4 s at import; only the figure needs it
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    import matplotlib.pyplot as plt  # lazy: matplotlib ~0.4 s at import; only the figure needs it
 
     arr = [s["arrival"] for s in summaries if "arrival" in s]
     if not arr:
@@ -101,9 +105,6 @@ def bplane_figure(path, summaries, title: str):
 
 def write_arrival_outputs(out_dir, ens: dict, scenario_name: str) -> dict:
     """`xnav ensemble`'s arrival part: arrival_ensemble.json and bplane_delivery.png."""
-    import json
-    from pathlib import Path
-
     agg = aggregate(ens["summaries"])
     out = Path(out_dir)
     (out / "arrival_ensemble.json").write_text(json.dumps(agg, indent=2) + "\n")

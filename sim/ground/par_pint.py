@@ -55,6 +55,7 @@ def pint_text(text: str) -> str:
 
 def pint_model(text: str):
     """PINT's model of a .par text (catalogue fields left out); TZR clock files off."""
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.models import get_model
 
     model = get_model(io.StringIO(pint_text(text)))
@@ -68,7 +69,8 @@ def _planets(par: ParFile) -> bool:
 
 
 def barycentric_toas(mjd_int, mjd_frac, planets=False):
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: astropy.time ~0.25 s at import, only here
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.toa import get_TOAs_array
 
     times = Time(np.asarray(mjd_int, dtype=np.float64), np.asarray(mjd_frac), format="mjd",
@@ -88,6 +90,7 @@ def _phase_float(k, f) -> tuple[int, float]:
 
 def _without_clock_files(site: str) -> None:
     """Offline: no GPS or observatory clock files for `site` (PINT would download them)."""
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.observatory import get_observatory
 
     obs = get_observatory(site)
@@ -202,7 +205,8 @@ def compare_astrometry(path, n: int = 50) -> dict:
 def pint_geocentre_delay(text: str, mjd_int, mjd_frac):
     """PINT's geometric (Roemer + parallax) + solar Shapiro delay (s) at geocentric TOAs (UTC
     epochs given as integer MJD + fraction); returns (toas, delay)."""
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: astropy.time ~0.25 s at import, only here
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.toa import get_TOAs_array
 
     model = pint_model(text)

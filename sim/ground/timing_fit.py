@@ -127,7 +127,7 @@ def _rwfm_covariance_s2(dt_s):
 
 def red_noise_threshold(dof: int) -> float:
     """Chi-square above which the fit is said to show red noise (RED_NOISE_RULE)."""
-    from scipy import stats
+    from scipy import stats  # lazy: scipy.stats ~0.9 s at import; only the "chi2" rule needs it
 
     return float(dof) if RED_NOISE_RULE == "excess" else float(stats.chi2.ppf(0.99, dof))
 

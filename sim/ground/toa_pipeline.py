@@ -18,16 +18,17 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from decimal import Decimal
 
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, GM_M3S2, JULIAN_YEAR_S
-from ephemeris.parfile import BARYCENTRE_SITES, mission_to_mjd_decimal, ParFile
 from ephemeris.observer_time import tt_to_mission_at_observer
+from ephemeris.parfile import BARYCENTRE_SITES, ParFile, mission_to_mjd_decimal
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, tt_to_mission
 from ephemeris.timing_model import TimingModel
-from flightnav.status import names, ToaStatus
+from flightnav.status import ToaStatus, names
 from flightnav.toa import ToaEstimator
 from sim.formats import FormatError
 from sim.formats.ogip_events import EventList
@@ -135,6 +136,7 @@ def template_mismatch(template, phases, weights, theta, alpha, n_bins=None) -> d
     Expected content of bin j: sum_i w_i p_ij, p_ij = (1 - a w_i)/M + a w_i F_j, F_j the
     template's share of bin j after the shift theta; variance sum_i w_i^2 p_ij (Poisson).
     Unweighted photons are w_i = 1. dof = M - 2 (theta and a were fitted)."""
+    # lazy: scipy.stats ~0.9 s at import; the closed loop does not need it
     from scipy.stats import chi2
 
     ph = np.asarray(phases, np.float64)
@@ -212,7 +214,5 @@ def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm
 
 
 def _mjd(t: MissionTime) -> str:
-    from decimal import Decimal
-
 
     return str(mission_to_mjd_decimal(t).quantize(Decimal("1e-15")))

@@ -53,7 +53,7 @@ def dispersion_delay_s(par: ParFile, doppler: float = 1.0) -> float:
 
 def geocentre_tzr_to_ssb(par: ParFile, ephemeris=None) -> ParFile:
     """A copy of `par` with its geocentric TZR reference moved to the SSB (see module)."""
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: astropy.time ~0.25 s at import, only here
 
 
     configure_astropy()

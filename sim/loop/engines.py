@@ -19,11 +19,18 @@ not polled (at most every 5 % of a member: each is a message through the schedul
 from __future__ import annotations
 
 import inspect
+import json
+import multiprocessing as mp
 import os
+import threading
 import time
 import traceback
 from dataclasses import dataclass
+from multiprocessing.connection import wait
+from pathlib import Path
 from typing import Any, Callable, Sequence
+
+import numpy as np
 
 from ephemeris.errors import InputError, RunError
 
@@ -109,8 +116,6 @@ class _Tracker:
     """Finished members and simulated days (finished plus the running members' fractions)."""
 
     def __init__(self, jobs, progress):
-        import threading
-
         self.jobs, self.progress = jobs, progress
         self.total_days = float(sum(j.days for j in jobs))
         self.done, self.days_done = 0, 0.0
@@ -200,8 +205,6 @@ class _Workers:
     """The forked children: start, hand a job, stop; conn -> [process, job index or None]."""
 
     def __init__(self, member_fn, n):
-        import multiprocessing as mp
-
         self.ctx, self.member_fn, self.n = mp.get_context("fork"), member_fn, n
         self.live: dict = {}
 
@@ -242,8 +245,6 @@ class _Workers:
 
 
 def _run_processes(member_fn, jobs, workers, retries, tracker):
-    from multiprocessing.connection import wait
-
     results, failed = [None] * len(jobs), {}
     attempts = [0] * len(jobs)
     todo = list(range(len(jobs)))[::-1]          # pop() from the end: job order
@@ -296,7 +297,9 @@ def _dask_client(workers, address):
     if not dask_available():
         raise EngineError(f"engine 'dask' needs dask.distributed, which is not installed: "
                           f"{DASK_EXTRA_HINT}")
-    import dask
+    import dask  # optional dependency (xnav[dask]); only --engine dask imports it
+
+    # optional dependency (xnav[dask]); only --engine dask imports it
     from dask.distributed import Client, LocalCluster
 
     if address is not None:
@@ -321,6 +324,7 @@ def _dask_member(member_fn, payload, topic, i):
     """Runs on a worker: the member, its partial progress sent as events of `topic`."""
     if not _takes_progress(member_fn):
         return member_fn(payload)
+    # optional dependency (xnav[dask]); only --engine dask imports it
     from dask.distributed import get_worker
 
     worker, last = get_worker(), [-1.0]
@@ -334,6 +338,7 @@ def _dask_member(member_fn, payload, topic, i):
 
 
 def _run_dask(member_fn, jobs, workers, address, retries, tracker):
+    # optional dependency (xnav[dask]); only --engine dask imports it
     from dask.distributed import as_completed
 
     client, cluster = _dask_client(workers, address)
@@ -384,8 +389,6 @@ def _key(job: Job, attempt: int) -> str:
 
 def demo_member(payload, progress=None):
     """A cheap deterministic member: seeded normal draws and their statistics."""
-    import numpy as np
-
     seed, n = payload
     rng = np.random.default_rng(seed)
     x = rng.standard_normal(n)
@@ -404,10 +407,6 @@ def dying_member(payload, progress=None):
 def canonical_bytes(obj) -> bytes:
     """One byte string per value, independent of object identity (which pickle's memo records):
     arrays by dtype, shape and raw bytes, floats by their hex form, dict keys sorted."""
-    import json
-
-    import numpy as np
-
     def plain(v):
         if isinstance(v, np.ndarray):
             return {"__array__": v.dtype.str, "shape": list(v.shape),
@@ -427,8 +426,6 @@ def canonical_bytes(obj) -> bytes:
 
 def flaky_member(payload):
     """demo_member whose first attempt ends its worker: payload (seed, n, marker file path)."""
-    from pathlib import Path
-
     seed, n, marker = payload
     if not Path(marker).exists():
         Path(marker).write_text("first attempt died\n")

@@ -6,12 +6,14 @@ come back in seed order whichever engine ran them, so the aggregation below sees
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 
 from flightnav.status import MeasCode
 from sim.loop.closed_loop import simulate
 from sim.loop.engines import ensemble_jobs, map_members
-from sim.scenario.schema import from_dict, Scenario
+from sim.scenario.schema import Scenario, from_dict
 
 
 def _ensemble_member(args, progress=None):
@@ -57,8 +59,6 @@ MEMBER_MODULES = ("sim.loop.closed_loop", "sim.loop.instrument_driver", "sim.loo
 
 
 def _preload() -> None:
-    import importlib
-
     for name in MEMBER_MODULES:
         importlib.import_module(name)
 

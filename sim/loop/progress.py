@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import sys
 import time
 
 
@@ -11,8 +12,6 @@ class ProgressBar:
     while members run, and the line also counts finished members."""
 
     def __init__(self, label: str, stream=None, width: int = 32):
-        import sys
-
         self.label = label
         self.stream = stream if stream is not None else sys.stderr
         self.width = width

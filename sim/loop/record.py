@@ -18,6 +18,8 @@ Layout (one file):
 from __future__ import annotations
 
 import json
+import warnings
+from pathlib import Path
 
 import numpy as np
 
@@ -59,6 +61,7 @@ class Recorder:
         self.uplinks.append((int(cycle), kind, text))
 
     def save(self, path) -> None:
+        # lazy: astropy.io.fits ~0.28 s at import; only recordings need it
         from astropy.io import fits
 
         events = (np.concatenate(self._event_chunks) if self._event_chunks
@@ -116,8 +119,6 @@ class Recording:
 def load_recording(path, model_from_text, check_contents: bool = True) -> Recording:
     """Read a recording (see `_load_recording`); astropy's warnings on a damaged file are
     silenced: the checksum check then says what is wrong in one line."""
-    import warnings
-
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return _load_recording(path, model_from_text, check_contents)
@@ -136,10 +137,7 @@ def _load_recording(path, model_from_text, check_contents: bool = True) -> Recor
         Not a FITS file, not an xnav recording, a version this code does not read, a table whose
         FITS checksum does not match (named), or contents out of range (see `check_recording`).
     """
-    import warnings
-    from pathlib import Path
-
-    from astropy.io import fits
+    from astropy.io import fits  # lazy: astropy.io.fits ~0.28 s at import; only recordings need it
 
     p = Path(path)
     if len(str(path)) > 4096 or not p.is_file():

@@ -18,6 +18,9 @@ Why these numbers:
 from __future__ import annotations
 
 import math
+import warnings
+
+import numpy as np
 
 from ephemeris.constants import AU_M, DAY_S, JD_J2000
 from ephemeris.errors import InputError
@@ -74,7 +77,6 @@ def run_start_s(s: dict, source: str):
         return design["t_start_s"] + s["trajectory"].cruise_offset_days * DAY_S
 
     text = s["scenario"].start_utc or "2027-01-01T00:00:00"
-    import warnings
 
     try:
         with warnings.catch_warnings():   # ERFA's "dubious year": the window check says it
@@ -156,9 +158,6 @@ def _check_window(s: dict, t0_s: float, fail) -> None:
 
 
 def _check_bodies(s: dict, t0_s: float, fail) -> None:
-    import numpy as np
-
-
     r_m = ecliptic_to_icrf(np.array(s["trajectory"].position_au) * AU_M)
     eph = default_de421()
     t = MissionTime.from_seconds(t0_s)

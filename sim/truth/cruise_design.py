@@ -125,6 +125,7 @@ def porkchop(de=None, dep_range_s=None, dep_step_days=DEPARTURE_STEP_DAYS, tof_d
 
 def min_c3_transfer(de=None):
     """(departure_s, tof_s) of the minimum-C3 transfer of the 2026 window."""
+    # lazy: scipy.optimize ~0.4 s; only a cruise designed from scratch needs it
     from scipy.optimize import minimize
 
 
@@ -170,6 +171,7 @@ def _aim_point(de, vinf_arr, t_arr_s):
 
 
 def _closest_approach(traj, de, t0_s, t1_s):
+    # lazy: scipy.optimize ~0.4 s; only a cruise designed from scratch needs it
     from scipy.optimize import minimize_scalar
 
     t = np.linspace(t0_s, t1_s, 20001)
@@ -187,6 +189,7 @@ def _closest_approach(traj, de, t0_s, t1_s):
 
 
 def _soi_entry(traj, de, t0_s, t1_s):
+    # lazy: scipy.optimize ~0.4 s; only a cruise designed from scratch needs it
     from scipy.optimize import brentq
 
     def g(tt):

@@ -194,6 +194,7 @@ class _GaussMarkovPath:
             a[k] = phi * a[k - 1] + q * w[k]
         self.a = a
 
+        # lazy: scipy.interpolate ~0.4 s; only the unmodelled-acceleration path
         from scipy.interpolate import CubicSpline
 
         self._spline = CubicSpline(self.t, self.a, axis=0)
@@ -407,6 +408,7 @@ def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceMod
     -------
     TruthTrajectory
     """
+    # lazy: scipy.integrate ~0.4 s; static and OEM truths never integrate
     from scipy.integrate import solve_ivp
 
     force = force if force is not None else TruthForceModel()

@@ -78,6 +78,7 @@ class OemTrajectory:
 
 def load_oem_trajectory(path) -> OemTrajectory:
     """A `Trajectory` from a CCSDS OEM file (SSB, ICRF, TDB)."""
+    # lazy: the oem package ~0.26 s at import; only an OEM truth needs it
     from oem import OrbitEphemerisMessage
 
     times, xv, _ = read_oem(path)

@@ -32,6 +32,7 @@ import hashlib
 import io
 import os
 import warnings
+from importlib.metadata import version
 from pathlib import Path
 
 import numpy as np
@@ -72,6 +73,7 @@ def pint_par_text(par_path) -> str:
 
 def load_pint_model(par_path):
     """PINT TimingModel of a shipped .par file; refuses keys PINT ignored, by name."""
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.models import get_model
 
     setup_pint_offline()
@@ -99,7 +101,8 @@ def _has_alias(model, key) -> bool:
 
 def barycentric_toas(mjd_int, mjd_frac):
     """PINT TOAs at the SSB (observatory '@'), TDB, infinite frequency, DE421."""
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: astropy.time ~0.25 s at import, only here
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.toa import get_TOAs_array
 
     times = Time(np.asarray(mjd_int, dtype=np.float64), np.asarray(mjd_frac, dtype=np.float64),
@@ -281,7 +284,7 @@ def _chebval_rows(u, coef):
 
 
 def _directions(model, mjd0: int, n_days: int):
-    from astropy.time import Time
+    from astropy.time import Time  # lazy: astropy.time ~0.25 s at import, only here
 
     days = np.arange(n_days + 1, dtype=np.float64) * DIRECTION_STEP_DAYS
     epochs = Time(mjd0 + days, format="mjd", scale="tdb")
@@ -296,8 +299,6 @@ def cache_dir() -> Path:
 
 
 def table_key(par_text: str, mjd0: int, n_seg: int, seg_s: int) -> str:
-    from importlib.metadata import version
-
     h = hashlib.sha256()
     # the installed PINT's version without importing PINT (3 s): a warm run never imports it
     for part in (par_text, mjd0, n_seg, seg_s, DEGREE, STEPS_PER_SEGMENT, DIRECTION_STEP_DAYS,
