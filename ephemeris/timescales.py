@@ -152,7 +152,7 @@ class MissionTime:
 
     # -- arithmetic ---------------------------------------------------------------------------
     def __add__(self, seconds) -> "MissionTime":
-        if isinstance(seconds, _SCALAR_REAL) and self.frac.ndim == 0:
+        if isinstance(seconds, _SCALAR_REAL) and self.frac.ndim == 0 and self.sec.ndim == 0:
             # one epoch plus scalar seconds: the ops below on Python floats (same bits)
             s = float(seconds)
             if -_FAST_FRAC_LIMIT < s < _FAST_FRAC_LIMIT:

@@ -106,3 +106,13 @@ def test_non_finite_still_raises_and_arrays_still_take_the_array_path():
     assert t.shape == (2,) and list(t.sec) == [1, 3] and list(t.frac) == [0.5, 0.5]
     t1 = MissionTime(np.array(5), np.array(0.25))          # 0-d arrays: array path, same types
     assert type(t1.sec) is np.int64 and t1.frac.shape == ()
+
+
+def test_adding_seconds_to_an_epoch_array_with_one_fraction_keeps_the_array_path():
+    """An array of seconds with one shared fraction (sec shape (n,), frac 0-d) plus scalar
+    seconds: each epoch moves, as the normalising array path does (regression: the one-epoch fast
+    path once took it for a single epoch and failed on int() of an array)."""
+    t = MissionTime(np.array([10, 20, 30], dtype=np.int64), 0.25)
+    u = t + 1.5
+    np.testing.assert_array_equal(u.sec, [11, 21, 31])
+    np.testing.assert_array_equal(np.broadcast_to(u.frac, (3,)), [0.75, 0.75, 0.75])

@@ -10,8 +10,10 @@ the group ``xnav.commands`` (name = subcommand, value = module), e.g. in pyproje
     [project.entry-points."xnav.commands"]
     hil = "hil_stub.cli"
 
-so `sim` never imports the packages above it. Modules import their heavy dependencies inside
-`run`, so `xnav --help` stays fast.
+so `sim` never imports the packages above it. `xnav --help` imports every subcommand module, so
+those keep their heavy dependencies (PINT, astropy, scipy.stats, matplotlib, the closed loop and
+its world) inside `run`, each with its cost beside it; numpy and the small project modules they
+import at the top.
 """
 
 from __future__ import annotations
