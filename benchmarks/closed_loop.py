@@ -15,8 +15,21 @@ generator's CPU, cycle CPU p50 / p99; then the ratios baseline / default, and wh
 navigation records and seeded summary figures are identical (else the largest change of each
 summary figure). `--figures` also times the three run figures of `xnav run`.
 
+`--baseline-commit COMMIT` measures instead the whole default `xnav run` (start-up, imports,
+products and figures: what a user waits for) here and at COMMIT, side by side in this one run:
+COMMIT is checked out into a temporary `git worktree` outside the repository (removed
+afterwards), and each side runs `xnav run --out DIR` as a child process of this interpreter
+with its own tree as the working directory, so that its own code is imported (each side's
+`sim.__file__` is in the JSON). One untimed run per side first warms the shared caches
+(`$XNAV_CACHE_DIR`: PINT tables, cruise design, ...); then `--rounds` timed runs per side,
+interleaved (baseline, here, baseline, here, ...). Per side: CPU seconds of the child
+(user + sys, `resource.getrusage(RUSAGE_CHILDREN)`) and wall seconds, each run's and the
+minimum; the ratios baseline / here of the minima; the load averages (`os.getloadavg`) before
+and after.
+
     python benchmarks/closed_loop.py [--json] [--scenario NAME] [--days D] [--seed N]
                                      [--per-cycle-propagation] [--no-baseline] [--figures]
+    python benchmarks/closed_loop.py [--json] --baseline-commit COMMIT [--rounds N]
 """
 
 from __future__ import annotations
@@ -26,6 +39,9 @@ import contextlib
 import dataclasses
 import json
 import os
+import resource
+import shutil
+import subprocess
 import sys
 import tempfile
 import time
@@ -127,6 +143,78 @@ def time_figures(res) -> float:
         return round(time.perf_counter() - t0, 3)
 
 
+REPO = Path(__file__).resolve().parents[1]
+# the child: report which `sim` it imported, then the `xnav` entry point (sys.path[0] is the cwd)
+CHILD = ("import sys, sim; sys.stderr.write('SIM_FILE=' + sim.__file__ + '\\n'); "
+         "from sim.cli import main; sys.exit(main(sys.argv[1:]))")
+
+
+def _timed_child(tree: Path, out_dir: Path) -> dict:
+    """One `xnav run --out out_dir` with `tree` as the working directory: CPU, wall, sim.__file__."""
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
+    w0 = time.perf_counter()
+    proc = subprocess.run([sys.executable, "-c", CHILD, "run", "--quiet", "--out", str(out_dir)],
+                          cwd=tree, capture_output=True, text=True)
+    wall = time.perf_counter() - w0
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
+    if proc.returncode != 0:
+        raise RuntimeError(f"xnav run in {tree} failed ({proc.returncode}):\n{proc.stderr[-2000:]}")
+    sim_file = next((ln.split("=", 1)[1] for ln in proc.stderr.splitlines()
+                     if ln.startswith("SIM_FILE=")), None)
+    cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    return {"cpu_s": round(cpu, 3), "wall_s": round(wall, 3), "sim_file": sim_file}
+
+
+def _git(*args) -> str:
+    return subprocess.run(["git", "-C", str(REPO), *args], check=True, capture_output=True,
+                          text=True).stdout.strip()
+
+
+def against_commit(commit: str, rounds: int) -> dict:
+    """The default `xnav run` here and at `commit`, interleaved (module docstring)."""
+    full = _git("rev-parse", "--verify", f"{commit}^{{commit}}")
+    tmp = Path(tempfile.mkdtemp(prefix="xnav-baseline-"))
+    tree = tmp / "tree"
+    _git("worktree", "add", "--detach", str(tree), full)
+    sides = {"baseline": tree, "here": REPO}
+    out = {"baseline_commit": full, "here_commit": _git("rev-parse", "HEAD"),
+           "here_dirty": bool(_git("status", "--porcelain", "--untracked-files=no")),
+           "python": sys.executable, "cpu_count": os.cpu_count(), "rounds": rounds,
+           "load_avg_before": [round(x, 2) for x in os.getloadavg()]}
+    try:
+        runs = {k: [] for k in sides}
+        for name, path in sides.items():                       # untimed: warm the caches
+            _timed_child(path, tmp / f"warm-{name}")
+        for r in range(rounds):
+            for name, path in sides.items():
+                res = _timed_child(path, tmp / f"{name}-{r}")
+                runs[name].append(res)
+        for name, path in sides.items():
+            files = {x["sim_file"] for x in runs[name]}
+            expected = str((path / "sim" / "__init__.py").resolve())
+            out[name] = {"sim_file": sorted(files),
+                         "imports_its_own_tree": files == {expected},
+                         "cpu_s": [x["cpu_s"] for x in runs[name]],
+                         "wall_s": [x["wall_s"] for x in runs[name]],
+                         "cpu_s_min": min(x["cpu_s"] for x in runs[name]),
+                         "wall_s_min": min(x["wall_s"] for x in runs[name])}
+        b, h = out["baseline"], out["here"]
+        out["ratio_baseline_over_here"] = {"cpu_s": round(b["cpu_s_min"] / h["cpu_s_min"], 3),
+                                           "wall_s": round(b["wall_s_min"] / h["wall_s_min"], 3)}
+        same = {}
+        for f in ("timeline.csv", "truth_errors.csv", "trajectory.oem"):
+            pa, pb = tmp / "baseline-0" / f, tmp / "here-0" / f
+            same[f] = pa.is_file() and pb.is_file() and pa.read_bytes() == pb.read_bytes()
+        out["identical_products"] = same
+    finally:
+        out["load_avg_after"] = [round(x, 2) for x in os.getloadavg()]
+        subprocess.run(["git", "-C", str(REPO), "worktree", "remove", "--force", str(tree)],
+                       capture_output=True)
+        shutil.rmtree(tmp, ignore_errors=True)
+        subprocess.run(["git", "-C", str(REPO), "worktree", "prune"], capture_output=True)
+    return out
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--json", action="store_true")
@@ -137,7 +225,15 @@ def main():
                     help="the baseline also propagates once per cycle (if the navigator can)")
     ap.add_argument("--no-baseline", action="store_true", help="time the default run only")
     ap.add_argument("--figures", action="store_true", help="also time the run figures")
+    ap.add_argument("--baseline-commit", default=None, metavar="COMMIT",
+                    help="time the default `xnav run` here and at COMMIT (a temporary worktree)")
+    ap.add_argument("--rounds", type=int, default=2,
+                    help="timed runs per side with --baseline-commit (default 2)")
     a = ap.parse_args()
+    if a.baseline_commit:
+        out = against_commit(a.baseline_commit, max(1, a.rounds))
+        print(json.dumps(out, indent=None if a.json else 2))
+        return
     configure_astropy()
     scn = scenario.load(a.scenario) if a.scenario else scenario.load_default()
     changes = {k: v for k, v in (("days", a.days), ("seed", a.seed)) if v is not None}
