@@ -80,3 +80,27 @@ def test_ephemeris_offsets_have_the_stated_size():
                              .ephemeris_offset_m(body, t) ** 2, axis=-1)) for s in range(1500)]
         assert np.mean(sq) / amp ** 2 == pytest.approx(2.0, rel=0.12)
     assert AU_M > 0
+
+
+def test_offset_positions_are_the_per_body_offsets_bit_for_bit():
+    """`OffsetPositions` (all moved bodies in one array expression) adds, body by body, the very
+    doubles of `TruthRealisation.ephemeris_offset_m` / `ephemeris_offset_rate_mps`."""
+    from sim.truth.dynamics import default_positions
+    from sim.truth.mismatch import OffsetPositions, TruthMismatch, draw_mismatch
+
+    inner = default_positions()
+    real = draw_mismatch(TruthMismatch(), np.random.default_rng(5), [], {})
+    grav = OffsetPositions(inner, real)
+    n = len(inner.bodies)
+    for t in np.linspace(8.5e8, 9.5e8, 257).tolist():
+        r0, v0, r1, v1 = (np.zeros((n, 3)) for _ in range(4))
+        assert inner.posvel_into(t, r0, v0) == 0
+        for i, body in enumerate(inner.bodies):
+            if real._terms(body) is not None:
+                r0[i] += real.ephemeris_offset_m(body, t)
+                v0[i] += real.ephemeris_offset_rate_mps(body, t)
+        assert grav.posvel_into(t, r1, v1) == 0
+        assert r1.tobytes() == r0.tobytes() and v1.tobytes() == v0.tobytes()
+        p1 = np.zeros((n, 3))
+        assert grav.positions_into(t, p1) == 0
+        assert p1.tobytes() == r0.tobytes()

@@ -159,3 +159,16 @@ def test_manoeuvre_at_the_start_epoch_applies_before_the_first_step(start):
     dv = (0.0, 0.0, 3.0)
     burn = propagate_truth(*start, T0, T0 + DAY_S, TruthForceModel(manoeuvres=(Manoeuvre(T0, dv),)))
     assert np.allclose(burn.state(T0)[1] - start[1], dv, atol=1e-9)
+
+
+def test_gauss_markov_scalar_path_is_the_spline_bit_for_bit():
+    """`_GaussMarkovPath.at` (the right-hand side's scalar path) gives the very doubles of the
+    scipy CubicSpline, inside, on the knots and outside the grid."""
+    from sim.truth.dynamics import _GaussMarkovPath
+
+    path = _GaussMarkovPath(8.5e8, 8.5e8 + 30 * DAY_S, 3e-10, DAY_S, 10_800.0, 7)
+    rng = np.random.default_rng(2)
+    ts = np.concatenate([rng.uniform(path.t[0], path.t[-1], 5000), path.t,
+                         [path.t[0] - 5.0, path.t[-1] + 7.0]])
+    for t in ts.tolist():
+        assert path.at(t).tobytes() == np.asarray(path(t), dtype=np.float64).tobytes()

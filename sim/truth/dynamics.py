@@ -25,6 +25,7 @@ dynamics do (the Sun's 13 m/s changes the 1e-11 m/s^2 term by parts in 1e4).
 from __future__ import annotations
 
 import functools
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -197,9 +198,34 @@ class _GaussMarkovPath:
         from scipy.interpolate import CubicSpline
 
         self._spline = CubicSpline(self.t, self.a, axis=0)
+        # the scalar path of the right-hand side (`at`): the spline's own piecewise cubics
+        c = self._spline.c                                  # (4, n - 1, 3), highest power first
+        self._knots = self._spline.x.tolist()
+        self._cubics = [tuple(c[:, i, j].tolist() for j in range(3)) for i in range(c.shape[1])]
 
     def __call__(self, t_s):
         return self._spline(t_s)
+
+    def at(self, t_s: float) -> np.ndarray:
+        """The path at one epoch, (3,): the same doubles as ``self(t_s)``, without the array
+        machinery of a scipy call (the truth's right-hand side asks 17,000 times a cruise).
+
+        scipy's PPoly evaluation (`scipy.interpolate._ppoly.evaluate`, no derivative) finds the
+        interval i with x[i] <= t < x[i + 1] (the last one at the right end, the first or last
+        one outside) and sums, from the constant term up, c[3 - k] * s**k * 1.0 with s = t - x[i]
+        and s**k by repeated multiplication; the sum below does the same operations in the same
+        order (`tests/test_truth_propagator.py` compares it bit for bit with the spline)."""
+        knots = self._knots
+        i = bisect_right(knots, t_s) - 1
+        if i < 0:
+            i = 0
+        elif i > len(self._cubics) - 1:
+            i = len(self._cubics) - 1
+        s = t_s - knots[i]
+        s2 = s * s
+        s3 = s2 * s
+        return np.array([(((0.0 + c0) + c1 * s) + c2 * s2) + c3 * s3
+                         for c3, c2, c1, c0 in self._cubics[i]])
 
 
 class TruthDynamics:
@@ -239,7 +265,7 @@ class TruthDynamics:
             a = a + (mu / (_C2 * rs**3)) * ((4.0 * mu / rs - v @ v) * ds + 4.0 * (ds @ v) * v)
         a = a + self.a_const
         if self.gm_path is not None:
-            a = a + self.gm_path(t_s)
+            a = a + self.gm_path.at(t_s)
         w = (self.gm_all @ (1.0 / dn) + 0.5 * (v @ v)) / _C2
         return a, w - L_B - L_B * w
 

@@ -161,7 +161,12 @@ class OffsetPositions:
     """The truth's gravity bodies: a positions source with the onboard interface (that of
     `sim.truth.dynamics.DE421Positions`: `bodies`, `gm_m3s2`, `start_s`, `end_s`, `positions_into`,
     `posvel_into`) whose bodies sit at the inner source's positions plus the realisation's
-    ephemeris offsets."""
+    ephemeris offsets.
+
+    The truth's right-hand side asks for positions 17,000 times a cruise: the moved bodies'
+    offsets are evaluated together, one (n_moved, 3) array expression, element by element the
+    same operations as `TruthRealisation.ephemeris_offset_m` (c + a cos(w t) + b sin(w t)), so
+    the same doubles (`tests/test_truth_mismatch.py` compares them bit for bit)."""
 
     def __init__(self, inner, realisation: TruthRealisation):
         self.inner = inner
@@ -170,20 +175,32 @@ class OffsetPositions:
         self.start_s, self.end_s = inner.start_s, inner.end_s
         self._real = realisation
         self._moved = [i for i, b in enumerate(self.bodies) if realisation._terms(b) is not None]
+        self._idx = np.array(self._moved, dtype=np.intp)
+        terms = [realisation._terms(self.bodies[i]) for i in self._moved]
+        shape = (len(terms), 3)
+        self._c = np.array([t[0][0] for t in terms], dtype=np.float64).reshape(shape)
+        self._a = np.array([t[0][1] for t in terms], dtype=np.float64).reshape(shape)
+        self._b = np.array([t[0][2] for t in terms], dtype=np.float64).reshape(shape)
+        self._w = np.array([t[1] for t in terms], dtype=np.float64).reshape(-1, 1)
+
+    def _offsets(self, t_s: float):
+        wt = self._w * t_s
+        return self._c + self._a * np.cos(wt) + self._b * np.sin(wt)
 
     def positions_into(self, t_s: float, out) -> int:
         if self.inner.positions_into(t_s, out) != 0:
             return 1
-        for i in self._moved:
-            out[i] += self._real.ephemeris_offset_m(self.bodies[i], t_s)
+        if self._moved:
+            out[self._idx] += self._offsets(t_s)
         return 0
 
     def posvel_into(self, t_s: float, r_out, v_out) -> int:
         if self.inner.posvel_into(t_s, r_out, v_out) != 0:
             return 1
-        for i in self._moved:
-            r_out[i] += self._real.ephemeris_offset_m(self.bodies[i], t_s)
-            v_out[i] += self._real.ephemeris_offset_rate_mps(self.bodies[i], t_s)
+        if self._moved:
+            r_out[self._idx] += self._offsets(t_s)
+            wt = self._w * t_s
+            v_out[self._idx] += self._w * (self._b * np.cos(wt) - self._a * np.sin(wt))
         return 0
 
 
