@@ -165,6 +165,12 @@ def _timed_child(tree: Path, out_dir: Path) -> dict:
     return {"cpu_s": round(cpu, 3), "wall_s": round(wall, 3), "sim_file": sim_file}
 
 
+def _product_bytes(path: Path) -> bytes:
+    """A product's bytes but its creation time (the OEM header's CREATION_DATE line)."""
+    return b"".join(ln for ln in path.read_bytes().splitlines(keepends=True)
+                    if not ln.startswith(b"CREATION_DATE"))
+
+
 def _git(*args) -> str:
     return subprocess.run(["git", "-C", str(REPO), *args], check=True, capture_output=True,
                           text=True).stdout.strip()
@@ -204,7 +210,7 @@ def against_commit(commit: str, rounds: int) -> dict:
         same = {}
         for f in ("timeline.csv", "truth_errors.csv", "trajectory.oem"):
             pa, pb = tmp / "baseline-0" / f, tmp / "here-0" / f
-            same[f] = pa.is_file() and pb.is_file() and pa.read_bytes() == pb.read_bytes()
+            same[f] = pa.is_file() and pb.is_file() and _product_bytes(pa) == _product_bytes(pb)
         out["identical_products"] = same
     finally:
         out["load_avg_after"] = [round(x, 2) for x in os.getloadavg()]
