@@ -52,3 +52,52 @@ def test_time_average_and_whiteness():
         ar[k] = 0.8 * ar[k - 1] + y[k]
     _, _, frac_ar = analysis.whiteness(ar, max_lag=10)
     assert frac_ar < 0.3
+
+
+def test_nees_batched_is_the_per_epoch_solve_bit_for_bit():
+    """`nees` on a stack gives the very doubles of one Cholesky solve per epoch, also when some
+    epochs' covariances are not positive definite (NaN there)."""
+    from sim.analysis.consistency import nees as batched
+
+    def per_epoch(e, p):
+        diag = np.diag(p)
+        if not np.all(diag > 0):
+            return np.nan
+        d = np.sqrt(diag)
+        try:
+            low = np.linalg.cholesky(p / np.outer(d, d))
+        except np.linalg.LinAlgError:
+            return np.nan
+        w = np.linalg.solve(low, e / d)
+        return float(w @ w)
+
+    rng = np.random.default_rng(0)
+    n = 400
+    a = rng.standard_normal((n, 9, 9))
+    s = 10.0 ** rng.uniform(-15, 8, (n, 9))
+    p = (a @ a.transpose(0, 2, 1) + 0.1 * np.eye(9)) * s[:, :, None] * s[:, None, :]
+    e = rng.standard_normal((n, 9)) * s
+    ref = np.array([per_epoch(e[i], p[i]) for i in range(n)])
+    assert batched(e, p).tobytes() == ref.tobytes()
+    p[5, 2, 2] = -1.0
+    p[9, 0, 1] = p[9, 1, 0] = 1e30
+    ref = np.array([per_epoch(e[i], p[i]) for i in range(n)])
+    got = batched(e, p)
+    assert np.isnan(got[[5, 9]]).all() and got.tobytes() == ref.tobytes()
+
+
+def test_quantiles_are_scipy_stats_bit_for_bit():
+    """The chi-square and normal quantiles through scipy.special are scipy.stats' doubles."""
+    from scipy import stats
+
+    for dof in (1, 2, 6, 9, 50, 300, 9 * 9676, 1_000_000):
+        for q in (1e-9, 0.001, 0.025, 0.05, 0.5, 0.9973, 0.975, 1.0 - 1e-9):
+            assert analysis.chi2_ppf(q, dof) == stats.chi2.ppf(q, dof)
+    for q in (1e-9, 0.025, 0.5, 0.975, 0.99865):
+        assert analysis.norm_ppf(q) == stats.norm.ppf(q)
+    from sim.ground import timing_fit
+
+    for dof in (1, 3, 7, 40, 500):
+        expected = float(dof) if timing_fit.RED_NOISE_RULE == "excess" else stats.chi2.ppf(0.99, dof)
+        assert timing_fit.red_noise_threshold(dof) == expected
+        assert float(2 * timing_fit.gammaincinv(dof / 2, 0.99)) == stats.chi2.ppf(0.99, dof)

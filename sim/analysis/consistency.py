@@ -11,7 +11,21 @@ two-sided acceptance interval `chi2_interval`.
 from __future__ import annotations
 
 import numpy as np
-from scipy import stats
+from scipy.special import gammaincinv, ndtri
+
+# The quantiles below are scipy.stats' own formulas (chi2: 2 gammaincinv(k / 2, q); norm:
+# ndtri(q); loc 0, scale 1) through scipy.special: importing scipy.stats costs the run ~0.8 s.
+# tests/test_consistency_bounds.py holds them to scipy.stats bit for bit.
+
+
+def chi2_ppf(q, dof):
+    """scipy.chi2_ppf(q, dof) for 0 < q < 1, dof >= 1 (the same doubles)."""
+    return 2 * gammaincinv(dof / 2, q)
+
+
+def norm_ppf(q):
+    """scipy.norm_ppf(q) for 0 < q < 1 (the same doubles)."""
+    return ndtri(q)
 
 
 def nees(error, cov) -> np.ndarray:
@@ -34,20 +48,30 @@ def nees(error, cov) -> np.ndarray:
     flat_e = error.reshape(-1, error.shape[-1])
     flat_p = cov.reshape(-1, cov.shape[-1], cov.shape[-1])
     out = np.full(flat_e.shape[0], np.nan)
-    for i in range(flat_e.shape[0]):
-        # scale to unit diagonal first: position (m^2) and clock (s^2) differ by ~30 orders
-        diag = np.diag(flat_p[i])
-        if not np.all(diag > 0):
-            continue
-        d = np.sqrt(diag)
-        pn = flat_p[i] / np.outer(d, d)
-        en = flat_e[i] / d
-        try:
-            low = np.linalg.cholesky(pn)
-        except np.linalg.LinAlgError:
-            continue
-        w = np.linalg.solve(low, en)
-        out[i] = float(w @ w)
+    # scale to unit diagonal first: position (m^2) and clock (s^2) differ by ~30 orders
+    diag = np.diagonal(flat_p, axis1=1, axis2=2)
+    ok = np.flatnonzero(np.all(diag > 0, axis=1))
+    d = np.sqrt(diag[ok])
+    pn = flat_p[ok] / (d[:, :, None] * d[:, None, :])
+    en = flat_e[ok] / d
+    # all epochs at once: LAPACK runs per matrix as in a loop, so the same doubles; a matrix
+    # that is not positive definite fails the whole stack, then it goes epoch by epoch
+    try:
+        low = np.linalg.cholesky(pn)
+    except np.linalg.LinAlgError:
+        low = None
+    if low is not None:
+        w = np.linalg.solve(low, en[:, :, None])[:, :, 0]
+        for j, i in enumerate(ok.tolist()):
+            out[i] = float(w[j] @ w[j])
+    else:
+        for j, i in enumerate(ok.tolist()):
+            try:
+                low_j = np.linalg.cholesky(pn[j])
+            except np.linalg.LinAlgError:
+                continue
+            w_j = np.linalg.solve(low_j, en[j])
+            out[i] = float(w_j @ w_j)
     return out.reshape(error.shape[:-1])
 
 
@@ -69,8 +93,8 @@ def chi2_interval(dof: int, n_samples: int, confidence: float = 0.95) -> tuple[f
         raise ValueError(f"chi2_interval: dof and n_samples must be >= 1, got {dof}, {n_samples}")
     alpha = 1.0 - confidence
     k = dof * n_samples
-    lo = stats.chi2.ppf(alpha / 2.0, k) / n_samples
-    hi = stats.chi2.ppf(1.0 - alpha / 2.0, k) / n_samples
+    lo = chi2_ppf(alpha / 2.0, k) / n_samples
+    hi = chi2_ppf(1.0 - alpha / 2.0, k) / n_samples
     return float(lo), float(hi)
 
 
@@ -154,6 +178,6 @@ def whiteness(normalised_innovations, max_lag: int = 10, confidence: float = 0.9
     x = np.asarray(normalised_innovations, dtype=np.float64)
     x = x[np.isfinite(x)]
     rho = autocorrelation(x, max_lag)
-    bound = float(stats.norm.ppf(0.5 + confidence / 2.0) / np.sqrt(max(x.size, 1)))
+    bound = float(norm_ppf(0.5 + confidence / 2.0) / np.sqrt(max(x.size, 1)))
     frac = float(np.mean(np.abs(rho) <= bound)) if rho.size else float("nan")
     return rho, bound, frac

@@ -36,6 +36,7 @@ from dataclasses import dataclass
 from decimal import Decimal
 
 import numpy as np
+from scipy.special import gammaincinv
 
 from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
@@ -127,9 +128,11 @@ def _rwfm_covariance_s2(dt_s):
 
 def red_noise_threshold(dof: int) -> float:
     """Chi-square above which the fit is said to show red noise (RED_NOISE_RULE)."""
-    from scipy import stats
-
-    return float(dof) if RED_NOISE_RULE == "excess" else float(stats.chi2.ppf(0.99, dof))
+    if RED_NOISE_RULE == "excess":
+        return float(dof)
+    # scipy.stats.chi2.ppf(0.99, dof)'s own formula (the same double) without importing
+    # scipy.stats (~0.8 s of the run)
+    return float(2 * gammaincinv(dof / 2, 0.99))
 
 
 def _red_noise(dt, a, scale, toa_sigma_s, f0, chi2, dof, known_q=None):

@@ -26,7 +26,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
-from scipy.stats import chi2
 
 from ephemeris.constants import C_MPS, DAY_S
 from flightnav import interfaces as itf
@@ -36,7 +35,7 @@ from flightnav.load import model_from_text, model_to_text, round_trip_upload, ti
 from flightnav.status import MeasCode
 from sim.analysis import plots
 from sim.analysis.arrival import arrival_products
-from sim.analysis.consistency import chi2_interval
+from sim.analysis.consistency import chi2_interval, chi2_ppf
 from sim.analysis.summary import json_safe, summarise, truth_errors
 from sim.formats.oem import write_oem
 from sim.ground.flight_load import flight_load, make_navigator
@@ -196,7 +195,7 @@ def write_figures(out, res: RunResult) -> list:
         rec["sigma"][:, itf.IDX_CLOCK_BIAS:itf.IDX_CLOCK_BIAS + 1] / C_MPS * 1e6,
         t_days[has_nis], rec["meas_nis"][has_nis], acc[has_nis],
         nis_bounds=chi2_interval(1, n_acc) if n_acc else None,
-        gate=float(chi2.ppf(res.specs.ground.navigator.filter.gate_probability, 1)),
+        gate=float(chi2_ppf(res.specs.ground.navigator.filter.gate_probability, 1)),
         title=res.specs.name)
 
 
