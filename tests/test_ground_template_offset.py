@@ -195,3 +195,41 @@ def test_flight_residuals_against_the_upload_have_no_template_offset(source, mon
     print(f"{source}: without the fix {mean0:.3e} +- {sig0:.1e}")
     assert abs(mean0) > 10 * tol
     assert abs(mean0 - delta) < 4 * np.hypot(sig0, sig_up)
+
+
+def test_templates_and_offsets_from_the_disk_cache_are_the_computed_ones(tmp_path, monkeypatch):
+    """The ground templates and their offsets read back from `$XNAV_CACHE_DIR` (second world)
+    are bit for bit those computed without the cache; another seed is another entry."""
+    from types import SimpleNamespace
+
+    from sim.ground.templates import run_ground_templates
+
+    monkeypatch.setenv("XNAV_CACHE_DIR", str(tmp_path))
+    names = ("J0437-4715", "B1937+21")
+
+    def world():
+        return SimpleNamespace(
+            template_cache={}, pulsars={n: get_pulsar(n) for n in names},
+            xray={n: {"flux_ph_cm2_s": 1e-4, "pulsed_fraction": 0.4} for n in names},
+            instrument=SimpleNamespace(background_ph_cm2_s=lambda: 3e-5),
+            extra_background_ph_cm2_s=0.0)
+
+    ground = SimpleNamespace(template_counts=20_000, pulsars=names, seed=3)
+    ref_t = run_ground_templates(ground, world(), use_cache=False)
+    ref_o = to.run_template_offsets(ground, world(), use_cache=False)
+    assert not any(tmp_path.rglob("*"))
+    for _ in range(2):                                  # a miss that writes, then a hit
+        w = world()
+        got_o = to.run_template_offsets(ground, w)
+        got_t = run_ground_templates(ground, w)
+        assert got_o == ref_o and all(isinstance(v, float) for v in got_o.values())
+        for n in names:
+            for f in ("samples", "harmonics"):
+                assert getattr(got_t[n], f).tobytes() == getattr(ref_t[n], f).tobytes()
+            assert (got_t[n].n_kept, got_t[n].n_counts, got_t[n].n_background) == \
+                   (ref_t[n].n_kept, ref_t[n].n_counts, ref_t[n].n_background)
+    assert len(list((tmp_path / "ground_templates").iterdir())) == 1 + len(names)
+    other = to.run_template_offsets(SimpleNamespace(template_counts=20_000, pulsars=names,
+                                                    seed=4), world())
+    assert other != ref_o
+    assert len(list((tmp_path / "ground_templates").iterdir())) == 2 * (1 + len(names))

@@ -26,10 +26,14 @@ b = 0.42 differs from the b = 0 one by 0.2-0.6 us at 2e5 counts and about 3 us a
 
 from __future__ import annotations
 
+import sys
+
 import numpy as np
+import scipy
 from scipy.optimize import minimize_scalar
 
-from sim.ground.templates import run_ground_templates
+from sim.ground.templates import CACHE_FORMAT, code_key, profile_key, run_ground_templates
+from sim.truth.disk_cache import cache_root, digest, source_digest, write_atomic
 
 # integration nodes per template sample: the flight's template is linear between samples
 NODES_PER_SAMPLE = 16
@@ -109,17 +113,31 @@ def unpulsed_share(world, name: str) -> float:
     return float(bkg / (src + bkg))
 
 
-def run_template_offsets(ground, world) -> dict:
+def run_template_offsets(ground, world, use_cache: bool = True) -> dict:
     """{pulsar: delta (cycles)} of the run's ground templates at the flight dwells' unpulsed
     share; {} at template_counts = 0 (the flight uses the profiles: nothing to absorb).
-    `ground`: a `sim.ground.spec.GroundSpec`."""
-    templates = run_ground_templates(ground, world)
+    Deterministic (the template, the profile and the share alone): kept on disk like the
+    ground templates (`sim.truth.disk_cache`, key: those, this code, numpy's and scipy's
+    versions). `ground`: a `sim.ground.spec.GroundSpec`."""
+    templates = run_ground_templates(ground, world, use_cache)
     if templates is None:
         return {}
     out = {}
     for name, tmpl in templates.items():
         profile = world.pulsars[name].profile
+        share = unpulsed_share(world, name)
+        path = None
+        if use_cache:
+            key = digest(CACHE_FORMAT, np.ascontiguousarray(tmpl.samples).tobytes(),
+                         profile_key(profile), share, NODES_PER_SAMPLE, COARSE_BRACKET_NODES,
+                         scipy.__version__, code_key(), source_digest(sys.modules[__name__]))
+            path = cache_root() / "ground_templates" / f"offset_{key}.txt"
+            if path.is_file():
+                out[name] = float.fromhex(path.read_text().strip())
+                continue
         out[name] = phase_offset_cycles(template_function(tmpl.samples),
                                         lambda x, prof=profile: prof.evaluate(x, exact=True),
-                                        unpulsed_share(world, name))
+                                        share)
+        if path is not None:
+            write_atomic(path, (out[name].hex() + "\n").encode())
     return out

@@ -17,11 +17,14 @@ the generating profile.
 
 from __future__ import annotations
 
+import io
+import sys
 from dataclasses import dataclass
 
 import numpy as np
 
 from flightnav.toa import PulseTemplate
+from sim.truth.disk_cache import cache_root, digest, source_digest, write_atomic
 from sim.truth.seeds import stream
 
 N_HARMONICS_MAX = 256
@@ -96,21 +99,65 @@ def ground_template(profile, n_counts: int, rng, background_share: float = 0.0,
     return template_from_phases(phases, n_bkg, z_threshold)
 
 
-def run_ground_templates(ground, world) -> dict | None:
+def run_ground_templates(ground, world, use_cache: bool = True) -> dict | None:
     """{pulsar: GroundTemplate} the ground folds from `ground.template_counts` photons of each
     pulsar's true profile, one child of the "ground_templates" stream per pulsar in schedule
     order; None at 0 counts (the flight uses the profiles). The one place they are drawn: the
     flight's load (`sim.ground.flight_load`) and the ground's uploads (`sim.ground.template_offset`)
     both call it, so both see the same templates; drawn once per world (`World.template_cache`,
-    about 1 s for three pulsars at 1e6 counts). `ground`: a `sim.ground.spec.GroundSpec`."""
+    about 1 s for three pulsars at 1e6 counts) and, being a function of the seed, the counts and
+    the profiles alone, kept on disk like the PINT tables (`sim.truth.disk_cache`, key: all
+    of those, this code and numpy's version). `ground`: a `sim.ground.spec.GroundSpec`."""
     n_counts = ground.template_counts
     if n_counts <= 0:
         return None
     names = tuple(ground.pulsars)
     key = (ground.seed, n_counts, names)
     if key not in world.template_cache:
-        rngs = stream(ground.seed, "ground_templates").spawn(len(names))
-        world.template_cache[key] = {name: ground_template(world.pulsars[name].profile,
-                                                           n_counts, rng)
-                                     for name, rng in zip(names, rngs)}
+        profiles = [world.pulsars[name].profile for name in names]
+        world.template_cache[key] = _stored_templates(ground.seed, n_counts, names, profiles,
+                                                      use_cache)
     return world.template_cache[key]
+
+
+CACHE_FORMAT = 1
+_FIELDS = ("samples", "harmonics", "n_kept", "n_counts", "n_background")
+
+
+def profile_key(profile) -> tuple:
+    """What a profile's draws and values depend on (floats by repr in the cache keys)."""
+    return (tuple((c.centre, c.fwhm, c.weight) for c in profile.components), profile.constant)
+
+
+def code_key() -> str:
+    """The code that draws, folds and evaluates the templates, and numpy's version."""
+    import ephemeris.profiles
+    import sim.truth.seeds
+
+    return digest(np.__version__, source_digest(sys.modules[__name__], ephemeris.profiles,
+                                                sim.truth.seeds))
+
+
+def _draw_templates(seed: int, n_counts: int, names, profiles) -> dict:
+    rngs = stream(seed, "ground_templates").spawn(len(names))
+    return {name: ground_template(profile, n_counts, rng)
+            for name, profile, rng in zip(names, profiles, rngs)}
+
+
+def _stored_templates(seed: int, n_counts: int, names, profiles, use_cache: bool) -> dict:
+    if not use_cache:
+        return _draw_templates(seed, n_counts, names, profiles)
+    key = digest(CACHE_FORMAT, seed, n_counts, names, [profile_key(p) for p in profiles],
+                 N_HARMONICS_MAX, Z_THRESHOLD, N_SAMPLES, FOLD_BINS, code_key())
+    path = cache_root() / "ground_templates" / f"templates_{key}.npz"
+    if path.is_file():
+        with np.load(path) as data:
+            return {name: GroundTemplate(*(data[f"{i}_{f}"] if f in ("samples", "harmonics")
+                                           else int(data[f"{i}_{f}"]) for f in _FIELDS))
+                    for i, name in enumerate(names)}
+    out = _draw_templates(seed, n_counts, names, profiles)
+    buf = io.BytesIO()
+    np.savez(buf, **{f"{i}_{f}": getattr(out[name], f) for i, name in enumerate(names)
+                     for f in _FIELDS})
+    write_atomic(path, buf.getvalue())
+    return out

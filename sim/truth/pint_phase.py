@@ -38,6 +38,7 @@ import numpy as np
 
 from ephemeris.errors import DataMissing, InputError
 from ephemeris.timescales import MissionTime
+from sim.truth.disk_cache import cache_root
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
 PROJECT_ONLY_KEYS = ("TYPE", "DIST_KPC", "XFLUX", "XPULSEDFRAC", "XWIDTH_MS", "XDUTY",
@@ -289,9 +290,7 @@ def _directions(model, mjd0: int, n_days: int):
 
 
 def cache_dir() -> Path:
-    root = os.environ.get("XNAV_CACHE_DIR")
-    base = Path(root) if root else Path.home() / ".cache" / "xnav"
-    return base / "truth_phase"
+    return cache_root() / "truth_phase"
 
 
 def table_key(par_text: str, mjd0: int, n_seg: int, seg_s: int) -> str:
