@@ -49,10 +49,6 @@ def _utc_iso(records: np.ndarray) -> list[str]:
     return [str(u) for u in np.atleast_1d(mission_to_utc_iso(t, precision=3))]
 
 
-def _g(v: float) -> str:
-    return repr(float(v))      # shortest string that round-trips the double exactly
-
-
 def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float) -> int:
     """Write the navigation-solution timeline CSV; returns the number of rows.
 
@@ -65,7 +61,7 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float) -
     reason_names = names(MeasCode)
     reasons = [reason_names.get(c, "unknown") for c in rec["meas_code"].tolist()]
     ints = lambda name: rec[name].astype(np.int64).tolist()          # noqa: E731
-    floats = lambda values: [_g(v) for v in np.asarray(values, np.float64).tolist()]  # noqa: E731
+    floats = lambda values: list(map(repr, np.asarray(values, np.float64).tolist()))  # noqa: E731
     cols = [ints("cycle"), ints("t_sec"), floats(rec["t_frac"]), floats(t_rel / DAY_S),
             _utc_iso(rec)]
     cols += [floats(rec["x"][:, j]) for j in range(rec["x"].shape[1])]
@@ -94,11 +90,18 @@ def write_truth_errors(path, records: np.ndarray, t0: MissionTime, errors: np.nd
     rows = timeline_rows(records, t0, every_s)
     t0_s = float(t0.sec) + float(t0.frac)
     t_days = (record_epochs_s(records) - t0_s) / DAY_S
+    # column by column, as write_timeline: `tolist` gives Python floats and ints, whose `repr`
+    # is the text per-row access wrote (the shortest that round-trips the double)
+    err = np.asarray(errors, np.float64)[rows]
+    cols = [records["cycle"][rows].astype(np.int64).tolist(),
+            list(map(repr, t_days[rows].tolist()))]
+    cols += [list(map(repr, err[:, j].tolist())) for j in range(err.shape[1])]
+    cols += [list(map(repr, np.asarray(nees, np.float64)[rows].tolist()))]
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(["cycle", "t_days"] + [f"err_r_{a}_m" for a in _AXES]
+               + [f"err_v_{a}_mps" for a in _AXES]
+               + ["err_clock_bias_m", "err_clock_drift_mps", "err_srp_scale", "nees"])
+    w.writerows(zip(*cols))
     with open(path, "w", encoding="ascii", newline="") as fh:
-        w = csv.writer(fh, lineterminator="\n")
-        w.writerow(["cycle", "t_days"] + [f"err_r_{a}_m" for a in _AXES]
-                   + [f"err_v_{a}_mps" for a in _AXES]
-                   + ["err_clock_bias_m", "err_clock_drift_mps", "err_srp_scale", "nees"])
-        for i in rows:
-            w.writerow([int(records["cycle"][i]), _g(t_days[i])]
-                       + [_g(v) for v in errors[i]] + [_g(nees[i])])
+        fh.write(buf.getvalue())
