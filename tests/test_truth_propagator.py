@@ -172,3 +172,14 @@ def test_gauss_markov_scalar_path_is_the_spline_bit_for_bit():
                          [path.t[0] - 5.0, path.t[-1] + 7.0]])
     for t in ts.tolist():
         assert path.at(t).tobytes() == np.asarray(path(t), dtype=np.float64).tobytes()
+
+
+def test_de421_position_only_is_posvel_bit_for_bit():
+    """`de421_position_m` (no velocity) gives the very doubles of `DE421.posvel(...)[0]`."""
+    from sim.truth.dynamics import de421_position_m
+
+    de = default_de421()
+    ts = np.random.default_rng(3).uniform(8.0e8, 9.6e8, 997)
+    for body in ("sun", "jupiter", "earth", "moon", "mars"):
+        for t in (ts, ts[:1], ts.reshape(-1, 1)[:12]):
+            assert de421_position_m(body, t).tobytes() == de.posvel(body, t)[0].tobytes()

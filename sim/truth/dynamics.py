@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, L_B, SRP_PRESSURE_1AU_NM2
-from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, default_de421
+from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, _as_jd, default_de421
 
 _C2 = C_MPS * C_MPS
 
@@ -138,6 +138,20 @@ class DE421Positions:
             if self.positions_into(float(ti), out[i]) != 0:
                 raise ValueError(f"epoch {ti} s TDB outside DE421 ({self.start_s}..{self.end_s})")
         return out.reshape(np.shape(t_s) + (len(self.bodies), 3))
+
+
+def de421_position_m(body: str, t_s, de421: DE421 | None = None):
+    """SSB position (m) of `body` at TDB s since J2000 (array), shape t.shape + (3,): the very
+    doubles of ``DE421.posvel(body, t_s)[0]`` without its velocity (jplephem's `compute` is the
+    first half of its `compute_and_differentiate`; the chain summed in the same order). The
+    photon generator asks for the Sun and Jupiter at each dwell's nodes."""
+    de = de421 if de421 is not None else default_de421()
+    jd1, jd2 = _as_jd(t_s)
+    de._check(jd1, jd2)
+    r = 0.0
+    for center, target in BODY_CHAINS[body]:
+        r = r + de._kernel[center, target].compute(jd1, jd2)
+    return np.moveaxis(np.asarray(r) * 1e3, 0, -1)
 
 
 @functools.cache
@@ -316,22 +330,25 @@ class _Segment:
         dy = np.empty_like(y) if derivative else None
         cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [tau.size]])
         deg = self.c.shape[1] - 1
+        cols = list(cols)
         for a, b in zip(cuts[:-1], cuts[1:]):
             k = int(i[a])
-            x = (tau[a:b] - self.t_old[k]) / self.h[k]
-            ck = self.c[k]
-            for m, col in enumerate(cols):
-                acc = np.full(b - a, ck[deg, col])
-                for p in range(deg - 1, -1, -1):
+            x = ((tau[a:b] - self.t_old[k]) / self.h[k])[:, None]
+            ck = self.c[k][:, cols]                        # (deg + 1, n_cols)
+            # one Horner pass for all the columns at once: per element the same operations
+            acc = np.empty((b - a, len(cols)))
+            acc[:] = ck[deg]
+            for p in range(deg - 1, -1, -1):
+                acc *= x
+                acc += ck[p]
+            y[a:b] = acc
+            if derivative:
+                acc = np.empty((b - a, len(cols)))
+                acc[:] = deg * ck[deg]
+                for p in range(deg - 1, 0, -1):
                     acc *= x
-                    acc += ck[p, col]
-                y[a:b, m] = acc
-                if derivative:
-                    acc = np.full(b - a, deg * ck[deg, col])
-                    for p in range(deg - 1, 0, -1):
-                        acc *= x
-                        acc += p * ck[p, col]
-                    dy[a:b, m] = acc / self.h[k]
+                    acc += p * ck[p]
+                dy[a:b] = acc / self.h[k]
         if order is not None:
             inv = np.empty_like(order)
             inv[order] = np.arange(order.size)

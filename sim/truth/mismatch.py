@@ -37,6 +37,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S, GM_M3S2, KPC_M
+from sim.truth.dynamics import de421_position_m
 
 # Parallax 1-sigma (mas), stated (U): Reardon et al. 2016 for J0437-4715; others as recalled.
 PARALLAX_SIGMA_MAS = {"J0437-4715": 0.09, "J0030+0451": 0.08, "J1012+5307": 0.3,
@@ -210,15 +211,12 @@ def delay_hooks(real: TruthRealisation | None):
     extra_transfer_s is added to t_SSB - t_craft: minus Jupiter's Shapiro delay."""
     if real is None:
         return None, None
-    from ephemeris.planets import default_de421
-
-    eph = default_de421()
     sun = extra = None
     if real._terms("sun") is not None:
         def sun(ts):
-            return eph.posvel("sun", ts)[0] + real.ephemeris_offset_m("sun", ts)
+            return de421_position_m("sun", ts) + real.ephemeris_offset_m("sun", ts)
     if real.jupiter_shapiro:
         def extra(r, ts, n):
-            jup = eph.posvel("jupiter", ts)[0] + real.ephemeris_offset_m("jupiter", ts)
+            jup = de421_position_m("jupiter", ts) + real.ephemeris_offset_m("jupiter", ts)
             return -jupiter_shapiro_delay_s(r, ts, n, jup)
     return sun, extra
