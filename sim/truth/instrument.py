@@ -228,7 +228,9 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
     x_edges = np.arange(n_seg + 1) * seg
     x_all = np.concatenate([x_edges, x_nodes.ravel()])
     ts = t_start_s + x_all
-    r, _ = trajectory.state(ts)
+    # positions only where the trajectory can skip its velocities (per element the same doubles)
+    position = getattr(trajectory, "position", None)
+    r = position(ts) if position is not None else trajectory.state(ts)[0]
     n_ts = true_direction_at(pulsar, ts)
     delay = true_ssb_delay_s(r, sun_position(ts), n_ts, dist)
     if extra_transfer_s is not None:        # e.g. minus Jupiter's Shapiro delay (truth mismatch)
@@ -259,9 +261,10 @@ def generate_dwell(rng: np.random.Generator, instrument, pulsar, truth_phase, tr
     # D = TDB - tau of the true trajectory (quadratic through each segment's ends and middle).
     d_sec, d_frac = t_start.diff_parts(t0)                # t_start - t0
     d_sec, d_frac = int(d_sec), float(d_frac)
-    big = float(trajectory.tdb_minus_tau_s(np.array([t_start_s]))[0])
     x_fine = np.linspace(0.0, duration_s, 2 * n_seg + 1)
-    dmt = trajectory.tdb_minus_tau_s(t_start_s + x_fine) - big
+    d_fine = trajectory.tdb_minus_tau_s(t_start_s + x_fine)      # x_fine[0] = 0: D(0) first
+    big = float(d_fine[0])
+    dmt = d_fine - big
     grid = SegmentGrid(n_seg=n_seg, seg=seg, duration_s=duration_s, ph_edges=ph_edges,
                        base=base, rate_src=rate_src, rate_bkg=rate_bkg, icdf=icdf,
                        inv_all=inv_all, fwd_all=fwd_all, dfwd_all=dfwd_all, dmt=dmt,

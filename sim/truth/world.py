@@ -66,6 +66,10 @@ class _ShiftedTrajectory:
     def state(self, t_s):
         return self.inner.state(t_s)
 
+    def position(self, t_s):
+        position = getattr(self.inner, "position", None)
+        return position(t_s) if position is not None else self.inner.state(t_s)[0]
+
     def tdb_minus_tau_s(self, t_s):
         return self.inner.tdb_minus_tau_s(t_s) - self._offset
 
