@@ -150,7 +150,7 @@ CHILD = ("import sys, sim; sys.stderr.write('SIM_FILE=' + sim.__file__ + '\\n');
 
 
 def _timed_child(tree: Path, out_dir: Path) -> dict:
-    """One `xnav run --out out_dir` with `tree` as the working directory: CPU, wall, sim.__file__."""
+    """One `xnav run --out out_dir` in `tree` (the working directory): CPU, wall, sim.__file__."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     w0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", CHILD, "run", "--quiet", "--out", str(out_dir)],

@@ -98,6 +98,7 @@ def test_quantiles_are_scipy_stats_bit_for_bit():
     from sim.ground import timing_fit
 
     for dof in (1, 3, 7, 40, 500):
-        expected = float(dof) if timing_fit.RED_NOISE_RULE == "excess" else stats.chi2.ppf(0.99, dof)
+        expected = (float(dof) if timing_fit.RED_NOISE_RULE == "excess"
+                    else stats.chi2.ppf(0.99, dof))
         assert timing_fit.red_noise_threshold(dof) == expected
         assert float(2 * timing_fit.gammaincinv(dof / 2, 0.99)) == stats.chi2.ppf(0.99, dof)
