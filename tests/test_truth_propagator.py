@@ -183,3 +183,43 @@ def test_de421_position_only_is_posvel_bit_for_bit():
     for body in ("sun", "jupiter", "earth", "moon", "mars"):
         for t in (ts, ts[:1], ts.reshape(-1, 1)[:12]):
             assert de421_position_m(body, t).tobytes() == de.posvel(body, t)[0].tobytes()
+
+
+def _evaluate_step_by_step(seg, tau, cols, derivative):
+    """The dense output evaluated as before: sorted epochs, one Horner pass per step and column."""
+    order = np.argsort(tau, kind="stable")
+    ts = tau[order]
+    i = np.clip(np.searchsorted(seg.ts, ts, side="right") - 1, 0, len(seg.h) - 1)
+    y, dy = np.empty((ts.size, len(cols))), np.empty((ts.size, len(cols)))
+    cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [ts.size]])
+    deg = seg.c.shape[1] - 1
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        k = int(i[a])
+        x = (ts[a:b] - seg.t_old[k]) / seg.h[k]
+        for m, col in enumerate(cols):
+            acc = np.full(b - a, seg.c[k][deg, col])
+            for p in range(deg - 1, -1, -1):
+                acc *= x
+                acc += seg.c[k][p, col]
+            y[a:b, m] = acc
+            acc = np.full(b - a, deg * seg.c[k][deg, col])
+            for p in range(deg - 1, 0, -1):
+                acc *= x
+                acc += p * seg.c[k][p, col]
+            dy[a:b, m] = acc / seg.h[k]
+    inv = np.empty_like(order)
+    inv[order] = np.arange(order.size)
+    return y[inv], dy[inv] if derivative else None
+
+
+def test_dense_output_blocks_are_the_step_by_step_horner_bit_for_bit(traj):
+    """All epochs and columns in one gathered Horner pass (`_Segment.evaluate`, also across
+    its blocks) give the very doubles of one pass per step and column."""
+    seg = traj._segments[0]
+    rng = np.random.default_rng(8)
+    tau = rng.uniform(seg.ts[0], seg.ts[-1], 3 * seg.BLOCK // 2)
+    for cols, der in (((0, 1, 2, 3, 4, 5), False), ((3, 4, 5), True), ((6,), False)):
+        y, dy = seg.evaluate(tau, cols, der)
+        y0, dy0 = _evaluate_step_by_step(seg, tau, cols, der)
+        assert y.tobytes() == y0.tobytes()
+        assert der is False or dy.tobytes() == dy0.tobytes()

@@ -13,8 +13,8 @@ The result, :class:`TruthTrajectory`, implements the ``sim.truth.kinematics.Traj
 docs/interfaces.md: ``t_start_s``, ``t_end_s``, ``state(t_s) -> (r_m, v_mps)`` and
 ``tdb_minus_tau_s(t_s)``, vectorised over float TDB seconds since J2000. Evaluation uses the
 DOP853 dense output (7th-order polynomials per step, rewritten in the power basis), evaluated by
-one Horner pass per component over all epochs of a step: a million epochs in a dwell take about
-0.2 s. Measured against integrations that end exactly at the epoch (cruise, rtol 1e-12): 2 mm to
+one Horner pass over all epochs and components at once, each epoch with its own step's
+coefficients: a dwell's ~70 nodes take 0.08 ms, a million epochs about 0.15 s. Measured against integrations that end exactly at the epoch (cruise, rtol 1e-12): 2 mm to
 6 cm in position, a few 1e-9 m/s in velocity, 1e-14 s in TDB - tau
 (``tests/test_truth_propagator.py`` holds it below 1 m).
 
@@ -319,41 +319,44 @@ class _Segment:
         c[:, 0] += np.array([ip.y_old for ip in sol.interpolants])
         self.c = c
 
+    # epochs per block of `evaluate`: the gathered coefficients are block x (deg + 1) x n_cols
+    BLOCK = 16384
+
+    def _columns(self, cols) -> np.ndarray:
+        """The coefficients of components `cols` only, (n_steps, deg + 1, n_cols), kept."""
+        key = tuple(cols)
+        cache = self.__dict__.setdefault("_cols", {})
+        if key not in cache:
+            cache[key] = np.ascontiguousarray(self.c[:, :, list(key)])
+        return cache[key]
+
     def evaluate(self, tau, cols, derivative=False):
-        """Components ``cols`` (and their d/dt) at relative times ``tau`` (1-d) in this arc."""
-        order = None
-        if tau.size > 1 and np.any(np.diff(tau) < 0):
-            order = np.argsort(tau, kind="stable")
-            tau = tau[order]
+        """Components ``cols`` (and their d/dt) at relative times ``tau`` (1-d) in this arc.
+
+        One Horner pass over all the epochs and columns of a block at once, each epoch with its
+        own step's coefficients (gathered): per element the same operations as one pass per step
+        and column, so the same doubles, in any epoch order, without a loop over the steps."""
         i = np.clip(np.searchsorted(self.ts, tau, side="right") - 1, 0, len(self.h) - 1)
         y = np.empty((tau.size, len(cols)))
         dy = np.empty_like(y) if derivative else None
-        cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [tau.size]])
         deg = self.c.shape[1] - 1
         cols = list(cols)
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            k = int(i[a])
-            x = ((tau[a:b] - self.t_old[k]) / self.h[k])[:, None]
-            ck = self.c[k][:, cols]                        # (deg + 1, n_cols)
-            # one Horner pass for all the columns at once: per element the same operations
-            acc = np.empty((b - a, len(cols)))
-            acc[:] = ck[deg]
+        for a in range(0, tau.size, self.BLOCK):
+            ib = i[a:a + self.BLOCK]
+            hb = self.h[ib][:, None]
+            x = (tau[a:a + self.BLOCK] - self.t_old[ib])[:, None] / hb
+            ck = self._columns(cols)[ib]                    # (block, deg + 1, n_cols)
+            acc = ck[:, deg].copy()
             for p in range(deg - 1, -1, -1):
                 acc *= x
-                acc += ck[p]
-            y[a:b] = acc
+                acc += ck[:, p]
+            y[a:a + self.BLOCK] = acc
             if derivative:
-                acc = np.empty((b - a, len(cols)))
-                acc[:] = deg * ck[deg]
+                acc = deg * ck[:, deg]
                 for p in range(deg - 1, 0, -1):
                     acc *= x
-                    acc += p * ck[p]
-                dy[a:b] = acc / self.h[k]
-        if order is not None:
-            inv = np.empty_like(order)
-            inv[order] = np.arange(order.size)
-            y = y[inv]
-            dy = dy[inv] if derivative else None
+                    acc += p * ck[:, p]
+                dy[a:a + self.BLOCK] = acc / hb
         return y, dy
 
 
