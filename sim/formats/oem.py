@@ -92,8 +92,12 @@ def write_oem_states(path, times: MissionTime, states, covariances=None,
 
 
 def _kvn_rows(iso, values, layout: str) -> str:
-    """One `layout`-formatted block per epoch (epoch string first, then the row's values)."""
-    return "".join(layout.format(e, *row) + "\n" for e, row in zip(iso, values.tolist()))
+    """One `layout`-formatted block per epoch (epoch string first, then the row's values).
+
+    Formatted with `%` (the layout's "{}" as "%s", "{:.14e}" as "%.14e"): the same text as
+    str.format (one float formatter, also for nan, inf and -0), a quarter faster."""
+    pct = layout.replace("%", "%%").replace("{:.14e}", "%.14e").replace("{}", "%s")
+    return "".join([pct % (e, *row) + "\n" for e, row in zip(iso, values.tolist())])
 
 
 def _now_utc_iso() -> str:
