@@ -159,3 +159,67 @@ def test_manoeuvre_at_the_start_epoch_applies_before_the_first_step(start):
     dv = (0.0, 0.0, 3.0)
     burn = propagate_truth(*start, T0, T0 + DAY_S, TruthForceModel(manoeuvres=(Manoeuvre(T0, dv),)))
     assert np.allclose(burn.state(T0)[1] - start[1], dv, atol=1e-9)
+
+
+def test_gauss_markov_scalar_path_is_the_spline_bit_for_bit():
+    """`_GaussMarkovPath.at` (the right-hand side's scalar path) gives the very doubles of the
+    scipy CubicSpline, inside, on the knots and outside the grid."""
+    from sim.truth.dynamics import _GaussMarkovPath
+
+    path = _GaussMarkovPath(8.5e8, 8.5e8 + 30 * DAY_S, 3e-10, DAY_S, 10_800.0, 7)
+    rng = np.random.default_rng(2)
+    ts = np.concatenate([rng.uniform(path.t[0], path.t[-1], 5000), path.t,
+                         [path.t[0] - 5.0, path.t[-1] + 7.0]])
+    for t in ts.tolist():
+        assert path.at(t).tobytes() == np.asarray(path(t), dtype=np.float64).tobytes()
+
+
+def test_de421_position_only_is_posvel_bit_for_bit():
+    """`de421_position_m` (no velocity) gives the very doubles of `DE421.posvel(...)[0]`."""
+    from sim.truth.dynamics import de421_position_m
+
+    de = default_de421()
+    ts = np.random.default_rng(3).uniform(8.0e8, 9.6e8, 997)
+    for body in ("sun", "jupiter", "earth", "moon", "mars"):
+        for t in (ts, ts[:1], ts.reshape(-1, 1)[:12]):
+            assert de421_position_m(body, t).tobytes() == de.posvel(body, t)[0].tobytes()
+
+
+def _evaluate_step_by_step(seg, tau, cols, derivative):
+    """The dense output evaluated as before: sorted epochs, one Horner pass per step and column."""
+    order = np.argsort(tau, kind="stable")
+    ts = tau[order]
+    i = np.clip(np.searchsorted(seg.ts, ts, side="right") - 1, 0, len(seg.h) - 1)
+    y, dy = np.empty((ts.size, len(cols))), np.empty((ts.size, len(cols)))
+    cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [ts.size]])
+    deg = seg.c.shape[1] - 1
+    for a, b in zip(cuts[:-1], cuts[1:]):
+        k = int(i[a])
+        x = (ts[a:b] - seg.t_old[k]) / seg.h[k]
+        for m, col in enumerate(cols):
+            acc = np.full(b - a, seg.c[k][deg, col])
+            for p in range(deg - 1, -1, -1):
+                acc *= x
+                acc += seg.c[k][p, col]
+            y[a:b, m] = acc
+            acc = np.full(b - a, deg * seg.c[k][deg, col])
+            for p in range(deg - 1, 0, -1):
+                acc *= x
+                acc += p * seg.c[k][p, col]
+            dy[a:b, m] = acc / seg.h[k]
+    inv = np.empty_like(order)
+    inv[order] = np.arange(order.size)
+    return y[inv], dy[inv] if derivative else None
+
+
+def test_dense_output_blocks_are_the_step_by_step_horner_bit_for_bit(traj):
+    """All epochs and columns in one gathered Horner pass (`_Segment.evaluate`, also across
+    its blocks) give the very doubles of one pass per step and column."""
+    seg = traj._segments[0]
+    rng = np.random.default_rng(8)
+    tau = rng.uniform(seg.ts[0], seg.ts[-1], 3 * seg.BLOCK // 2)
+    for cols, der in (((0, 1, 2, 3, 4, 5), False), ((3, 4, 5), True), ((6,), False)):
+        y, dy = seg.evaluate(tau, cols, der)
+        y0, dy0 = _evaluate_step_by_step(seg, tau, cols, der)
+        assert y.tobytes() == y0.tobytes()
+        assert der is False or dy.tobytes() == dy0.tobytes()

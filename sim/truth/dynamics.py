@@ -13,8 +13,8 @@ The result, :class:`TruthTrajectory`, implements the ``sim.truth.kinematics.Traj
 docs/interfaces.md: ``t_start_s``, ``t_end_s``, ``state(t_s) -> (r_m, v_mps)`` and
 ``tdb_minus_tau_s(t_s)``, vectorised over float TDB seconds since J2000. Evaluation uses the
 DOP853 dense output (7th-order polynomials per step, rewritten in the power basis), evaluated by
-one Horner pass per component over all epochs of a step: a million epochs in a dwell take about
-0.2 s. Measured against integrations that end exactly at the epoch (cruise, rtol 1e-12): 2 mm to
+one Horner pass over all epochs and components at once, each epoch with its own step's
+coefficients: a dwell's ~70 nodes take 0.08 ms, a million epochs about 0.15 s. Measured against integrations that end exactly at the epoch (cruise, rtol 1e-12): 2 mm to
 6 cm in position, a few 1e-9 m/s in velocity, 1e-14 s in TDB - tau
 (``tests/test_truth_propagator.py`` holds it below 1 m).
 
@@ -25,12 +25,13 @@ dynamics do (the Sun's 13 m/s changes the 1e-11 m/s^2 term by parts in 1e4).
 from __future__ import annotations
 
 import functools
+from bisect import bisect_right
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, L_B, SRP_PRESSURE_1AU_NM2
-from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, default_de421
+from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, _as_jd, default_de421
 
 _C2 = C_MPS * C_MPS
 
@@ -139,6 +140,20 @@ class DE421Positions:
         return out.reshape(np.shape(t_s) + (len(self.bodies), 3))
 
 
+def de421_position_m(body: str, t_s, de421: DE421 | None = None):
+    """SSB position (m) of `body` at TDB s since J2000 (array), shape t.shape + (3,): the very
+    doubles of ``DE421.posvel(body, t_s)[0]`` without its velocity (jplephem's `compute` is the
+    first half of its `compute_and_differentiate`; the chain summed in the same order). The
+    photon generator asks for the Sun and Jupiter at each dwell's nodes."""
+    de = de421 if de421 is not None else default_de421()
+    jd1, jd2 = _as_jd(t_s)
+    de._check(jd1, jd2)
+    r = 0.0
+    for center, target in BODY_CHAINS[body]:
+        r = r + de._kernel[center, target].compute(jd1, jd2)
+    return np.moveaxis(np.asarray(r) * 1e3, 0, -1)
+
+
 @functools.cache
 def default_positions() -> DE421Positions:
     """A shared :class:`DE421Positions` (built once per process)."""
@@ -198,9 +213,34 @@ class _GaussMarkovPath:
         from scipy.interpolate import CubicSpline
 
         self._spline = CubicSpline(self.t, self.a, axis=0)
+        # the scalar path of the right-hand side (`at`): the spline's own piecewise cubics
+        c = self._spline.c                                  # (4, n - 1, 3), highest power first
+        self._knots = self._spline.x.tolist()
+        self._cubics = [tuple(c[:, i, j].tolist() for j in range(3)) for i in range(c.shape[1])]
 
     def __call__(self, t_s):
         return self._spline(t_s)
+
+    def at(self, t_s: float) -> np.ndarray:
+        """The path at one epoch, (3,): the same doubles as ``self(t_s)``, without the array
+        machinery of a scipy call (the truth's right-hand side asks 17,000 times a cruise).
+
+        scipy's PPoly evaluation (`scipy.interpolate._ppoly.evaluate`, no derivative) finds the
+        interval i with x[i] <= t < x[i + 1] (the last one at the right end, the first or last
+        one outside) and sums, from the constant term up, c[3 - k] * s**k * 1.0 with s = t - x[i]
+        and s**k by repeated multiplication; the sum below does the same operations in the same
+        order (`tests/test_truth_propagator.py` compares it bit for bit with the spline)."""
+        knots = self._knots
+        i = bisect_right(knots, t_s) - 1
+        if i < 0:
+            i = 0
+        elif i > len(self._cubics) - 1:
+            i = len(self._cubics) - 1
+        s = t_s - knots[i]
+        s2 = s * s
+        s3 = s2 * s
+        return np.array([(((0.0 + c0) + c1 * s) + c2 * s2) + c3 * s3
+                         for c3, c2, c1, c0 in self._cubics[i]])
 
 
 class TruthDynamics:
@@ -240,7 +280,7 @@ class TruthDynamics:
             a = a + (mu / (_C2 * rs**3)) * ((4.0 * mu / rs - v @ v) * ds + 4.0 * (ds @ v) * v)
         a = a + self.a_const
         if self.gm_path is not None:
-            a = a + self.gm_path(t_s)
+            a = a + self.gm_path.at(t_s)
         w = (self.gm_all @ (1.0 / dn) + 0.5 * (v @ v)) / _C2
         return a, w - L_B - L_B * w
 
@@ -280,38 +320,44 @@ class _Segment:
         c[:, 0] += np.array([ip.y_old for ip in sol.interpolants])
         self.c = c
 
+    # epochs per block of `evaluate`: the gathered coefficients are block x (deg + 1) x n_cols
+    BLOCK = 16384
+
+    def _columns(self, cols) -> np.ndarray:
+        """The coefficients of components `cols` only, (n_steps, deg + 1, n_cols), kept."""
+        key = tuple(cols)
+        cache = self.__dict__.setdefault("_cols", {})
+        if key not in cache:
+            cache[key] = np.ascontiguousarray(self.c[:, :, list(key)])
+        return cache[key]
+
     def evaluate(self, tau, cols, derivative=False):
-        """Components ``cols`` (and their d/dt) at relative times ``tau`` (1-d) in this arc."""
-        order = None
-        if tau.size > 1 and np.any(np.diff(tau) < 0):
-            order = np.argsort(tau, kind="stable")
-            tau = tau[order]
+        """Components ``cols`` (and their d/dt) at relative times ``tau`` (1-d) in this arc.
+
+        One Horner pass over all the epochs and columns of a block at once, each epoch with its
+        own step's coefficients (gathered): per element the same operations as one pass per step
+        and column, so the same doubles, in any epoch order, without a loop over the steps."""
         i = np.clip(np.searchsorted(self.ts, tau, side="right") - 1, 0, len(self.h) - 1)
         y = np.empty((tau.size, len(cols)))
         dy = np.empty_like(y) if derivative else None
-        cuts = np.concatenate([[0], np.flatnonzero(np.diff(i)) + 1, [tau.size]])
         deg = self.c.shape[1] - 1
-        for a, b in zip(cuts[:-1], cuts[1:]):
-            k = int(i[a])
-            x = (tau[a:b] - self.t_old[k]) / self.h[k]
-            ck = self.c[k]
-            for m, col in enumerate(cols):
-                acc = np.full(b - a, ck[deg, col])
-                for p in range(deg - 1, -1, -1):
+        cols = list(cols)
+        for a in range(0, tau.size, self.BLOCK):
+            ib = i[a:a + self.BLOCK]
+            hb = self.h[ib][:, None]
+            x = (tau[a:a + self.BLOCK] - self.t_old[ib])[:, None] / hb
+            ck = self._columns(cols)[ib]                    # (block, deg + 1, n_cols)
+            acc = ck[:, deg].copy()
+            for p in range(deg - 1, -1, -1):
+                acc *= x
+                acc += ck[:, p]
+            y[a:a + self.BLOCK] = acc
+            if derivative:
+                acc = deg * ck[:, deg]
+                for p in range(deg - 1, 0, -1):
                     acc *= x
-                    acc += ck[p, col]
-                y[a:b, m] = acc
-                if derivative:
-                    acc = np.full(b - a, deg * ck[deg, col])
-                    for p in range(deg - 1, 0, -1):
-                        acc *= x
-                        acc += p * ck[p, col]
-                    dy[a:b, m] = acc / self.h[k]
-        if order is not None:
-            inv = np.empty_like(order)
-            inv[order] = np.arange(order.size)
-            y = y[inv]
-            dy = dy[inv] if derivative else None
+                    acc += p * ck[:, p]
+                dy[a:a + self.BLOCK] = acc / hb
         return y, dy
 
 

@@ -38,6 +38,7 @@ import numpy as np
 
 from ephemeris.constants import AU_M, C_MPS, DAY_S, GM_M3S2, KPC_M
 from ephemeris.planets import default_de421
+from sim.truth.dynamics import de421_position_m
 
 # Parallax 1-sigma (mas), stated (U): Reardon et al. 2016 for J0437-4715; others as recalled.
 PARALLAX_SIGMA_MAS = {"J0437-4715": 0.09, "J0030+0451": 0.08, "J1012+5307": 0.3,
@@ -161,7 +162,12 @@ class OffsetPositions:
     """The truth's gravity bodies: a positions source with the onboard interface (that of
     `sim.truth.dynamics.DE421Positions`: `bodies`, `gm_m3s2`, `start_s`, `end_s`, `positions_into`,
     `posvel_into`) whose bodies sit at the inner source's positions plus the realisation's
-    ephemeris offsets."""
+    ephemeris offsets.
+
+    The truth's right-hand side asks for positions 17,000 times a cruise: the moved bodies'
+    offsets are evaluated together, one (n_moved, 3) array expression, element by element the
+    same operations as `TruthRealisation.ephemeris_offset_m` (c + a cos(w t) + b sin(w t)), so
+    the same doubles (`tests/test_truth_mismatch.py` compares them bit for bit)."""
 
     def __init__(self, inner, realisation: TruthRealisation):
         self.inner = inner
@@ -170,20 +176,32 @@ class OffsetPositions:
         self.start_s, self.end_s = inner.start_s, inner.end_s
         self._real = realisation
         self._moved = [i for i, b in enumerate(self.bodies) if realisation._terms(b) is not None]
+        self._idx = np.array(self._moved, dtype=np.intp)
+        terms = [realisation._terms(self.bodies[i]) for i in self._moved]
+        shape = (len(terms), 3)
+        self._c = np.array([t[0][0] for t in terms], dtype=np.float64).reshape(shape)
+        self._a = np.array([t[0][1] for t in terms], dtype=np.float64).reshape(shape)
+        self._b = np.array([t[0][2] for t in terms], dtype=np.float64).reshape(shape)
+        self._w = np.array([t[1] for t in terms], dtype=np.float64).reshape(-1, 1)
+
+    def _offsets(self, t_s: float):
+        wt = self._w * t_s
+        return self._c + self._a * np.cos(wt) + self._b * np.sin(wt)
 
     def positions_into(self, t_s: float, out) -> int:
         if self.inner.positions_into(t_s, out) != 0:
             return 1
-        for i in self._moved:
-            out[i] += self._real.ephemeris_offset_m(self.bodies[i], t_s)
+        if self._moved:
+            out[self._idx] += self._offsets(t_s)
         return 0
 
     def posvel_into(self, t_s: float, r_out, v_out) -> int:
         if self.inner.posvel_into(t_s, r_out, v_out) != 0:
             return 1
-        for i in self._moved:
-            r_out[i] += self._real.ephemeris_offset_m(self.bodies[i], t_s)
-            v_out[i] += self._real.ephemeris_offset_rate_mps(self.bodies[i], t_s)
+        if self._moved:
+            r_out[self._idx] += self._offsets(t_s)
+            wt = self._w * t_s
+            v_out[self._idx] += self._w * (self._b * np.cos(wt) - self._a * np.sin(wt))
         return 0
 
 
@@ -193,14 +211,12 @@ def delay_hooks(real: TruthRealisation | None):
     extra_transfer_s is added to t_SSB - t_craft: minus Jupiter's Shapiro delay."""
     if real is None:
         return None, None
-
-    eph = default_de421()
     sun = extra = None
     if real._terms("sun") is not None:
         def sun(ts):
-            return eph.posvel("sun", ts)[0] + real.ephemeris_offset_m("sun", ts)
+            return de421_position_m("sun", ts) + real.ephemeris_offset_m("sun", ts)
     if real.jupiter_shapiro:
         def extra(r, ts, n):
-            jup = eph.posvel("jupiter", ts)[0] + real.ephemeris_offset_m("jupiter", ts)
+            jup = de421_position_m("jupiter", ts) + real.ephemeris_offset_m("jupiter", ts)
             return -jupiter_shapiro_delay_s(r, ts, n, jup)
     return sun, extra
