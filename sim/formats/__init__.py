@@ -1,5 +1,6 @@
 """Standard file formats in and out: OGIP event files, spacecraft orbit files, Tempo2 .tim,
-CCSDS OEM, pulse templates; and the ground-side TOA pipeline on real event data.
+CCSDS OEM, pulse templates. File formats only: what is done with the data (the real-data TOA
+pipeline, an OEM flown as the truth) lives in `sim.ground` and `sim.truth`.
 
 Each module is one format (or one step). What a module cannot interpret is refused with a
 `FormatError` (a ValueError) naming the file, extension and keyword or column.
