@@ -32,6 +32,7 @@ median per-step cost over the blocks. `--ekf-only` skips the navigator cycles.
 from __future__ import annotations
 
 import argparse
+import importlib.util
 import json
 import os
 import sys
@@ -129,21 +130,20 @@ EKF_DT_S = 600.0
 EKF_GATE_PROBABILITY = 1.0 - 1e-7
 
 
+def _reference_problem():
+    """The linearised XNAV problem of tests/test_ekf_filterpy_reference.py, loaded from that file
+    so that the benchmark times exactly the problem the test checks (one definition)."""
+    path = Path(__file__).resolve().parents[1] / "tests" / "test_ekf_filterpy_reference.py"
+    spec = importlib.util.spec_from_file_location("ekf_reference_problem", path)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.DT_S == EKF_DT_S
+    return module._problem
+
+
 def ekf_problem(n_state: int, seed: int):
-    """The linearised XNAV problem of tests/test_ekf_filterpy_reference.py: (rng, F, Q, P0, x0)."""
-    rng = np.random.default_rng(seed)
-    F = np.eye(n_state)
-    F[0:3, 3:6] = EKF_DT_S * np.eye(3)
-    F[6, 7] = EKF_DT_S
-    sig0 = np.concatenate([[3e4] * 3, [0.3] * 3, [3e3, 3e-2, 0.1], [50.0] * (n_state - 9)])
-    corr = np.eye(n_state) + 0.1 * rng.uniform(-1, 1, (n_state, n_state))
-    corr = 0.5 * (corr + corr.T) @ (0.5 * (corr + corr.T)).T
-    d = np.sqrt(np.diag(corr))
-    P0 = (corr / np.outer(d, d)) * np.outer(sig0, sig0)
-    qd = np.concatenate([[1e-2] * 3, [1e-9] * 3, [1.0, 1e-8, 1e-12], [1e-6] * (n_state - 9)])
-    Q = np.diag(qd * EKF_DT_S)
-    x0 = rng.normal(size=n_state) * sig0
-    return rng, F, Q, P0, x0
+    """(rng, F, Q, P0, x0) of the tests' reference problem."""
+    return _reference_problem()(n_state, seed)
 
 
 def ekf_measurements(rng, F, Q, P0, x0, n_steps: int, r_m2: float = 1e4):

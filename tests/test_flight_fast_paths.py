@@ -7,7 +7,6 @@ EKF's copy-add-scale symmetrisation and np.outer Joseph form.
 (MissionTime's fast path: tests/test_timescales_fast_path.py.)
 """
 
-import json
 
 import numpy as np
 import pytest
@@ -20,21 +19,8 @@ from flightnav.model_codec import model_to_text
 from flightnav.process_noise import clock_q, snc_q
 from flightnav.status import CheckpointStatus, EkfStatus
 from flightnav.telemetry import copy_record
-from sim.ground.flight_load import flight_load, make_navigator
-from sim.scenario import schema as scenario
-from sim.scenario.specs import ground_spec, truth_spec
-from sim.truth.world import build_world
-
-
-@pytest.fixture(scope="module")
-def doc():
-    scn = scenario.load("short_consistency").replace(scenario={"days": 2.0})
-    return json.loads(json.dumps(flight_load(ground_spec(scn), build_world(truth_spec(scn)))))
-
-
-class _NoEvents:
-    def read_events(self, out):
-        return 0
+from sim.ground.flight_load import make_navigator
+from conftest import NoEvents  # the suite's event source that delivers nothing
 
 
 def _fresh_q(model, dt_s):
@@ -48,8 +34,8 @@ def _fresh_q(model, dt_s):
     return out
 
 
-def test_cached_q_equals_a_fresh_one_and_follows_its_inputs(doc):
-    model = make_navigator(doc).model
+def test_cached_q_equals_a_fresh_one_and_follows_its_inputs(short_load_doc):
+    model = make_navigator(short_load_doc).model
     dts = [2500.0, 2500.0, 2500.0, 5000.0, 2500.0, -2500.0, 0.0, 2500.0, 1e-3, 1e-3]
     n0 = model.n_q_computed
     for dt in dts:
@@ -87,16 +73,16 @@ def _fresh_blob(nav):
     return ck.encode(state, nav.n_filter, nav.pulsar_names, nav.config)
 
 
-def test_checkpoint_with_kept_crcs_and_texts_equals_one_built_afresh(doc):
-    nav = make_navigator(doc)
-    src = _NoEvents()
+def test_checkpoint_with_kept_crcs_and_texts_equals_one_built_afresh(short_load_doc):
+    nav = make_navigator(short_load_doc)
+    src = NoEvents()
     for k in range(30):
         nav.step(src)
         if k % 7 == 0:
             assert nav.checkpoint() == _fresh_blob(nav)
     blob = nav.checkpoint()
     assert blob == _fresh_blob(nav)
-    back = make_navigator(doc)
+    back = make_navigator(short_load_doc)
     assert back.restore(blob) == CheckpointStatus.OK
     # round trip: the restored navigator's blob (n_restores 1, a running dwell to be retried)
     # is again the one built afresh

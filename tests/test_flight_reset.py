@@ -9,7 +9,6 @@ cold start against the simulator's truth.
 
 import binascii
 import copy
-import json
 import pickle
 import struct
 
@@ -19,47 +18,35 @@ import pytest
 from ephemeris.constants import DAY_S
 from flightnav.status import CheckpointStatus, RecordFlag
 from sim.loop import closed_loop
+from sim.ground.flight_load import make_navigator
 from sim.scenario import schema as scenario
-from sim.ground.flight_load import flight_load, make_navigator
-from sim.scenario.specs import ground_spec, truth_spec
-from sim.truth.world import build_world
+from conftest import NoEvents  # the suite's event source that delivers nothing
 
 
-@pytest.fixture(scope="module")
-def doc():
-    scn = scenario.load("short_consistency").replace(scenario={"days": 2.0})
-    return json.loads(json.dumps(flight_load(ground_spec(scn), build_world(truth_spec(scn)))))
-
-
-class _NoEvents:
-    def read_events(self, out):
-        return 0
-
-
-def _stepped(doc, n):
-    nav = make_navigator(doc)
-    src = _NoEvents()
+def _stepped(short_load_doc, n):
+    nav = make_navigator(short_load_doc)
+    src = NoEvents()
     for _ in range(n):
         nav.step(src)
     return nav
 
 
-def test_blob_layout_and_crc_are_standard(doc):
-    blob = _stepped(doc, 3).checkpoint()
+def test_blob_layout_and_crc_are_standard(short_load_doc):
+    blob = _stepped(short_load_doc, 3).checkpoint()
     magic, version, n_filter, length = struct.unpack_from(">4sHHI", blob, 0)
     assert magic == b"XNCK" and version == 2
     assert len(blob) == 20 + length + 4
     assert struct.unpack(">I", blob[-4:])[0] == binascii.crc32(blob[:-4]) & 0xFFFFFFFF
 
 
-def test_restore_reproduces_the_state_and_continues_identically(doc):
-    a = _stepped(doc, 7)
-    b = make_navigator(doc)
+def test_restore_reproduces_the_state_and_continues_identically(short_load_doc):
+    a = _stepped(short_load_doc, 7)
+    b = make_navigator(short_load_doc)
     assert b.restore(a.checkpoint()) == CheckpointStatus.OK
     assert b.k == a.k and b.k_state == a.k_state and b.n_restores == 1
     assert np.array_equal(b.ekf.x, a.ekf.x) and np.array_equal(b.ekf.P, a.ekf.P)
     assert b.tdb_minus_tau.value_s == a.tdb_minus_tau.value_s
-    src = _NoEvents()
+    src = NoEvents()
     ra, rb = a.step(src), b.step(src)
     # the restored navigator re-propagates from the restored state while the running one reads
     # the cycle off its dwell segment (flightnav.grid_segment): equal to rounding, not to the bit
@@ -74,10 +61,10 @@ def test_restore_reproduces_the_state_and_continues_identically(doc):
     (lambda b: b[:40] + bytes([b[40] ^ 1]) + b[41:], CheckpointStatus.BAD_CRC),
     (lambda b: b[:-1] + bytes([b[-1] ^ 0x80]), CheckpointStatus.BAD_CRC),
 ])
-def test_damaged_blobs_are_refused_by_status(doc, damage, expected):
-    fresh = make_navigator(doc)
+def test_damaged_blobs_are_refused_by_status(short_load_doc, damage, expected):
+    fresh = make_navigator(short_load_doc)
     x0 = fresh.ekf.x.copy()
-    assert fresh.restore(damage(_stepped(doc, 3).checkpoint())) == expected
+    assert fresh.restore(damage(_stepped(short_load_doc, 3).checkpoint())) == expected
     assert fresh.last_restore_status == expected and fresh.n_restores == 0
     assert np.array_equal(fresh.ekf.x, x0) and fresh.k == 0
 
@@ -86,19 +73,19 @@ def _reseal(body: bytes) -> bytes:
     return body + struct.pack(">I", binascii.crc32(body) & 0xFFFFFFFF)
 
 
-def test_other_version_and_other_pulsar_set_are_refused(doc):
-    blob = _stepped(doc, 2).checkpoint()
+def test_other_version_and_other_pulsar_set_are_refused(short_load_doc):
+    blob = _stepped(short_load_doc, 2).checkpoint()
     for version in (1, 3):     # the format before the upload covariance, and a future one
         other_version = _reseal(blob[:4] + struct.pack(">H", version) + blob[6:-4])
-        assert make_navigator(doc).restore(other_version) == CheckpointStatus.BAD_VERSION
-    other = dict(doc, pulsars=["B1821-24"])
-    other["config"] = dict(doc["config"], schedule=dict(doc["config"]["schedule"],
+        assert make_navigator(short_load_doc).restore(other_version) == CheckpointStatus.BAD_VERSION
+    other = dict(short_load_doc, pulsars=["B1821-24"])
+    other["config"] = dict(short_load_doc["config"], schedule=dict(short_load_doc["config"]["schedule"],
                                                         pulsars=["B1821-24"]))
     assert make_navigator(other).restore(blob) == CheckpointStatus.WRONG_PULSARS
 
 
-def test_navigator_pickles_and_a_deepcopy_owns_its_propagator(doc):
-    nav = _stepped(doc, 2)
+def test_navigator_pickles_and_a_deepcopy_owns_its_propagator(short_load_doc):
+    nav = _stepped(short_load_doc, 2)
     back = pickle.loads(pickle.dumps(nav))
     assert np.array_equal(back.ekf.x, nav.ekf.x)
     twin = copy.deepcopy(nav)
