@@ -12,12 +12,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
-from flightnav.cycle_grid import whole_cycles
-from hil_stub.faults import parse_spec
 from sim.loop.progress import ProgressBar
 
 HELP = ("hardware-in-the-loop stub: instrument and flight software in two processes over a "
@@ -82,6 +78,10 @@ def _shown_counters():
 def run(args) -> int:
     # lazy: the harness, the closed loop and the scenario schema cost ~0.35 s; `xnav --help`
     # imports this module (entry point)
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+    from hil_stub.faults import parse_spec
+
     from hil_stub.harness import run_hil
     from hil_stub.restart_plan import resets_as_run
     from sim.loop import closed_loop
@@ -187,6 +187,9 @@ def _report_fault(args, scn, res) -> int:
 
 def _with_fsw_kill(scn, day, checkpoint):
     """The scenario with `--kill-fsw-at-day` / `--restart-checkpoint` applied (validated)."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    from flightnav.cycle_grid import whole_cycles
+
     from sim.loop.closed_loop import n_cycles_for  # lazy: ~0.3 s, not for `xnav --help`
 
     changes = {} if checkpoint is None else {"reset_checkpoint": checkpoint}

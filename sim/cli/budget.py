@@ -4,8 +4,6 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
 from ephemeris.constants import AU_M
 
 HELP = "navigation uncertainty budget (paper's Equation 2) for any pulsar set and craft state"
@@ -48,6 +46,9 @@ def add_arguments(parser) -> None:
 
 
 def _vector(text: str, option: str):
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+
     from sim.cli.checks import FlagError  # lazy: it loads the scenario schema (~0.17 s)
 
     try:
@@ -62,6 +63,9 @@ def _vector(text: str, option: str):
 def run(args) -> int:
     # lazy: the budget and paper modules cost ~0.5 s (pulsar catalogue, TOA simulator); every
     # subcommand module is imported by `xnav --help`
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+
     from sim.analysis.error_budget import (BudgetInputError, catalogue_terms, propagate,
                                            resolve_pulsars)
     from sim.analysis.paper import SimulatedInstrument, instrument_source

@@ -13,11 +13,7 @@ import os
 import sys
 from pathlib import Path
 
-import numpy as np
-
 from ephemeris.constants import DAY_S
-from sim.analysis.arrival_ensemble import write_arrival_outputs
-from sim.analysis.plots import agg_pyplot
 from sim.loop.progress import ProgressBar
 
 HELP = "run a scenario over many seeds: spread of the errors, ensemble NEES and NIS tests"
@@ -78,6 +74,9 @@ def add_arguments(parser) -> None:
 
 def summarise(ens: dict) -> dict:
     """Per-run figures, their spread, and the ensemble NEES / NIS tests."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+
     from sim.analysis import consistency as analysis  # lazy: scipy.stats, ~0.5 s at start-up
 
     runs = [{k: s[k] for k in PER_RUN_KEYS} for s in ens["summaries"]]
@@ -109,6 +108,9 @@ def innovation_by_pulsar(ens: dict) -> dict:
     """Per pulsar: count, mean and standard error (std / sqrt(n)) of the accepted dwells'
     normalised innovations y / sqrt(S) over all runs, and the mean in standard errors (a bias
     test: |z| <= 3)."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+
     out = {}
     for i, name in enumerate(ens.get("pulsars", ())):
         u = ens["innov"][ens["innov_pulsar"] == i]
@@ -150,6 +152,10 @@ def format_table(name: str, s: dict) -> str:
 
 def ensemble_figure(path, ens: dict, s: dict, title: str):
     """Ensemble-mean NEES per cycle and NIS per measurement epoch against their 95% bands."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+    from sim.analysis.plots import agg_pyplot
+
     # lazy: scipy.stats costs ~0.5 s and `xnav --help` imports every subcommand module
     from sim.analysis import consistency as analysis
 
@@ -244,6 +250,9 @@ def _write_outputs(args, scn, out, ens: dict, failed_seeds: list) -> None:
 
 def _arrival(out, ens, name) -> dict:
     """Arrival and schedule aggregates (sim.analysis.arrival_ensemble), written next to ensemble.json."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    from sim.analysis.arrival_ensemble import write_arrival_outputs
+
     return write_arrival_outputs(out, ens, name)
 
 

@@ -4,12 +4,7 @@ from __future__ import annotations
 
 import json
 
-import numpy as np
-
 from ephemeris.constants import AU_M, DAY_S
-from ephemeris.frames import icrf_to_ecliptic
-from ephemeris.planets import default_de421
-from sim.analysis.plots import agg_pyplot
 
 HELP = "the Earth-to-Mars cruise: dates, C3, v-infinity, closest approach, and a plot"
 
@@ -25,6 +20,12 @@ def add_arguments(parser) -> None:
 
 def plot_cruise(cruise, path) -> str:
     """Ecliptic-projection plot of the Sun, Earth and Mars orbits and the cruise, as PNG."""
+    # lazy: numpy and the modules below cost ~0.1 s; `xnav --help` imports this module
+    import numpy as np
+    from ephemeris.frames import icrf_to_ecliptic
+    from ephemeris.planets import default_de421
+    from sim.analysis.plots import agg_pyplot
+
     plt = agg_pyplot()
     de = default_de421()
 
