@@ -176,7 +176,7 @@ class NavEKF:
         """The covariance half of `predict` for a propagation already made (status, x_new, Phi
         over `dt_s`): the executive propagates through its state model, which also returns the
         clock's TDB - tau increment. Same returns as `predict`."""
-        if status != 0 or not _all_true(_isfinite(x_new), None) or not _all_true(_isfinite(phi), None):
+        if status != 0 or not _all_finite(x_new) or not _all_finite(phi):
             return EkfStatus.PROPAGATION_FAILED
         F, P, Q, tmp, x = self.F, self.P, self.Q, self._tmp, self.x
         F[...] = phi
@@ -185,14 +185,12 @@ class NavEKF:
         _matmul(F, P, tmp)
         _matmul(tmp, F.T, P)
         P += Q
-        _add(P, P.T, tmp)                   # _symmetrise, inline
-        _multiply(tmp, 0.5, P)
+        _symmetrise(P, tmp)
         status = EkfStatus.OK
-        if not (_all_true(_isfinite(P), None) and _POTRF(P, 1, 0)[1] == 0):    # _positive_definite
+        if not _positive_definite(P):
             self.repair_covariance()
             status = EkfStatus.NOT_PD
-        self.x_prior[...] = x               # _save_prior
-        self.P_prior[...] = P
+        self._save_prior()
         return status
 
     def repair_covariance(self) -> None:
@@ -262,10 +260,9 @@ class NavEKF:
         self.nis = np.nan
         x, P = self.x, self.P
         if not (math.isfinite(z) and math.isfinite(r) and r >= 0.0 and math.isfinite(hx)
-                and h.shape == x.shape and _all_true(_isfinite(h), None)):
+                and h.shape == x.shape and _all_finite(h)):
             return EkfStatus.BAD_INPUT
-        self.x_prior[...] = x                           # _save_prior
-        self.P_prior[...] = P
+        self._save_prior()
         Pm = P if P_ref is None else P_ref
         pht, k, k_col, ikh, tmp = self._pht, self._k, self._k_col, self._ikh, self._tmp
         _matmul(Pm, h, pht)                             # P_m H'
@@ -309,16 +306,7 @@ class NavEKF:
             _matmul(Phi, tmp2, tmp)
             _matmul(tmp, Phi.T, tmp2)
             P += tmp2
-        # _finish_update, inline: symmetrise; keep if positive definite, else restore the prior
-        _add(P, P.T, tmp)
-        _multiply(tmp, 0.5, P)
-        if not (_all_true(_isfinite(P), None) and _POTRF(P, 1, 0)[1] == 0):
-            x[...] = self.x_prior
-            P[...] = self.P_prior
-            return EkfStatus.NOT_PD
-        self.x_post[...] = x
-        self.P_post[...] = P
-        return EkfStatus.OK
+        return self._finish_update()
 
     def _update_vector(self, z, H, R, hx, gate, P_ref, Phi) -> int:
         self.nis = np.nan
