@@ -20,7 +20,8 @@ run: $(STAMP)
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
 
-# the developer's loop: everything but the long consistency runs marked `slow` (CI runs those too)
+# the developer's loop: everything but the tests marked `slow` (long consistency runs, whole-process
+# HIL runs that wait on timeouts); CI runs those too
 test-fast: $(STAMP)
 	$(BIN)/python -m pytest -q -m "not slow"
 

@@ -127,6 +127,7 @@ def test_member_exception_reported_by_seed(engine):
 
 
 @needs_dask
+@pytest.mark.slow  # waits out the 10 s connect timeout: CI runs it, the fast tier does not
 def test_unreachable_scheduler_is_a_bounded_one_line_error():
     """Nothing listens on port 1: a one-line EngineError naming the address within ~10 s."""
     t0 = time.perf_counter()

@@ -94,6 +94,7 @@ def test_killed_fsw_host_restores_its_checkpoint_and_keeps_the_accuracy(scn, uni
     assert twin.records.tobytes() == res.records.tobytes()
 
 
+@pytest.mark.slow  # two processes over TCP: CI runs it, the fast tier does not
 def test_corrupted_checkpoint_file_gives_a_counted_cold_start_over_tcp(scn, tmp_path):
     """One byte of the checkpoint file flipped: refused by its CRC, a cold start from the
     ground's state uplink, flagged COLD_START once and reported; the run completes, and its

@@ -20,6 +20,10 @@ from hil_stub.harness import run_hil
 from sim.loop import closed_loop
 
 from sim.scenario import schema as scenario
+
+# whole-process HIL runs that wait on heartbeats and watchdogs: CI runs them, the fast tier does not
+pytestmark = pytest.mark.slow
+
 KILL_AT = 8
 
 

@@ -29,6 +29,7 @@ def reference(scn, tmp_path_factory):
     return closed_loop.simulate(scn, record_path=tmp_path_factory.mktemp("ref") / "ref.fits")
 
 
+@pytest.mark.slow  # two processes over pipe/TCP: CI runs it, the fast tier does not
 @pytest.mark.parametrize("link,pace_s", [("pipe", 0.0), ("tcp", 0.01)])
 def test_clean_link_equals_in_process_closed_loop_bit_for_bit(scn, reference, link, pace_s):
     res = run_hil(scn, link=link, pace_s=pace_s)
@@ -47,6 +48,7 @@ def test_clean_link_equals_in_process_closed_loop_bit_for_bit(scn, reference, li
         assert c["max_wait_us"] >= 0.9 * pace_s * 1e6
 
 
+@pytest.mark.slow  # two processes over a faulted link: CI runs it, the fast tier does not
 def test_faulted_link_navigator_keeps_running_and_reports(scn, reference, capsys):
     from sim.cli import main
 
