@@ -13,7 +13,8 @@ Figures: position-error RMS (3D, km) from the fault to the end against the nomin
 same cycles (ratio), the first flagged navigation fault (day), and the recovery time: the days
 from the fault until the 3D error stays below 2x the nominal run's RMS over the same interval.
 
-    python benchmarks/flight_faults.py [--json] [--seed S] [--reset-day D] [--manoeuvre-day D]
+    python benchmarks/flight_faults.py [--json] [--seed S | --seeds 1,2,3] [--reset-day D]
+        [--manoeuvre-day D] [--only reset,corrupted,manoeuvre]
 """
 
 from __future__ import annotations
@@ -82,21 +83,10 @@ def _fault_figures(days, err, nominal_err, t_fault, wall_s, res):
             "flight_faults": res.summary["flight_faults"], "wall_s": wall_s}
 
 
-def main(argv=None) -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--json", action="store_true")
-    ap.add_argument("--seed", type=int, default=1)
-    ap.add_argument("--reset-day", type=float, default=140.0)
-    ap.add_argument("--checkpoint-days", type=float, default=1.0)
-    ap.add_argument("--manoeuvre-day", type=float, default=100.0)
-    ap.add_argument("--dv", type=float, default=10.0)
-    ap.add_argument("--uplink-lag-days", type=float, default=1.0)
-    ap.add_argument("--only", default="reset,corrupted,manoeuvre")
-    a = ap.parse_args(argv)
-    configure_astropy()
-    base = scenario.load_default().replace(scenario={"seed": a.seed})
+def _one_seed(a, seed) -> dict:
+    base = scenario.load_default().replace(scenario={"seed": seed})
     _, days, nominal, wall = _run(base)
-    out = {"scenario": base.name, "seed": a.seed, "nominal_wall_s": wall,
+    out = {"scenario": base.name, "seed": seed, "nominal_wall_s": wall,
            "nominal_pos_rms_km": _rms(nominal)}
     only = set(a.only.split(","))
     for name in ("reset", "corrupted"):
@@ -114,6 +104,46 @@ def main(argv=None) -> int:
         res, d, err, wall = _run(scn)
         out["manoeuvre"] = {"dv_mps": dv.tolist(), "day": a.manoeuvre_day,
                             **_fault_figures(d, err, nominal, a.manoeuvre_day, wall, res)}
+    return out
+
+
+def _pooled(per_seed: list[dict]) -> dict:
+    """Ratio of the RMS pooled over seeds (same cycles after the fault) to the nominal's: one
+    seed's ratio swings with the photons its faulted run draws, the pooled one less."""
+    pooled = {}
+    for name in ("reset", "corrupted", "manoeuvre"):
+        runs = [r[name] for r in per_seed if name in r]
+        if runs:
+            ms = np.mean([f["pos_rms_after_km"] ** 2 for f in runs])
+            nom = np.mean([f["nominal_pos_rms_after_km"] ** 2 for f in runs])
+            pooled[name] = {"pos_rms_after_km": float(np.sqrt(ms)),
+                            "nominal_pos_rms_after_km": float(np.sqrt(nom)),
+                            "ratio_to_nominal": float(np.sqrt(ms / nom)),
+                            "per_seed_ratio": [f["ratio_to_nominal"] for f in runs]}
+    return pooled
+
+
+def main(argv=None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--json", action="store_true")
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--seeds", default=None,
+                    help="comma-separated seeds: per-seed figures and the RMS pooled over them")
+    ap.add_argument("--reset-day", type=float, default=140.0)
+    ap.add_argument("--checkpoint-days", type=float, default=1.0)
+    ap.add_argument("--manoeuvre-day", type=float, default=100.0)
+    ap.add_argument("--dv", type=float, default=10.0)
+    ap.add_argument("--uplink-lag-days", type=float, default=1.0)
+    ap.add_argument("--only", default="reset,corrupted,manoeuvre")
+    a = ap.parse_args(argv)
+    configure_astropy()
+    if a.seeds is None:
+        out = _one_seed(a, a.seed)
+    else:
+        seeds = [int(s) for s in a.seeds.split(",")]
+        per_seed = [_one_seed(a, s) for s in seeds]
+        out = {"world": "realistic (the default cruise)", "seeds": seeds,
+               "pooled": _pooled(per_seed), "per_seed": per_seed}
     print(json.dumps(out, indent=None if a.json else 2))
     return 0
 
