@@ -81,6 +81,15 @@ def test_unknown_section_and_missing_required():
         sc.loads('[scenario]\nextends = "defaults"\nname = "x"\n[trajectory]\nkind = "static"\n')
 
 
+def test_bare_key_above_the_tables_is_named_and_extends_is_pointed_to_its_section():
+    # what a user writes first when told "extends = ..." without the section
+    with pytest.raises(ScenarioError, match=r"key 'extends' outside any section; it belongs in "
+                                            r"\[scenario\]"):
+        sc.loads('extends = "cruise_to_mars"\n[scenario]\ndays = 1.0\n', source="bad.toml")
+    with pytest.raises(ScenarioError, match=r"bad.toml: key 'seed' outside any section; known"):
+        sc.loads('seed = 3\n' + MINIMAL, source="bad.toml")
+
+
 def test_file_errors(tmp_path):
     bad = tmp_path / "broken.toml"
     bad.write_text("[scenario\nname=1\n")

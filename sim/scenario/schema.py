@@ -153,6 +153,11 @@ def from_dict(data: dict, source: str = "<memory>", complete: bool = False) -> S
         raise ScenarioError(f"{source}: a scenario must be a TOML document of tables")
     unknown = [s for s in data if s not in SCHEMA]
     if unknown:
+        if not isinstance(data[unknown[0]], dict):   # a bare key above every table
+            where = ("; it belongs in [scenario]: [scenario] extends = \"<base>\""
+                     if unknown[0] == "extends" else "")
+            raise ScenarioError(f"{source}: key {unknown[0]!r} outside any section{where}; "
+                                f"known sections: {', '.join(SCHEMA)}")
         raise ScenarioError(f"{source}: unknown section [{unknown[0]}]; "
                             f"known sections: {', '.join(SCHEMA)}")
     trajectory = data.get("trajectory")
