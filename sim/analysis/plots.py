@@ -22,6 +22,30 @@ def agg_pyplot():
     return plt
 
 
+def y_scale(error, sigma):
+    """(limit, symlog linear threshold or None) for one error panel, or None without a finite sigma.
+
+    The start-up transient can be 100x the cruise's steady state (velocity: m/s at launch, mm/s
+    after day 100): on a linear axis the months that matter are a flat line. When the whole run's
+    envelope exceeds 5x the one over its second half, the axis turns symmetric-log with its linear
+    part sized to the second half, so that both are read; otherwise it stays linear.
+    """
+    error = np.asarray(error, dtype=float)
+    sigma = np.asarray(sigma, dtype=float)
+    finite = np.isfinite(sigma) & np.isfinite(error)
+    if not np.any(finite):
+        return None
+    e, s = np.abs(error[finite]), 3.0 * sigma[finite]
+    half = len(e) // 2
+    whole = max(float(np.max(e)), float(np.max(s))) * 1.3
+    if len(e) < 20 or whole <= 0:
+        return (whole, None) if whole > 0 else None
+    rest = max(float(np.max(e[half:])), float(np.max(s[half:]))) * 1.3
+    if rest > 0 and whole > 5.0 * rest:
+        return whole, rest
+    return whole, None
+
+
 def error_figure(path, t_days, error, sigma, labels, unit: str, title: str) -> Path:
     """One panel per component: error (truth - estimate) and +-3 sigma.
 
@@ -45,14 +69,16 @@ def error_figure(path, t_days, error, sigma, labels, unit: str, title: str) -> P
         ax.plot(t, error[:, j], color="tab:red", lw=0.8, label="error (truth − estimate)")
         ax.set_ylabel(f"{labels[j]} [{unit}]")
         ax.grid(alpha=0.3)
-        finite = np.isfinite(sigma[:, j])
-        if np.any(finite):
-            # after the initial transient the envelope, not the start-up, sets the scale
-            tail = 3 * sigma[finite, j][len(t) // 20:]
-            lim = max(np.nanmax(np.abs(error[:, j][len(t) // 20:])) if len(t) > 20 else 0,
-                      np.nanmax(tail) if tail.size else 0) * 1.3
-            if np.isfinite(lim) and lim > 0:
-                ax.set_ylim(-lim, lim)
+        scale = y_scale(error[:, j], sigma[:, j])
+        if scale is not None:
+            lim, linthresh = scale
+            if linthresh is not None:
+                from matplotlib.ticker import FuncFormatter  # lazy: with pyplot, above
+
+                ax.set_yscale("symlog", linthresh=linthresh, linscale=2.0)
+                ax.yaxis.set_major_formatter(FuncFormatter(lambda v, _: f"{v:g}"))
+                ax.set_ylabel(f"{labels[j]} [{unit}]\nlinear within ±{linthresh:.2g}")
+            ax.set_ylim(-lim, lim)
     axes[0, 0].legend(loc="upper right", fontsize=8)
     axes[0, 0].set_title(title)
     axes[-1, 0].set_xlabel("time since start [days]")
@@ -104,8 +130,10 @@ def run_figures(out_dir, t_days, pos_err_km, pos_sigma_km, vel_err_mps, vel_sigm
     return [
         error_figure(out / "position_error.png", t_days, pos_err_km, pos_sigma_km,
                      [f"r_{a}" for a in axes3], "km", f"{title} position error (ICRF)"),
-        error_figure(out / "velocity_error.png", t_days, vel_err_mps, vel_sigma_mps,
-                     [f"v_{a}" for a in axes3], "m/s", f"{title} velocity error (ICRF)"),
+        # mm/s: the cruise's velocity errors are a few mm/s, their start-up m/s
+        error_figure(out / "velocity_error.png", t_days, np.asarray(vel_err_mps) * 1e3,
+                     np.asarray(vel_sigma_mps) * 1e3, [f"v_{a}" for a in axes3], "mm/s",
+                     f"{title} velocity error (ICRF)"),
         error_figure(out / "clock_error.png", t_days, clock_err_us, clock_sigma_us,
                      ["bias"], "µs", f"{title} clock bias error"),
         nis_figure(out / "nis.png", meas_t_days, meas_nis, meas_accepted, nis_bounds, gate,
