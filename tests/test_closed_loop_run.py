@@ -86,3 +86,17 @@ def test_static_cases_run_and_start_where_the_paper_puts_them(name):
     assert np.linalg.norm(v0 - ecliptic_to_icrf(np.array(scn.trajectory.velocity_kms) * 1e3)) < 1e-6
     assert res.summary["measurements_accepted"] >= 1        # B1937+21 in the first dwell
     assert np.all(np.isfinite(res.nees))
+
+
+def test_nis_outside_its_interval_is_flagged_both_ways():
+    # the interval is scipy's chi-square quantiles of the mean of n chi2(1) (independent source)
+    from scipy.stats import chi2
+
+    from sim.analysis.summary import nis_verdict
+
+    n = 400
+    lo, hi = chi2.ppf([0.025, 0.975], n) / n
+    assert nis_verdict(0.5 * (lo + hi), (lo, hi)) == "inside"
+    assert nis_verdict(lo * 0.99, (lo, hi)) == "below"
+    assert nis_verdict(hi * 1.01, (lo, hi)) == "above"
+    assert nis_verdict(float("nan"), None) == "none"

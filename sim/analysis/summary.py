@@ -61,6 +61,8 @@ def summarise(name: str, seed: int, days: float, records: np.ndarray, err: np.nd
         "nees_dof": n_state,
         "nis_mean": float(np.mean(nis_acc)) if nis_acc.size else float("nan"),
         "nis_interval_95": list(chi2_interval(1, int(nis_acc.size))) if nis_acc.size else None,
+        "nis_verdict": nis_verdict(float(np.mean(nis_acc)) if nis_acc.size else float("nan"),
+                                   chi2_interval(1, int(nis_acc.size)) if nis_acc.size else None),
         "wall_s": float(wall_s),
         # None where the cycles were not timed here (the HIL host times its own process)
         "cycle_cpu_us_p99": float(np.percentile(cycle_cpu_us, 99)) if len(cycle_cpu_us) else None,
@@ -68,6 +70,24 @@ def summarise(name: str, seed: int, days: float, records: np.ndarray, err: np.nd
         "pos_err_rms_after_days": skip_days,
     }
     return out
+
+
+def nis_verdict(nis_mean: float, interval) -> str:
+    """'inside', 'below' or 'above' the 95 % interval of the mean NIS, or 'none' (no dwell).
+
+    Below is not good news: the innovations are smaller than the filter expects (R or P too
+    large, or the gate keeping only the lucky dwells), so the filter is blind to what it should
+    see; above, it is overconfident.
+    """
+    if interval is None or not np.isfinite(nis_mean):
+        return "none"
+    lo, hi = interval
+    return "below" if nis_mean < lo else "above" if nis_mean > hi else "inside"
+
+
+_NIS_WORDS = {"inside": "inside", "none": "no accepted dwell",
+              "below": "BELOW it: innovations smaller than the filter expects (pessimistic)",
+              "above": "ABOVE it: innovations larger than the filter expects (optimistic)"}
 
 
 def format_summary(s: dict, out_dir) -> str:
@@ -84,7 +104,8 @@ def format_summary(s: dict, out_dir) -> str:
         f" max {s['pos_err_max_km']:.2f} km",
         f"velocity error RMS {s['vel_err_rms_mps'] * 1e3:.3f} mm/s;"
         f" clock error RMS {s['clock_err_rms_us']:.3f} us",
-        f"NIS mean {s['nis_mean']:.3f} (95% interval {lo_hi[0]:.3f}..{lo_hi[1]:.3f});"
+        f"NIS mean {s['nis_mean']:.3f} (95% interval {lo_hi[0]:.3f}..{lo_hi[1]:.3f}:"
+        f" {_NIS_WORDS[s.get('nis_verdict', 'none')]});"
         f" NEES mean {s['nees_mean']:.2f} for {s['nees_dof']} states",
         f"outputs in {out_dir}",
     ]
