@@ -122,3 +122,14 @@ def test_design_from_scratch_reproduces_the_cache():
     assert abs(fresh["t_end_s"] - cached["t_end_s"]) < 10.0
     assert np.allclose(fresh["v0_mps"], cached["v0_mps"], atol=1e-3)
     assert fresh["closest_approach_km"] == pytest.approx(cached["closest_approach_km"], abs=1.0)
+
+
+def test_trajectory_command_writes_no_plot_unasked(tmp_path, monkeypatch, capsys):
+    from sim.cli import main
+
+    monkeypatch.chdir(tmp_path)
+    assert main(["trajectory"]) == 0
+    assert list(tmp_path.iterdir()) == []
+    assert "none (--plot FILE.png)" in capsys.readouterr().out
+    assert main(["trajectory", "--plot", str(tmp_path / "c.png")]) == 0
+    assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"

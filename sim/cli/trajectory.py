@@ -12,8 +12,7 @@ HELP = "the Earth-to-Mars cruise: dates, C3, v-infinity, closest approach, and a
 def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("--plot", "--out", dest="plot", metavar="FILE.png", default=None,
-                        help="write the cruise plot here (default: trajectory.png; "
-                             "with --json no plot unless asked)")
+                        help="write the cruise plot to this PNG (none unless asked)")
     parser.add_argument("--redesign", action="store_true",
                         help="redo the design (porkchop, Lambert, truth correction) and rewrite the cache")
 
@@ -69,8 +68,7 @@ def run(args) -> int:
         design.CACHE_PATH.unlink(missing_ok=True)
     cruise = design.default_cruise()
     out = cruise.summary()
-    plot = args.plot or (None if args.json else "trajectory.png")
-    out["plot"] = plot_cruise(cruise, plot) if plot else None
+    out["plot"] = plot_cruise(cruise, args.plot) if args.plot else None
     if args.json:
         print(json.dumps(out))
     else:
@@ -83,5 +81,5 @@ def run(args) -> int:
         print(f"  cruise (SOI exit to SOI entry) {out['cruise_start_utc']} .. {out['cruise_end_utc']}"
               f" ({out['cruise_days']:.1f} days)")
         print(f"  closest approach to Mars       {out['closest_approach_km']:.0f} km (truth dynamics)")
-        print(f"  plot                           {out['plot']}")
+        print(f"  plot                           {out['plot'] or 'none (--plot FILE.png)'}")
     return 0
