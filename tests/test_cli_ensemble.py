@@ -47,6 +47,9 @@ def test_ensemble_summary_matches_single_runs(tmp_path, capsys):
     saved = json.loads((tmp_path / "ens" / "ensemble.json").read_text())
     assert saved["runs"] == s["runs"]
     assert (tmp_path / "ens" / "ensemble_nees_nis.png").stat().st_size > 10_000
+    # no aim, no arrival: no arrival products written with nothing in them
+    assert not (tmp_path / "ens" / "arrival_ensemble.json").exists()
+    assert not (tmp_path / "ens" / "bplane_delivery.png").exists()
 
 
 # ---- engines at the CLI ------------------------------------------------------------------------

@@ -104,11 +104,13 @@ def bplane_figure(path, summaries, title: str):
 
 
 def write_arrival_outputs(out_dir, ens: dict, scenario_name: str) -> dict:
-    """`xnav ensemble`'s arrival part: arrival_ensemble.json and bplane_delivery.png."""
+    """`xnav ensemble`'s arrival part: arrival_ensemble.json and bplane_delivery.png, written
+    only when the runs have arrival products (a scenario with a B-plane aim); the position RMS
+    aggregates are returned either way."""
     agg = aggregate(ens["summaries"])
     out = Path(out_dir)
-    (out / "arrival_ensemble.json").write_text(json.dumps(agg, indent=2) + "\n")
     if "n_runs" in agg:
+        (out / "arrival_ensemble.json").write_text(json.dumps(agg, indent=2) + "\n")
         bplane_figure(out / "bplane_delivery.png", ens["summaries"],
                       f"{scenario_name}: Mars B-plane delivery, {agg['n_runs']} runs")
     return agg

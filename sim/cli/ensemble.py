@@ -1,4 +1,4 @@
-"""`xnav ensemble [SCENARIO] --seeds N`: the scenario over many seeds, for sizing and consistency.
+"""`xnav ensemble [SCENARIO] [--seeds N]`: the scenario over many seeds, for sizing and consistency.
 
 One run says little about a filter whose errors are correlated over months; the ensemble gives
 the spread of the figures a mission is sized on (position and velocity RMS per run) and the
