@@ -14,7 +14,7 @@ import sys
 from pathlib import Path
 
 from ephemeris.constants import DAY_S
-from sim.loop.progress import ProgressBar
+from sim.loop.progress import ProgressBar, show_cache_builds
 
 HELP = "run a scenario over many seeds: spread of the errors, ensemble NEES and NIS tests"
 
@@ -202,6 +202,8 @@ def run(args) -> int:
         scn = scn.replace(scenario={"days": args.days})
     out = Path(args.out) if args.out else Path("out") / f"{scn.name}_ensemble"
     bar = None if args.quiet else ProgressBar(f"xnav ensemble {scn.name}", stream=sys.stderr)
+    if bar is not None:
+        show_cache_builds(sys.stderr)
     try:
         ens, failed = run_ensemble(scn, seeds, engine=args.engine, workers=args.processes,
                                    scheduler_address=args.scheduler,

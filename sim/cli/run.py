@@ -6,7 +6,7 @@ import json
 import sys
 from pathlib import Path
 
-from sim.loop.progress import ProgressBar
+from sim.loop.progress import ProgressBar, show_cache_builds
 
 HELP = "run a closed-loop navigation scenario (default: the embedded cruise to Mars)"
 
@@ -44,6 +44,8 @@ def run(args) -> int:
         scn = scn.replace(scenario=changes)
     out = Path(args.out) if args.out else Path("out") / scn.name
     bar = None if args.quiet else ProgressBar(f"xnav run {scn.name}", stream=sys.stderr)
+    if bar is not None:
+        show_cache_builds(sys.stderr)
     result = closed_loop.run_scenario(scn, out_dir=out, record_path=args.record,
                                       plots=not args.no_plots,
                                       progress=None if bar is None else bar.update)

@@ -33,7 +33,7 @@ import scipy
 from scipy.optimize import minimize_scalar
 
 from sim.ground.templates import CACHE_FORMAT, code_key, profile_key, run_ground_templates
-from sim.truth.disk_cache import cache_root, digest, source_digest, write_atomic
+from sim.truth.disk_cache import announce_build, cache_root, digest, source_digest, write_atomic
 
 # integration nodes per template sample: the flight's template is linear between samples
 NODES_PER_SAMPLE = 16
@@ -135,6 +135,7 @@ def run_template_offsets(ground, world, use_cache: bool = True) -> dict:
             if path.is_file():
                 out[name] = float.fromhex(path.read_text().strip())
                 continue
+            announce_build(f"fitting the phase offset of {name}'s ground template", path.parent)
         out[name] = phase_offset_cycles(template_function(tmpl.samples),
                                         lambda x, prof=profile: prof.evaluate(x, exact=True),
                                         share)

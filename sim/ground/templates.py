@@ -24,7 +24,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightnav.toa import PulseTemplate
-from sim.truth.disk_cache import cache_root, digest, source_digest, write_atomic
+from sim.truth.disk_cache import announce_build, cache_root, digest, source_digest, write_atomic
 from sim.truth.seeds import stream
 
 N_HARMONICS_MAX = 256
@@ -155,6 +155,7 @@ def _stored_templates(seed: int, n_counts: int, names, profiles, use_cache: bool
             return {name: GroundTemplate(*(data[f"{i}_{f}"] if f in ("samples", "harmonics")
                                            else int(data[f"{i}_{f}"]) for f in _FIELDS))
                     for i, name in enumerate(names)}
+    announce_build(f"drawing the ground's templates of {', '.join(names)}", path.parent)
     out = _draw_templates(seed, n_counts, names, profiles)
     buf = io.BytesIO()
     np.savez(buf, **{f"{i}_{f}": getattr(out[name], f) for i, name in enumerate(names)

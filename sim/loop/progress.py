@@ -2,8 +2,23 @@
 
 from __future__ import annotations
 
+import logging
 import sys
 import time
+
+
+def show_cache_builds(stream=None) -> None:
+    """Print the cache-miss builds (`sim.truth.disk_cache.BUILD_LOG`) as `xnav: ...` lines, so
+    that a first run is not silent while PINT or the ground's templates build. Idempotent."""
+    log = logging.getLogger("xnav.build")
+    if any(getattr(h, "_xnav_builds", False) for h in log.handlers):
+        return
+    handler = logging.StreamHandler(stream if stream is not None else sys.stderr)
+    handler.setFormatter(logging.Formatter("xnav: %(message)s"))
+    handler._xnav_builds = True
+    log.addHandler(handler)
+    log.setLevel(logging.INFO)
+    log.propagate = False
 
 
 class ProgressBar:

@@ -10,13 +10,23 @@ ground's finite templates and their phase offsets (`sim.ground.templates`, "grou
 from __future__ import annotations
 
 import hashlib
+import logging
 import os
 from pathlib import Path
+
+# what a cache miss is building, for the commands that show progress (`sim.loop.progress`):
+# the first run over new dates spends 20-40 s in PINT with nothing else to show
+BUILD_LOG = logging.getLogger("xnav.build")
 
 
 def cache_root() -> Path:
     root = os.environ.get("XNAV_CACHE_DIR")
     return Path(root) if root else Path.home() / ".cache" / "xnav"
+
+
+def announce_build(what: str, where: Path) -> None:
+    """Say on the build log what a cache miss is computing now and where it will be kept."""
+    BUILD_LOG.info("%s (once: cached in %s)", what, where)
 
 
 def digest(*parts, length: int = 24) -> str:

@@ -40,7 +40,7 @@ import numpy as np
 import ephemeris
 from ephemeris.errors import DataMissing, InputError
 from ephemeris.timescales import MissionTime
-from sim.truth.disk_cache import cache_root
+from sim.truth.disk_cache import announce_build, cache_root
 from sim.truth.pint_offline import setup_pint_offline  # noqa: F401 (re-exported)
 
 PROJECT_ONLY_KEYS = ("TYPE", "DIST_KPC", "XFLUX", "XPULSEDFRAC", "XWIDTH_MS", "XDUTY",
@@ -345,6 +345,8 @@ class _BlockLoader:
             with np.load(path) as data:
                 return dict(data)
         if self.model is None:
+            announce_build(f"building the PINT truth phase of {self.name} from MJD {mjd0}",
+                           cache_dir())
             self.model = load_pint_model(self.par_path)
             if segment_seconds(self.model) != self.seg_s:
                 raise RuntimeError(f"{self.par_path}: segment length from the text {self.seg_s} s "
