@@ -417,6 +417,20 @@ class ParFile:
         except ValueError:
             raise ParFileError(self.source, e.line, e.key, f"bad number {e.value!r}") from None
 
+    def get_float_any_line(self, key: str, default: float | None = None) -> float | None:
+        """`get_float`, also for a key the flight does not model whose line was kept verbatim
+        (`DM 4.33 1 0.001`: fit flag and error make it a verbatim line); the ground's TZR
+        conversion needs DM although the X-ray timing model does not."""
+        if key in self:
+            return self.get_float(key, default)
+        for ln in self.extra_lines:
+            tokens = ln.split("#", 1)[0].split()
+            if len(tokens) >= 2 and canonical(tokens[0]) == key:
+                if not _is_number(tokens[1]):
+                    raise ParFileError(self.source, None, key, f"bad number {tokens[1]!r}")
+                return float(_normalise_number(tokens[1]))
+        return default
+
     def get_mjd(self, key: str) -> MissionTime:
         """An epoch field (MJD TDB) as an exact MissionTime."""
         return mjd_decimal_to_mission(self.get_decimal(key))

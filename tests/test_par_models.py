@@ -136,8 +136,10 @@ def test_catalogue_astrometry_and_phase_agree_with_pint(name):
     assert math.isfinite(load_catalogue()[name].distance_m)
 
 
-@pytest.mark.parametrize("dm", [None, "25.0"])
+@pytest.mark.parametrize("dm", [None, "25.0", "25.0 1 0.003", "25.0 0.003"])
 def test_geocentre_tzr_without_pint_matches_pints_conversion(dm):
+    # "DM 25.0 1 0.003" (fit flag and error, the usual layout) is kept as a verbatim line: it
+    # lost the whole 0.05 s DM delay before, status ok; PINT reads every layout
     """sim.ground.tzr (DE421, astropy, flight barycentring formula) against PINT's own TZR TOA
     phase: the two converted SSB references agree to 1 ns."""
     from sim.ground.tzr import geocentre_tzr_to_ssb

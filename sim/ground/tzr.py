@@ -48,7 +48,7 @@ def dispersion_delay_s(par: ParFile, doppler: float = 1.0) -> float:
                            f"reference at {freq} MHz moved by {', '.join(others[:4])}: convert it "
                            "with PINT (xnav par convert)")
     f_ssb = float(freq.replace("D", "E")) * doppler
-    return par.get_float("DM", 0.0) * DM_CONST_S_MHZ2 / f_ssb ** 2
+    return par.get_float_any_line("DM", 0.0) * DM_CONST_S_MHZ2 / f_ssb ** 2
 
 
 def geocentre_tzr_to_ssb(par: ParFile, ephemeris=None) -> ParFile:
