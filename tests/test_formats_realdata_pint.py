@@ -206,3 +206,26 @@ def test_tim_round_trip_through_pint(name, tmp_path):
     assert diff_ns.max() < 10.0
     np.testing.assert_allclose(np.asarray(toas.get_errors().to_value("us")),
                                [r["sigma_us"] for r in recs], rtol=1e-6)
+
+
+def test_ecliptic_par_with_proper_motion_phases_as_pint(tmp_path):
+    """The same J0030+0451 model written by PINT in ecliptic coordinates (ELONG/ELAT,
+    PMELONG/PMELAT): our photon phases equal PINT's of that file to <= 10 ns (reading only
+    PMRA/PMDEC, they were up to 0.2 ms off with status ok)."""
+    _pint_offline()
+    from pint.models import get_model
+
+    from sim.formats.ogip_events import read_events
+    from sim.ground.toa_pipeline import photon_phases
+
+    path, par, orbit, weight = CASES["fermi_geo"]
+    model = get_model(str(par)).as_ECL()
+    assert model.PMELONG.value != 0.0 and model.PMELAT.value != 0.0
+    ecl_par = tmp_path / "J0030_ecliptic.par"
+    ecl_par.write_text(model.as_parfile())
+    events = read_events(path, weight_column=weight, apply_gti=False)
+    ours = photon_phases(events, ecl_par, None)
+    ph = get_model(str(ecl_par)).phase(_pint_toas("fermi_geo"), abs_phase=True)
+    d = (ours.phase_int - np.asarray(ph.int.value, float)) + (ours.phase_frac
+                                                              - np.asarray(ph.frac.value, float))
+    assert float(np.max(np.abs(d))) / model.F0.value * 1e9 <= 10.0

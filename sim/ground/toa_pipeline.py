@@ -22,8 +22,9 @@ from decimal import Decimal
 
 import numpy as np
 
-from ephemeris.constants import AU_M, C_MPS, GM_M3S2, JULIAN_YEAR_S
+from ephemeris.constants import AU_M, C_MPS, GM_M3S2
 from ephemeris.observer_time import tt_to_mission_at_observer
+from ephemeris.par_astrometry import direction_icrf
 from ephemeris.parfile import BARYCENTRE_SITES, ParFile, mission_to_mjd_decimal
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, tt_to_mission
@@ -52,19 +53,10 @@ class PhotonPhases:
 
 
 def pulsar_direction(par: ParFile, t: MissionTime) -> np.ndarray:
-    """Unit vector(s) SSB -> pulsar (ICRF) with linear proper motion from POSEPOCH."""
-    ra, dec = par.ra_rad, par.dec_rad
-    epoch = par.get_mjd("POSEPOCH") if "POSEPOCH" in par else par.get_mjd("PEPOCH")
-    n, f = t.diff_parts(epoch)
-    dt = n.astype(np.float64) + f
-    pm = MAS_RAD / JULIAN_YEAR_S
-    e_ra = np.array([-math.sin(ra), math.cos(ra), 0.0])
-    e_dec = np.array([-math.sin(dec) * math.cos(ra), -math.sin(dec) * math.sin(ra),
-                      math.cos(dec)])
-    n0 = np.array([math.cos(dec) * math.cos(ra), math.cos(dec) * math.sin(ra), math.sin(dec)])
-    drift = par.get_float("PMRA", 0.0) * pm * e_ra + par.get_float("PMDEC", 0.0) * pm * e_dec
-    v = n0 + dt[..., None] * drift
-    return v / np.linalg.norm(v, axis=-1, keepdims=True)
+    """Unit vector(s) SSB -> pulsar (ICRF) with linear proper motion from POSEPOCH, from
+    equatorial or ecliptic fields alike (`ephemeris.par_astrometry`: PMELONG/PMELAT rotated to
+    ICRS as TEMPO2 and PINT do; reading only PMRA/PMDEC put ecliptic pars 0.2 ms off)."""
+    return direction_icrf(par, t)
 
 
 def ssb_delay_s(par: ParFile, t_obs: MissionTime, r_obs_m, eph) -> np.ndarray:
