@@ -13,6 +13,7 @@ import tempfile
 from pathlib import Path
 
 from ephemeris.errors import InputError
+from sim.cli.paths import check_outputs_apart, default_out_dir
 from sim.scenario.limits import MAX_DAYS, MAX_DISTANCE_AU, MAX_SEED, MAX_SPEED_KMS
 
 MAX_TRIALS = 1_000_000         # Monte Carlo trials (budget, paper, toa)
@@ -130,3 +131,40 @@ def check_args(args) -> None:
     if isinstance(get("records"), str):        # numpy.save appends .npy when it is missing
         records = get("records")
         check_out_file("--records", records if records.endswith(".npy") else records + ".npy")
+    check_outputs_apart(_outputs(args), input_paths(args))
+
+
+# flags whose value is a file the command reads (a scenario only when it names a file: else it is
+# a packaged name), and flags whose value is a file or folder it writes
+INPUT_FLAGS = {"scenario": "SCENARIO", "events": "--events", "par": "--par", "orbit": "--orbit",
+               "template": "--template", "file": "FILE", "recording": "RECORDING"}
+OUTPUT_FLAGS = {"out": "--out", "record": "--record", "plot": "--plot", "tim": "--tim",
+                "records": "--records"}
+
+
+def input_paths(args) -> dict[str, str]:
+    found = {}
+    for name, flag in INPUT_FLAGS.items():
+        v = getattr(args, name, None)
+        if isinstance(v, str) and (name != "scenario" or Path(v).exists()):
+            found[flag] = v
+    return found
+
+
+def _outputs(args) -> dict[str, str]:
+    found = {flag: getattr(args, name) for name, flag in OUTPUT_FLAGS.items()
+             if isinstance(getattr(args, name, None), str)}
+    if "--records" in found and not found["--records"].endswith(".npy"):
+        found["--records"] += ".npy"
+    return found
+
+
+def out_dir_for(args, name: str, suffix: str = "") -> Path:
+    """The output folder of a run: --out, or out/<name><suffix> checked as --out is (inside
+    out/, writable, apart from the inputs) before the work."""
+    if isinstance(getattr(args, "out", None), str):
+        return Path(args.out)
+    out = default_out_dir(name, suffix)
+    check_out_dir("--out (default)", str(out))
+    check_outputs_apart({"--out (default)": str(out)}, input_paths(args))
+    return out

@@ -187,7 +187,7 @@ def ensemble_figure(path, ens: dict, s: dict, title: str):
 def run(args) -> int:
     # lazy: the scenario schema and the ensemble runner cost ~0.1 s; `xnav --help` imports this
     # module
-    from sim.cli.checks import FlagError
+    from sim.cli.checks import FlagError, out_dir_for
     from sim.loop.engines import EnsembleError
     from sim.loop.ensemble import aggregate, run_ensemble
     from sim.scenario import schema as scenario
@@ -200,7 +200,7 @@ def run(args) -> int:
     scn = scenario.load(args.scenario) if args.scenario else scenario.load_default()
     if args.days is not None:
         scn = scn.replace(scenario={"days": args.days})
-    out = Path(args.out) if args.out else Path("out") / f"{scn.name}_ensemble"
+    out = out_dir_for(args, scn.name, "_ensemble")
     bar = None if args.quiet else ProgressBar(f"xnav ensemble {scn.name}", stream=sys.stderr)
     try:
         ens, failed = run_ensemble(scn, seeds, engine=args.engine, workers=args.processes,

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import sys
-from pathlib import Path
 
 from sim.loop.progress import ProgressBar
 
@@ -30,6 +29,7 @@ def run(args) -> int:
     # lazy: the closed loop, the scenario schema and the summary cost ~0.35 s; `xnav --help`
     # imports this module
     from sim.analysis.arrival import format_arrival
+    from sim.cli.checks import out_dir_for
     from sim.analysis.summary import format_summary, json_safe
     from sim.loop import closed_loop
     from sim.scenario import schema as scenario
@@ -42,7 +42,7 @@ def run(args) -> int:
         changes["days"] = args.days
     if changes:
         scn = scn.replace(scenario=changes)
-    out = Path(args.out) if args.out else Path("out") / scn.name
+    out = out_dir_for(args, scn.name)
     bar = None if args.quiet else ProgressBar(f"xnav run {scn.name}", stream=sys.stderr)
     result = closed_loop.run_scenario(scn, out_dir=out, record_path=args.record,
                                       plots=not args.no_plots,

@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.constants import C_MPS, DAY_S
+from ephemeris.errors import InputError
 from flightnav import interfaces as itf
 from flightnav.cycle import run_cycles
 from flightnav.cycle_grid import cycle_at_s
@@ -46,6 +47,7 @@ from sim.loop.record import Recorder, load_recording
 from sim.loop.resets import FaultHost, fault_summary, run_with_faults
 from sim.loop.run_specs import RunSpecs
 from sim.loop.timeline import timeline_rows, write_timeline, write_truth_errors
+from sim.scenario.checks import plain_name
 from sim.scenario.schema import Scenario
 from sim.scenario.specs import ground_spec, guidance_enabled, truth_spec
 from sim.truth.photons import PhotonSource
@@ -216,6 +218,9 @@ def replay_file(path, out_dir=None, progress=None) -> dict:
     rec = load_recording(path, model_from_text)
     records = replay_records(rec, progress)
     name = rec.meta.get("scenario", "recording")
+    if not out_dir and plain_name(str(name)):          # the recording's name is the user's input
+        raise InputError(f"{path}: scenario name {name!r} in the recording: "
+                         f"{plain_name(str(name))}; give --out DIR")
     out = Path(out_dir) if out_dir else Path("out") / f"replay-{name}"
     out.mkdir(parents=True, exist_ok=True)
     t0 = time_from_json(rec.config["config"]["t0"])

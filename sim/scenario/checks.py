@@ -31,6 +31,17 @@ def one_of(*options, quoted: bool = True):
     return check
 
 
+def plain_name(v):
+    """A name that is one plain folder name (the run's output folder is out/<name>/): no path
+    separator, no leading dot (so neither '.' nor '..'), no control character, at most 100
+    characters; a name `../../elsewhere/x` would otherwise write outside out/."""
+    if not v or len(v) > 100:
+        return "must be 1 to 100 characters"
+    if "/" in v or "\\" in v or v.startswith(".") or any(ord(c) < 32 or ord(c) == 127 for c in v):
+        return "must be a plain folder name (no '/', '\\', leading '.', or control character)"
+    return None
+
+
 def divides_one_second_ns(v):
     """A time quantum in ns that tiles a second exactly, so clock readings stay integers."""
     return None if v > 0 and 1_000_000_000 % v == 0 else "must be > 0 and divide 1e9 ns exactly"

@@ -5,11 +5,11 @@ from __future__ import annotations
 
 from ephemeris.constants import DAY_S
 import sim.scenario.limits as lim
-from sim.scenario.checks import one_of
+from sim.scenario.checks import one_of, plain_name
 from sim.scenario.key import REQUIRED, Key, Section
 
 SCENARIO = Section("What the run is: its name, length, seed and start epoch.", {
-    "name": Key(str, REQUIRED, "-",
+    "name": Key(str, REQUIRED, "-", check=plain_name,
                 meaning="name of the run; the output folder is out/<name>/"),
     "description": Key(str, "", "-", required_for=(),
                        meaning="free text, copied into summary.json"),

@@ -1,0 +1,111 @@
+"""Hostile inputs, outputs: no output may overwrite, hold or sit inside an input, and a default
+output folder stays in out/ whatever the scenario's name says.
+
+Truth: the file system itself. Each case was a silent exit 0 before the check (the event file
+replaced by a .tim, the scenario by a recording, outputs written outside out/); here the input's
+bytes are compared before and after, and nothing may appear outside the output folder.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+
+DATA = Path(__file__).parent / "data" / "real"
+NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
+J0218_PAR = DATA / "PSR_J0218+4232.par"
+J0030_TEMPLATE = DATA / "templateJ0030.3gauss"
+SCENARIOS = Path(__file__).parents[1] / "scenarios"
+
+
+def _one_line_error(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    return err
+
+
+@pytest.fixture
+def toa_inputs(tmp_path):
+    ev, par, tpl = tmp_path / "ev.evt", tmp_path / "p.par", tmp_path / "t.3gauss"
+    shutil.copy(NICER, ev)
+    shutil.copy(J0218_PAR, par)
+    shutil.copy(J0030_TEMPLATE, tpl)
+    return ev, par, tpl
+
+
+@pytest.mark.parametrize("which", ["events", "par", "template"])
+def test_tim_onto_an_input_is_refused_and_the_input_kept(tmp_path, capsys, toa_inputs, which):
+    ev, par, tpl = toa_inputs
+    target = {"events": ev, "par": par, "template": tpl}[which]
+    before = target.read_bytes()
+    err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par), "--template",
+                                   str(tpl), "--tim", str(target)])
+    assert "--tim" in err and "same file as the input" in err
+    assert target.read_bytes() == before
+
+
+def test_tim_through_a_symlink_or_hard_link_to_an_input_is_refused(tmp_path, capsys, toa_inputs):
+    ev, par, _ = toa_inputs
+    (tmp_path / "sym.tim").symlink_to(ev)
+    os.link(par, tmp_path / "hard.tim")
+    for alias in ("sym.tim", "hard.tim"):
+        err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
+                                       "--tim", str(tmp_path / alias)])
+        assert "same file as the input" in err
+    assert ev.read_bytes() == NICER.read_bytes() and par.read_bytes() == J0218_PAR.read_bytes()
+
+
+def _scenario(tmp_path, name="s", days="1.2") -> Path:
+    text = (SCENARIOS / "static_1au_x.toml").read_text()
+    text = text.replace('name = "static_1au_x"', f'name = "{name}"')
+    text = text.replace("days = 60.0", f"days = {days}")
+    path = tmp_path / "s.toml"
+    path.write_text(text)
+    return path
+
+
+def test_record_onto_the_scenario_is_refused(tmp_path, capsys):
+    scn = _scenario(tmp_path)
+    before = scn.read_bytes()
+    err = _one_line_error(capsys, ["run", str(scn), "--record", str(scn), "--quiet",
+                                   "--out", str(tmp_path / "o")])
+    assert "--record" in err and "same file as the input SCENARIO" in err
+    assert scn.read_bytes() == before
+
+
+def test_out_folder_holding_the_scenario_is_refused(tmp_path, capsys):
+    scn = _scenario(tmp_path)
+    err = _one_line_error(capsys, ["run", str(scn), "--out", str(tmp_path), "--quiet"])
+    assert "--out" in err and "contains the input SCENARIO" in err
+
+
+@pytest.mark.parametrize("name", ["../../../../elsewhere/x", "/abs/x", "..", ".hidden", "a/b"])
+def test_scenario_name_that_leaves_out_is_refused(tmp_path, capsys, monkeypatch, name):
+    monkeypatch.chdir(tmp_path)
+    scn = _scenario(tmp_path, name=name)
+    err = _one_line_error(capsys, ["run", str(scn), "--quiet", "--no-plots"])
+    assert "scenario.name" in err and "plain folder name" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]      # nothing written
+
+
+def test_replay_of_a_recording_whose_name_leaves_out_is_refused(tmp_path, capsys, monkeypatch):
+    # the recording's name is checked where the default folder is made, in the loop
+    from sim.loop import closed_loop
+    from sim.loop.record import Recording
+
+    def fake_load(path, _model):
+        return Recording(meta={"scenario": "../../x", "n_cycles": 0}, config={}, event_cycles=[],
+                         events=None, uplinks=[])
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(closed_loop, "load_recording", fake_load)
+    monkeypatch.setattr(closed_loop, "replay_records", lambda rec, progress: None)
+    (tmp_path / "rec.fits").write_bytes(b"")
+    err = _one_line_error(capsys, ["replay", str(tmp_path / "rec.fits"), "--quiet"])
+    assert "'../../x'" in err and "--out" in err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.fits"]
