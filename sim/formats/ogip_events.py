@@ -19,12 +19,20 @@ extension (XMM-Newton STDGTInn per CCD when the events carry CCDNR; otherwise th
 Energies: ENERGY with its TUNIT (eV, keV, MeV), or PI with the mission's channel width
 (NICER 10 eV, XMM-Newton 1 eV); a keV band cut on a mission without a known PI scale (RXTE)
 is refused by name, a cut in PI channels works everywhere.
+
+Bounds, each refused by name: a file over `MAX_FITS_BYTES`; a truncated or damaged file (its
+tables shorter than their headers say); MJDREF outside MJD `MJD_RANGE` and a TIMEZERO that is not
+a finite number; times (MJDREF + TIMEZERO + TIME) outside MJD `MJD_RANGE` (1960-2100: the
+X-ray era, and what a time column in the wrong unit falls out of); an empty GTI table (no good
+time at all: --no-gti keeps every photon instead). TIMEUNIT d is refused: a float64 TIME in days
+resolves 1 us only over 2 years from MJDREF, and no mission we read writes it.
 """
 
 from __future__ import annotations
 
 import math
 import re
+import warnings
 from dataclasses import dataclass
 from decimal import Decimal, InvalidOperation
 from pathlib import Path
@@ -41,7 +49,9 @@ EVENT_EXTNAMES = ("EVENTS", "XTE_SE")
 TIMESYS_SUPPORTED = ("TT", "TDB")
 TIMEREF_ALIASES = {"LOCAL": "LOCAL", "GEOCENTRIC": "GEOCENTRIC", "GEOCENTER": "GEOCENTRIC",
                    "SOLARSYSTEM": "SOLARSYSTEM"}
-TIMEUNIT_S = {"S": 1.0, "D": 86_400.0}
+TIMEUNIT_S = {"S": 1.0}
+MJD_RANGE = (36_934.0, 88_069.0)          # 1960-01-01 .. 2100-01-01
+MAX_FITS_BYTES = 4 * 1024**3
 # keV per PI channel (and offset) by TELESCOP, where the mission defines one linear scale.
 PI_KEV_PER_CHANNEL = {"NICER": 0.01, "XMM": 0.001}
 ENERGY_UNIT_KEV = {"EV": 1e-3, "KEV": 1.0, "MEV": 1e3, "GEV": 1e6}
@@ -117,6 +127,9 @@ def reference_epoch(path, hdu, primary) -> tuple[int, float]:
         if mjd is None:
             raise FormatError(f"{_where(path, hdu)}: keyword MJDREF (or MJDREFI + MJDREFF) "
                               "missing")
+    if not (mjd.is_finite() and MJD_RANGE[0] <= mjd <= MJD_RANGE[1]):
+        raise FormatError(f"{_where(path, hdu)}: MJDREF = {mjd} outside MJD "
+                          f"{MJD_RANGE[0]:.0f} .. {MJD_RANGE[1]:.0f} (1960-2100)")
     s = (mjd - Decimal(repr(MJD_J2000))) * 86_400
     whole = int(s.to_integral_value(rounding="ROUND_FLOOR"))
     return whole, float(s - whole)
@@ -146,18 +159,37 @@ def column_times(path, hdu, primary, column="TIME") -> MissionTime:
         raise FormatError(f"{_where(path, hdu)}: column {column} missing")
     unit = str(_keyword(path, hdu, primary, "TIMEUNIT", required=False) or "s").strip().upper()
     if unit not in TIMEUNIT_S:
-        raise FormatError(f"{_where(path, hdu)}: TIMEUNIT {unit} not supported (s or d)")
+        raise FormatError(f"{_where(path, hdu)}: TIMEUNIT {unit} not supported (s only: a "
+                          "float64 time in days is too coarse for pulse timing)")
     scale = TIMEUNIT_S[unit]
     ref_sec, ref_frac = reference_epoch(path, hdu, primary)
-    tz = _keyword(path, hdu, primary, "TIMEZERO", required=False) or 0.0
+    tz_dec = _decimal_keyword(path, hdu, primary, "TIMEZERO")
+    tz = 0.0 if tz_dec is None else float(tz_dec) * scale
+    if not math.isfinite(tz):
+        raise FormatError(f"{_where(path, hdu)}: keyword TIMEZERO = {tz_dec} is not finite")
     t = np.asarray(hdu.data[column], dtype=np.float64) * scale
-    tz = float(tz) * scale
     if not np.all(np.isfinite(t)):
         raise FormatError(f"{_where(path, hdu)}: column {column} has non-finite values")
+    _check_epochs(path, hdu, column, ref_sec + tz, t)
     whole = np.floor(t)
     tz_whole = math.floor(tz)
     return MissionTime(ref_sec + tz_whole + whole.astype(np.int64),
                        ref_frac + (tz - tz_whole) + (t - whole))
+
+
+def _check_epochs(path, hdu, column, offset_s: float, t: np.ndarray) -> None:
+    """MJDREF + TIMEZERO + TIME inside MJD_RANGE (in float: the range is checked before the
+    exact two-part sum, which a huge value would overflow)."""
+    if t.size == 0:
+        return
+    lo_s, hi_s = ((m - MJD_J2000) * 86_400.0 for m in MJD_RANGE)
+    first, last = offset_s + float(np.min(t)), offset_s + float(np.max(t))
+    if not (lo_s <= first and last <= hi_s):
+        bad = first if first < lo_s else last
+        raise FormatError(f"{_where(path, hdu)}: column {column}: MJDREF + TIMEZERO + {column} "
+                          f"reaches MJD {MJD_J2000 + bad / 86_400.0:.6g}, outside "
+                          f"{MJD_RANGE[0]:.0f} .. {MJD_RANGE[1]:.0f} (1960-2100; a time "
+                          "column in the wrong unit?)")
 
 
 # ---- extensions ----------------------------------------------------------------------------------
@@ -173,10 +205,15 @@ def _event_hdu(path, hdul):
     raise FormatError(f"{path}: no EVENTS extension (extensions: {names})")
 
 
-def _gti_mask(path, hdul, primary, evt_hdu, times: MissionTime):
-    """Mask of events inside the GTIs and the GTIs' union as (start, stop) MissionTimes."""
+def _gti_mask(path, hdul, primary, evt_hdu, times: MissionTime, apply_gti=True):
+    """Mask of events inside the GTIs and the GTIs' union as (start, stop) MissionTimes
+    (without `apply_gti`: every event, and no GTI is read)."""
     gtis = [h for h in hdul[1:] if _GTI_RE.match(h.name.upper())]
-    if not gtis:
+    for h in gtis if apply_gti else ():
+        if h.data is None or len(h.data) == 0:
+            raise FormatError(f"{_where(path, h)}: GTI table has no rows (no good time at all; "
+                              "--no-gti keeps every photon)")
+    if not gtis or not apply_gti:
         return np.ones(len(times.sec), bool), MissionTime(np.zeros(0, np.int64)), \
             MissionTime(np.zeros(0, np.int64))
     ccd = None
@@ -258,12 +295,28 @@ def _weights(path, hdu, column):
 def open_fits(path: str, what: str):
     """The HDU list of a FITS file (read into memory); a missing or non-FITS file is one clear
     error naming `what` and the path."""
-    if not Path(path).is_file():
+    p = Path(path)
+    if p.exists() and not p.is_file():
+        raise FormatError(f"{what} {path}: not a regular file (a directory, FIFO or device)")
+    if not p.is_file():
         raise InputFileMissing(f"{what} not found: {path}")
-    try:
-        return fits.open(path, memmap=False)
-    except OSError as exc:
-        raise FormatError(f"{path}: not a FITS file ({exc})") from None
+    if p.stat().st_size > MAX_FITS_BYTES:
+        raise FormatError(f"{what} {path}: {p.stat().st_size} bytes, above the limit "
+                          f"{MAX_FITS_BYTES} bytes")
+    with warnings.catch_warnings():    # astropy's warnings on a damaged file: the error says it
+        warnings.simplefilter("ignore")
+        try:
+            hdul = fits.open(path, memmap=False)
+        except OSError as exc:
+            raise FormatError(f"{path}: not a FITS file ({exc})") from None
+        try:
+            for hdu in hdul:          # every table read now: a truncated file fails here, named
+                _ = hdu.data
+        except (ValueError, OSError, TypeError, IndexError) as exc:
+            hdul.close()
+            raise FormatError(f"{what} {path} [{hdu.name}]: truncated or damaged FITS file "
+                              f"(the table is shorter than its header says: {exc})") from None
+    return hdul
 
 
 # ---- the reader ----------------------------------------------------------------------------------
@@ -283,9 +336,7 @@ def read_events(path, energy_range_kev=None, pi_range=None, weight_column=None,
             telescope = "XMM"
         instrument = str(_keyword(path, hdu, primary, "INSTRUME", False) or "").strip()
         obj = str(_keyword(path, hdu, primary, "OBJECT", False) or "").strip()
-        gti_ok, g0, g1 = _gti_mask(path, hdul, primary, hdu, times)
-        if not apply_gti:
-            gti_ok = np.ones(n, bool)
+        gti_ok, g0, g1 = _gti_mask(path, hdul, primary, hdu, times, apply_gti)
         energies, pi = _energies_kev(path, hdu, telescope)
         band_ok = _band_mask(path, hdu, telescope, energies, pi, energy_range_kev, pi_range, n)
         weights = _weights(path, hdu, weight_column) if weight_column else None

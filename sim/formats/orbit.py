@@ -12,6 +12,11 @@ Positions are interpolated with a not-a-knot cubic spline in time (as PINT does)
 30 s sampling of a low-Earth orbit is about 2 cm (5e-11 s of light time). `check_coverage`
 refuses events outside the file's span or farther than `max_gap_s` from the nearest sample
 (a data gap in the orbit file), naming the first such event.
+
+Every sample must be finite and at a geocentric distance of `EARTH_ORBIT_RADIUS_M` (from the
+Earth's surface, WGS84 equatorial radius 6378.137 km less 1 %, to 1.6 million km, beyond the
+Sun-Earth L2 point): a file in metres labelled km (or the reverse) is off by 1000 and falls
+outside, instead of moving every TOA by tens of sigma without a word.
 """
 
 from __future__ import annotations
@@ -28,6 +33,7 @@ from sim.formats.ogip_events import column_times, open_fits, time_system
 ORBIT_TABLES = {"SC_DATA": "FT2", "ORBIT": "FPORBIT", "XTE_PE": "FPORBIT"}
 LENGTH_UNIT_M = {"M": 1.0, "KM": 1e3}
 DEFAULT_MAX_GAP_S = 120.0     # PINT refuses extrapolation beyond 2 minutes likewise
+EARTH_ORBIT_RADIUS_M = (6.314e6, 1.6e9)
 
 
 @dataclass
@@ -42,6 +48,9 @@ class OrbitFile:
     max_gap_s: float = DEFAULT_MAX_GAP_S
 
     def __post_init__(self):
+        if len(self.times.sec) < 4:
+            raise FormatError(f"{self.path}: orbit file has {len(self.times.sec)} usable rows "
+                              "(need 4)")
         self._t0 = self.times[0]
         x = self.times - self._t0
         order = np.argsort(x, kind="stable")
@@ -94,9 +103,26 @@ def read_orbit(path, max_gap_s: float = DEFAULT_MAX_GAP_S) -> OrbitFile:
         else:
             times = column_times(path, hdu, primary, "TIME")
             r = np.stack([_column(path, hdu, c) for c in ("X", "Y", "Z")], axis=-1)
-    good = np.all(np.isfinite(r), axis=1) & (np.linalg.norm(r, axis=1) > 0)
-    return OrbitFile(path, kind, timesys, times[np.flatnonzero(good)], r[good],
-                     max_gap_s=max_gap_s)
+    _check_positions(path, hdu.name, r)
+    return OrbitFile(path, kind, timesys, times, r, max_gap_s=max_gap_s)
+
+
+def _check_positions(path, table, r) -> None:
+    """Every sample finite and at an Earth-orbit distance (see the module's docstring)."""
+    if len(r) == 0:
+        raise FormatError(f"{path} [{table}]: orbit table has no rows")
+    bad = ~np.all(np.isfinite(r), axis=1)
+    if np.any(bad):
+        raise FormatError(f"{path} [{table}]: {int(bad.sum())} of {len(r)} positions are not "
+                          f"finite (first: row {int(np.argmax(bad))})")
+    radius = np.linalg.norm(r, axis=1)
+    lo, hi = EARTH_ORBIT_RADIUS_M
+    out = (radius < lo) | (radius > hi)
+    if np.any(out):
+        k = int(np.argmax(out))
+        raise FormatError(f"{path} [{table}]: position of row {k} is {radius[k] / 1e3:.6g} km "
+                          f"from the geocentre, outside {lo / 1e3:g} .. {hi / 1e3:g} km (an "
+                          "Earth orbit; metres labelled km, or km labelled m?)")
 
 
 def _orbit_time_system(path, hdu, primary):
