@@ -21,6 +21,7 @@ MAX_SEEDS = 1000               # ensemble members
 MAX_PROCESSES = 64
 MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
+MAX_HARMONICS = 64             # profile from the data: 64 harmonics resolve 1/128 of a turn
 
 
 class FlagError(InputError):
@@ -110,6 +111,9 @@ def check_args(args) -> None:
     _float_in("--cycle-timeout", get("cycle_timeout"), 0.0, MAX_TIMEOUT_S)
     _float_in("--pace", get("pace"), 0.0, MAX_TIMEOUT_S, lo_open=False)
     _float_in("--tobs", get("tobs"), 0.0, 1e8)
+    _int_in("--harmonics", get("harmonics"), 1, MAX_HARMONICS)
+    _float_in("--min-weight", get("min_weight"), 0.0, 1.0, lo_open=False)
+    _float_in("--span", get("span"), 0.0, 1e10)
     if isinstance(get("seeds"), str) and _seed_count(get("seeds")) > MAX_SEEDS:
         raise FlagError(f"--seeds {get('seeds')}: {_seed_count(get('seeds'))} seeds, above the "
                         f"limit {MAX_SEEDS}")

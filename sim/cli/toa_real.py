@@ -9,6 +9,8 @@ import math
 from ephemeris.errors import InputError
 from ephemeris.offline import configure_astropy
 
+MAX_TOA_SPANS = 10_000         # --span: TOAs per file (each one a fit over its photons)
+
 
 def add_real_data_arguments(parser) -> None:
     g = parser.add_argument_group("real event data (instead of simulated dwells)")
@@ -53,6 +55,12 @@ def run_real_data(args) -> int:
                          apply_gti=not args.no_gti)
     if len(events) == 0:
         raise InputError(f"{args.events}: no photons left after the GTI/band/weight cuts")
+    if args.span is not None:
+        t_s = events.times.to_seconds()          # float seconds: ample for a count of spans
+        n_spans = float(t_s.max() - t_s.min()) / args.span
+        if n_spans > MAX_TOA_SPANS:
+            raise FlagError(f"--span {args.span:g}: {n_spans:.3g} spans over the "
+                            f"{args.events} photons, above the limit {MAX_TOA_SPANS}")
     orbit = read_orbit(args.orbit) if args.orbit else None
     phot = photon_phases(events, args.par, orbit)
     if args.template:

@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ephemeris.errors import InputError, InputFileMissing
+from ephemeris.text_files import read_utf8_text
 from flightnav.toa import PulseTemplate
 from sim.formats import FormatError
 
@@ -66,11 +67,12 @@ class GaussianTemplate:
 def read_gauss_template(path) -> GaussianTemplate:
     """Read a pygaussfit/PINT Gaussian template file; a malformed line is refused by number."""
     path = Path(path)
-    if not path.is_file():
+    if not path.exists():
         raise InputFileMissing(f"template file not found: {path}")
+    text = read_utf8_text(path, lambda why: FormatError(f"template {path}: {why}"))
     const = 0.0
     comps: dict[int, dict[str, float]] = {}
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s or s.startswith("#") or set(s) <= {"-"}:
             continue

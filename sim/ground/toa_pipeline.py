@@ -175,8 +175,8 @@ def span_indices(t: MissionTime, span_s: float | None):
     if span_s is None:
         return [order]
     x = t[order] - t[order[0]]
-    k = np.floor(x / span_s).astype(np.int64)
-    return [order[k == j] for j in np.unique(k)]
+    k = np.floor(x / span_s).astype(np.int64)         # non-decreasing: `order` sorts the times
+    return np.split(order, np.flatnonzero(np.diff(k)) + 1)
 
 
 def estimate_toas(phot: PhotonPhases, template_obj, span_s=None, max_false_alarm=1e-3,

@@ -1,0 +1,82 @@
+"""Hostile inputs, flags and sizes of `xnav toa`: a flag that would be accepted silently or run
+without bound is refused before the work, naming the flag, the value and the limit.
+
+Truth: the flags' own meaning. --harmonics 0 gives a profile with no pulse (every TOA then
+`low_snr` with sigma inf, exit 0 before); --min-weight is a photon-weight threshold and weights
+are probabilities in [0, 1], so NaN kept no photon and was reported as 'no photons left'; --span
+1e-3 on the real NICER file (0.28 d of data) asked for 2.4e7 spans (one TOA per photon, run time
+without bound). A text file larger than any real .par (the NANOGrav DMX files are ~100 kB) is
+refused before it is read whole.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+
+from sim.cli import main
+
+DATA = Path(__file__).parent / "data" / "real"
+NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
+J0218_PAR = DATA / "PSR_J0218+4232.par"
+
+
+def _one_line_error(capsys, argv) -> str:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    return err
+
+
+@pytest.mark.parametrize("flag,value,expect", [
+    ("--harmonics", "0", "--harmonics 0: out of range, must be 1 .. 64"),
+    ("--harmonics", "100000", "--harmonics 100000: out of range, must be 1 .. 64"),
+    ("--min-weight", "nan", "--min-weight nan: must be finite, >= 0 and <= 1"),
+    ("--min-weight", "1.5", "--min-weight 1.5: must be finite, >= 0 and <= 1"),
+    ("--span", "inf", "--span inf: must be finite"),
+])
+def test_flag_out_of_its_meaning_is_refused(capsys, flag, value, expect):
+    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                   flag, value])
+    assert expect in err
+
+
+def test_span_that_would_give_a_toa_per_photon_is_refused_before_the_fit(capsys):
+    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                   "--span", "1e-3"])
+    assert "--span 0.001: 2.41e+07 spans" in err and "above the limit 10000" in err
+
+
+def test_span_within_the_bound_still_gives_one_toa_per_span(capsys):
+    # the file is barycentred (TIMEREF SOLARSYSTEM): its TIME column, read here with astropy,
+    # is already the SSB time, so the photons per 2000 s span are counted from it directly
+    import json
+
+    import numpy as np
+    from astropy.io import fits
+
+    with fits.open(NICER) as h:
+        t = np.sort(np.asarray(h["EVENTS"].data["TIME"], np.float64))
+    per_span = np.bincount(np.floor((t - t[0]) / 2000.0).astype(int))
+    assert main(["toa", "--events", str(NICER), "--par", str(J0218_PAR), "--span", "2000",
+                 "--json"]) == 0
+    toas = json.loads(capsys.readouterr().out)["toas"]
+    assert [r["n_events"] for r in toas] == [int(n) for n in per_span if n > 0]
+
+
+def test_oversized_par_and_template_are_refused_before_reading(tmp_path, capsys):
+    big = tmp_path / "big.par"
+    with open(big, "wb") as f:            # sparse: 17 MiB on disk costs nothing
+        f.truncate(17 * 1024**2)
+    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(big)])
+    assert "big.par" in err and "above the limit 16777216 bytes" in err
+    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                   "--template", str(big)])
+    assert "template" in err and "above the limit 16777216 bytes" in err
+
+
+def test_template_directory_is_refused_as_such(tmp_path, capsys):
+    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                   "--template", str(tmp_path)])
+    assert "not a regular file" in err
