@@ -30,6 +30,11 @@ GM_M3S2 = {
     "pluto": 9.77e11,
 }
 GM_SUN_M3S2 = GM_M3S2["sun"]
+
+# body -> radius (km): IAU 2015 nominal values (Sun: nominal solar radius; planets: equatorial)
+BODY_RADII_KM = {"sun": 695_700.0, "mercury": 2_440.5, "venus": 6_051.8, "earth": 6_378.1,
+                 "moon": 1_737.4, "mars": 3_396.2, "jupiter": 71_492.0, "saturn": 60_268.0,
+                 "uranus": 25_559.0, "neptune": 24_764.0}
 T_SUN_S = GM_SUN_M3S2 / C_MPS**3           # 4.925 microseconds
 
 # J2000.0 = JD 2451545.0 (TDB for the mission time type)

@@ -24,6 +24,7 @@ import numpy as np
 from astropy.time import Time
 from oem import OrbitEphemerisMessage
 
+from ephemeris.constants import BODY_RADII_KM, GM_M3S2
 from ephemeris.errors import InputFileMissing
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, mission_to_astropy, mission_to_utc_iso
@@ -35,6 +36,9 @@ CENTERS = (CENTER, "SUN")
 FRAMES = (FRAME, "EME2000")
 TIME_SYSTEM = "TDB"
 KM = 1e3
+MAX_OEM_BYTES = 256 * 1024**2
+# above the Sun's escape speed at its surface (618 km/s): nothing in the solar system is faster
+MAX_SPEED_MPS = 1.0e6
 
 
 def _record_times(records) -> MissionTime:
@@ -109,10 +113,16 @@ def read_oem(path):
 
     CENTER_NAME SOLAR SYSTEM BARYCENTER or SUN (moved to the SSB with DE421), REF_FRAME ICRF or
     EME2000 (rotated to ICRF by the IAU 2000 frame bias, ERFA `bp00`: up to 23 mas, 17 km at
-    1 AU), TIME_SYSTEM TDB and one segment; anything else is refused by keyword."""
+    1 AU), TIME_SYSTEM TDB and one segment; anything else is refused by keyword. The states are
+    checked for what a file in the wrong units or with made-up numbers breaks (`check_states`)."""
     path = Path(path)
+    if path.exists() and not path.is_file():
+        raise FormatError(f"OEM file {path}: not a regular file (a directory, FIFO or device)")
     if not path.is_file():
         raise InputFileMissing(f"OEM file not found: {path}")
+    if path.stat().st_size > MAX_OEM_BYTES:
+        raise FormatError(f"OEM file {path}: {path.stat().st_size} bytes, above the limit "
+                          f"{MAX_OEM_BYTES} bytes")
     try:
         msg = OrbitEphemerisMessage.open(str(path))
     except Exception as exc:
@@ -139,7 +149,67 @@ def read_oem(path):
     if str(md["CENTER_NAME"]).upper() == "SUN":
         r_sun, v_sun = default_de421().posvel("sun", times.to_seconds())
         xv = xv + np.concatenate([r_sun, v_sun], axis=-1)
+    _check_records(path, times, xv)
     return times, xv, cov
+
+
+def _check_records(path, times: MissionTime, xv) -> None:
+    """Every state finite, epochs strictly increasing, no speed above `MAX_SPEED_MPS`."""
+    xv = np.asarray(xv, np.float64)
+    if len(xv) < 2:
+        raise FormatError(f"{path}: {len(xv)} state(s); an ephemeris needs at least 2")
+    bad = ~np.all(np.isfinite(xv), axis=1)
+    if np.any(bad):
+        raise FormatError(f"{path}: state {int(np.argmax(bad))} is not finite")
+    dt = np.diff(times - times[0])
+    if np.any(dt <= 0):
+        raise FormatError(f"{path}: state {int(np.argmax(dt <= 0)) + 1}: epochs must increase "
+                          "strictly")
+    speed = np.linalg.norm(xv[:, 3:], axis=1)
+    if np.any(speed > MAX_SPEED_MPS):
+        k = int(np.argmax(speed))
+        raise FormatError(f"{path}: state {k}: speed {speed[k] / KM:.6g} km/s, above "
+                          f"{MAX_SPEED_MPS / KM:g} km/s (the Sun's escape speed at its surface "
+                          "is 618 km/s; velocities in m/s labelled km/s?)")
+
+
+def check_trajectory(path, times: MissionTime, xv) -> None:
+    """Refuse, for a file flown as a trajectory, states no craft can have: those `read_oem`
+    refuses, a position inside the Sun or a planet, or velocities that disagree with the
+    positions' differences.
+
+    The last is kinematics: over a step dt the mean velocity (r1 - r0) / dt differs from the
+    mean of the end velocities by at most the change of velocity over the step, which is at most
+    |v1 - v0| plus the gravity there (sum of GM / d^2 over DE421's bodies at either end) times
+    dt; tolerance twice that, plus the file's 14-digit rounding of the positions. Velocities in
+    m/s labelled km/s, positions in the wrong unit, or states made up miss it by orders of
+    magnitude."""
+    xv = np.asarray(xv, np.float64)
+    _check_records(path, times, xv)
+    dt = np.diff(times - times[0])
+    r, v = xv[:, :3], xv[:, 3:]
+    eph = default_de421()
+    t_s = times.to_seconds()
+    accel = np.zeros(len(r))
+    for body, radius_km in BODY_RADII_KM.items():
+        d = np.linalg.norm(r - eph.position(body, t_s), axis=1)
+        inside = d < radius_km * KM
+        if np.any(inside):
+            k = int(np.argmax(inside))
+            raise FormatError(f"{path}: state {k} is inside the {body} ({d[k] / KM:.0f} km from "
+                              f"its centre, radius {radius_km:g} km)")
+        accel += GM_M3S2[body] / d**2
+    v_from_r = np.diff(r, axis=0) / dt[:, None]
+    mismatch = np.linalg.norm(v_from_r - 0.5 * (v[1:] + v[:-1]), axis=1)
+    a_step = np.maximum(accel[1:], accel[:-1])
+    rounding = 2e-13 * np.linalg.norm(r[1:], axis=1) / dt
+    tol = 2.0 * (np.linalg.norm(np.diff(v, axis=0), axis=1) + a_step * dt) + rounding
+    if np.any(mismatch > tol):
+        k = int(np.argmax(mismatch / tol))
+        raise FormatError(f"{path}: states {k}-{k + 1}: the velocities differ from the "
+                          f"positions' difference by {mismatch[k] / KM:.6g} km/s over "
+                          f"{dt[k]:g} s (at most {tol[k] / KM:.3g} km/s under gravity): "
+                          "velocity or position in the wrong unit, or not one trajectory")
 
 
 def _frame_bias() -> np.ndarray:
@@ -153,4 +223,4 @@ def _times_from_astropy(epochs) -> MissionTime:
     return MissionTime.from_jd(t.jd1, t.jd2)
 
 
-__all__ = ["write_oem", "read_oem", "utc_iso"]
+__all__ = ["write_oem", "read_oem", "check_trajectory", "utc_iso"]

@@ -22,7 +22,7 @@ import warnings
 
 import numpy as np
 
-from ephemeris.constants import AU_M, DAY_S, JD_J2000
+from ephemeris.constants import AU_M, BODY_RADII_KM, DAY_S, JD_J2000
 from ephemeris.errors import InputError
 from ephemeris.frames import ecliptic_to_icrf
 from ephemeris.planets import default_de421
@@ -57,10 +57,7 @@ MAX_CLOCK_NOISE_FACTOR = 100.0    # truth clock noise / the filter's, at most
 MAX_EPHEMERIS_ERROR_KM = 1.0e4    # truth minus DE421 offset amplitude per body
 MAX_DM_DISTANCE_FRAC_SIGMA = 2.0  # log-normal sigma of a DM distance
 
-# body -> radius (km): IAU 2015 nominal values (Sun: nominal solar radius; planets: equatorial)
-BODY_RADII_KM = {"sun": 695_700.0, "mercury": 2_440.5, "venus": 6_051.8, "earth": 6_378.1,
-                 "moon": 1_737.4, "mars": 3_396.2, "jupiter": 71_492.0, "saturn": 60_268.0,
-                 "uranus": 25_559.0, "neptune": 24_764.0}
+# body radii (IAU 2015 nominal): ephemeris.constants.BODY_RADII_KM, shared with the truth
 
 
 def _onboard_window_s():

@@ -30,7 +30,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ephemeris.constants import AU_M, C_MPS, L_B, SRP_PRESSURE_1AU_NM2
+from ephemeris.constants import (AU_M, BODY_RADII_KM, C_MPS, DAY_S, L_B,
+                                 SRP_PRESSURE_1AU_NM2)
+from ephemeris.errors import InputError
 from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, _as_jd, default_de421
 
 _C2 = C_MPS * C_MPS
@@ -243,6 +245,10 @@ class _GaussMarkovPath:
                          for c3, c2, c1, c0 in self._cubics[i]])
 
 
+class CollisionError(InputError):
+    """The truth's trajectory from the state the user gave enters the Sun or a planet."""
+
+
 class TruthDynamics:
     """Right-hand side of the truth ODE, state ``[r(3), v(3), TDB - tau]``, time from ``t_ref_s``."""
 
@@ -261,6 +267,10 @@ class TruthDynamics:
         self.t_ref_s = float(t_ref_s)
         self._P = np.zeros((len(names), 3))
         self.n_calls = 0
+        # a state inside a body ends the integration (a collision course, e.g. a static start
+        # at the SSB falls into the Sun: minutes of ever smaller steps, then nonsense, before)
+        self.radii_m = np.array([BODY_RADII_KM.get(b, 0.0) * 1e3 for b in names])
+        self.names = names
 
     def acceleration(self, t_s, r, v):
         """Total acceleration (m/s^2) and dTDB/dtau - 1 at absolute TDB ``t_s``."""
@@ -270,6 +280,13 @@ class TruthDynamics:
         d = r - self._P
         d2 = np.einsum("ij,ij->i", d, d)
         dn = np.sqrt(d2)
+        if np.any(dn < self.radii_m):
+            k = int(np.argmax(self.radii_m - dn))
+            raise CollisionError(f"truth: the craft's trajectory enters the {self.names[k]} at "
+                                 f"{(t_s - self.t_ref_s) / DAY_S:.3f} days into the arc "
+                                 f"({dn[k] / 1e3:.0f} km from its centre, radius "
+                                 f"{self.radii_m[k] / 1e3:g} km): the initial state leads into "
+                                 "it (trajectory.position_au / velocity_kms)")
         a = -(self.gm / (d2 * dn)) @ d
         ds = d[self.isun]
         rs = dn[self.isun]

@@ -10,8 +10,11 @@ import numpy as np
 
 from ephemeris.timescales import MissionTime
 from sim.formats import FormatError
-from sim.formats.oem import read_oem
+from sim.formats.oem import check_trajectory, read_oem
 from sim.truth.kinematics import einstein_rate
+
+# Lagrange through more than 16 points oscillates between them (Runge) with no gain
+MAX_LAGRANGE_DEGREE = 15
 
 
 class OemTrajectory:
@@ -82,11 +85,17 @@ def load_oem_trajectory(path) -> OemTrajectory:
     from oem import OrbitEphemerisMessage
 
     times, xv, _ = read_oem(path)
+    check_trajectory(path, times, xv)
     seg = next(iter(OrbitEphemerisMessage.open(str(path)).segments))
     method = str(seg.metadata["INTERPOLATION"]).upper() if "INTERPOLATION" in seg.metadata \
         else "LAGRANGE"
     if method != "LAGRANGE":
         raise FormatError(f"{path}: INTERPOLATION = {method} not supported (LAGRANGE)")
-    degree = int(seg.metadata["INTERPOLATION_DEGREE"]) if "INTERPOLATION_DEGREE" in \
-        seg.metadata else 5
+    text = str(seg.metadata["INTERPOLATION_DEGREE"]) if "INTERPOLATION_DEGREE" in \
+        seg.metadata else "5"
+    degree = int(text) if text.strip().isdigit() else -1
+    if not 1 <= degree <= min(MAX_LAGRANGE_DEGREE, len(xv) - 1):
+        raise FormatError(f"{path}: INTERPOLATION_DEGREE = {text} not supported (1 .. "
+                          f"{min(MAX_LAGRANGE_DEGREE, len(xv) - 1)}: degree 0 holds each state "
+                          "constant, a degree above the state count cannot be fitted)")
     return OemTrajectory(times, xv, degree=degree)
