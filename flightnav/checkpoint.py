@@ -17,7 +17,9 @@ Layout (big-endian):
     trailer : CRC32 of header + payload u32
 
 Nothing here does I/O: the navigator builds the bytes, the host stores them. Decoding never
-raises on a bad blob: it returns a `CheckpointStatus`.
+raises on a bad blob: it returns a `CheckpointStatus`. A valid CRC says the bytes are the ones
+written, not that what was written can be flown (a writer's bug, a blob forged or from another
+mission phase): `contents_ok` checks the decoded values before any is used.
 """
 
 from __future__ import annotations
@@ -88,6 +90,51 @@ def decode(blob, n_filter: int, names, config):
     if not isinstance(state, dict):
         return CheckpointStatus.BAD_PAYLOAD, None
     return CheckpointStatus.OK, state
+
+
+# ---- what a decoded state must satisfy before it is used ---------------------------------------
+
+MAX_CYCLE = 2**31 - 1
+SYMMETRY_RTOL = 1e-9             # |P - P^T| relative to the largest variance
+
+
+def _count_ok(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= MAX_CYCLE
+
+
+def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) -> bool:
+    """Whether a decoded state can be flown: cycle k in 0 .. MAX_CYCLE and not after cycle
+    `not_after` (now), 0 <= k_state <= k, every counter a non-negative integer, x finite, P
+    finite, symmetric (to SYMMETRY_RTOL) and positive definite (Cholesky), TDB - tau and the
+    last accepted epoch finite, the latter between the grid's start and the state epoch, and
+    the schedule's pulsar indices inside the table. `grid_s(k)`: the epoch of cycle k."""
+    if not all(_count_ok(d.get(name)) for name in _NAV_INTS):
+        return False
+    k, k_state = d["k"], d["k_state"]
+    if k_state > k or (not_after is not None and k > int(not_after)):
+        return False
+    if not all(_count_ok(v) for v in list(d["fault_counts"].values()) + list(d["log_by_code"])):
+        return False
+    x = np.asarray(d["x"], dtype=np.float64)
+    P = np.asarray(d["P"], dtype=np.float64)
+    if x.shape != (n_filter,) or P.shape != (n_filter * n_filter,):
+        return False
+    P = P.reshape(n_filter, n_filter)
+    if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
+        return False
+    scale = float(np.max(np.abs(np.diag(P))))
+    if not scale > 0.0 or np.max(np.abs(P - P.T)) > SYMMETRY_RTOL * scale:
+        return False
+    try:
+        np.linalg.cholesky(P)
+    except np.linalg.LinAlgError:
+        return False
+    t_accept, tdb_tau = float(d["t_last_accept_s"]), float(d["tdb_minus_tau_s"])
+    if not (np.isfinite(tdb_tau) and grid_s(0) - 1e-6 <= t_accept <= grid_s(k_state) + 1e-6):
+        return False
+    sch = d["schedule"]
+    return (-1 <= int(sch["target"]) < n_pulsars and 0 <= int(sch["rr"]) < max(n_pulsars, 1)
+            and int(sch["left"]) >= 0 and len(sch["skip"]) == n_pulsars)
 
 
 # ---- the parts' state <-> plain JSON values ----------------------------------------------------

@@ -67,11 +67,20 @@ class ResetRestoreMixin:
         cache[id(model)] = (model, text)
         return text
 
-    def restore(self, blob, k_now=None, from_text=None) -> int:
+    def restore(self, blob, k_now=None, from_text=None, not_after=None) -> int:
         """Restore a checkpoint into this freshly built navigator, then carry it to cycle
         `k_now` (prediction only). Returns a CheckpointStatus; on anything but OK the host
-        cold-starts a fresh navigator (`cold_start`)."""
+        cold-starts a fresh navigator (`cold_start`). A checkpoint from after cycle `not_after`
+        (or `k_now`), or with impossible contents behind a good CRC, is BAD_CONTENTS."""
         status, state = ck.decode(blob, self.n_filter, self.pulsar_names, self.config)
+        limit = not_after if not_after is not None else k_now
+        if status == CheckpointStatus.OK:
+            try:
+                if not ck.contents_ok(state, self.n_filter, len(self.pulsar_names),
+                                      self._grid_s, limit):
+                    status = CheckpointStatus.BAD_CONTENTS
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+                status = CheckpointStatus.BAD_PAYLOAD
         if status == CheckpointStatus.OK:
             try:
                 ck.set_navigator_state(self, state, from_text or model_from_text)
@@ -123,7 +132,7 @@ def restart_navigator(build, blob, k_now: int, uplinks, ground_state, every_cycl
     nav.checkpoint_every_cycles = int(every_cycles)
     status = -1
     if blob is not None:
-        status = nav.restore(blob)              # at the checkpoint's own cycle
+        status = nav.restore(blob, not_after=k_now)     # at the checkpoint's own cycle
     if status == CheckpointStatus.OK:
         k_ck = nav.k
         ck.catch_up(nav, k_now)

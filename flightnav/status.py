@@ -192,3 +192,6 @@ class CheckpointStatus(IntEnum):
     WRONG_PULSARS = 6            # written by a navigator with another pulsar set
     WRONG_CONFIG = 7             # another t0, cycle length or filter-state size
     BAD_PAYLOAD = 8              # CRC good but the payload does not decode (a writer bug)
+    BAD_CONTENTS = 9             # CRC good, payload decodes, but a value is impossible: cycle
+    #                              out of range or after now, state not finite, covariance not
+    #                              symmetric positive definite, epochs or counters inconsistent
