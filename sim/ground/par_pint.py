@@ -53,14 +53,15 @@ def pint_text(text: str) -> str:
                      if not (ln.split() and ln.split()[0].upper() in CATALOGUE)) + "\n"
 
 
-def pint_model(text: str):
-    """PINT's model of a .par text (catalogue fields left out); TZR clock files off."""
+def pint_model(text: str, source: str = "<par text>"):
+    """PINT's model of a .par text (catalogue fields left out); TZR clock files off; a TZRSITE
+    PINT does not know offline refused (`source` names the file in the error)."""
     # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.models import get_model
 
     model = get_model(io.StringIO(pint_text(text)))
     if "TZRSITE" in model.params and model.TZRSITE.value:
-        _without_clock_files(model.TZRSITE.value)
+        _without_clock_files(model.TZRSITE.value, source)
     return model
 
 
@@ -88,11 +89,28 @@ def _phase_float(k, f) -> tuple[int, float]:
     return int(np.asarray(k).ravel()[0]), float(np.asarray(f).ravel()[0])
 
 
-def _without_clock_files(site: str) -> None:
+def _known_site(site: str) -> bool:
+    """Whether PINT knows `site` (a name or alias) from its own observatory list; an unknown
+    one would send astropy to download its site registry (nothing may download)."""
+    # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
+    import pint.observatory.special_locations  # noqa: F401  (registers @, coe, ... first)
+    from pint.observatory import Observatory
+
+    known = Observatory.names_and_aliases()
+    site = site.lower()
+    return site in known or any(site in (a.lower() for a in aliases)
+                                for aliases in known.values())
+
+
+def _without_clock_files(site: str, source: str = "<par text>") -> None:
     """Offline: no GPS or observatory clock files for `site` (PINT would download them)."""
     # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.observatory import get_observatory
 
+    if not _known_site(site):
+        raise ParFileError(source, None, "TZRSITE", f"site {site!r} is not an observatory PINT "
+                           "knows offline (its names and aliases, e.g. gbt, ao, @, coe); an "
+                           "unknown one would need a download")
     obs = get_observatory(site)
     if hasattr(obs, "_clock"):
         obs.apply_gps2utc = False
@@ -114,7 +132,7 @@ def convert_tzr(par: ParFile, model=None) -> ParFile:
 def convert_tzr_with_pint(par: ParFile, model=None) -> ParFile:
     """`convert_tzr` by PINT for any site (see module)."""
     setup_pint_offline()
-    model = model or pint_model(par.to_text(comments=False))
+    model = model or pint_model(par.to_text(comments=False), par.source)
     probe = barycentric_toas([int(par.get_float("PEPOCH"))], [0.0], planets=_planets(par))
     tz = model.get_TZR_toa(probe)
     ph = model.phase(tz, abs_phase=False)
@@ -170,7 +188,7 @@ def compare_ssb_phase(path, n: int = N_EPOCHS) -> dict:
     """Our SSB phase vs PINT's for one .par file; see the module docstring."""
     setup_pint_offline()
     text = Path(path).read_text(encoding="utf-8")
-    model = pint_model(text)
+    model = pint_model(text, str(path))
     ours, par, converted = load_for_flight(path, model)
     mjd_int, mjd_frac = span_epochs(par, n)
     toas = barycentric_toas(mjd_int, mjd_frac, planets=_planets(par))

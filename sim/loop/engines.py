@@ -303,18 +303,45 @@ def _dask_client(workers, address):
     from dask.distributed import Client, LocalCluster
 
     if address is not None:
-        try:
-            return Client(address, timeout=SCHEDULER_TIMEOUT_S), None
-        except (OSError, TimeoutError, ValueError) as exc:
-            why = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-            raise EngineError(f"dask scheduler {address}: not reachable within "
-                              f"{SCHEDULER_TIMEOUT_S:g} s ({why[:160]})") from None
+        return _remote_client(Client, address), None
     # a local cluster's scheduler reports a task whose worker died at once (KilledWorker), so
     # that the retries here are the only ones and mean the same as the process pool's
     with dask.config.set({"distributed.scheduler.allowed-failures": 0}):
         cluster = LocalCluster(n_workers=workers, threads_per_worker=1,
                                processes=True, dashboard_address=None)
     return Client(cluster), cluster
+
+
+def _remote_client(client_cls, address):
+    """A client of the scheduler at `address`, connected and answering (its scheduler_info)
+    within SCHEDULER_TIMEOUT_S, else EngineError. `Client(timeout=...)` bounds the connect only:
+    a socket that accepts and never speaks dask held the command for ever, and one that answers
+    garbage raised whatever the protocol decoder met (struct.error, ...). The attempt runs in a
+    daemon thread so that a peer that never answers cannot keep the command (or its exit)."""
+    box: dict = {}
+
+    def connect():
+        try:
+            client = client_cls(address, timeout=SCHEDULER_TIMEOUT_S)
+            client.scheduler_info()              # the first answer, not just an open socket
+            box["client"] = client
+        except BaseException as exc:  # noqa: BLE001 - any failure of a hostile peer is its own
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="xnav-dask-connect", daemon=True)
+    thread.start()
+    thread.join(SCHEDULER_TIMEOUT_S + 2.0)
+    if "client" in box:
+        return box["client"]
+    exc = box.get("error")
+    if exc is None:
+        why = "connected, but no dask scheduler answered"
+    else:
+        text = str(exc).strip()
+        why = f"{type(exc).__name__}: {text.splitlines()[0][:160]}" if text else \
+            type(exc).__name__
+    raise EngineError(f"dask scheduler {address}: not reachable within "
+                      f"{SCHEDULER_TIMEOUT_S:g} s ({why})")
 
 
 DASK_PARTIAL_EVERY = 0.05   # each report is a message to the scheduler and on to the client
