@@ -185,7 +185,8 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
                   ["--config", str(run_path), "--summary-fd", str(sum_w), *links.inst_args],
                   (*links.inst_fds, sum_w), wd / "instrument.log")
     os.close(sum_w)
-    tel = _Telemetry(n_cycles, plan, progress, on_cycle)
+    tel = _Telemetry(n_cycles, plan, progress, on_cycle, watchdog_s,
+                     silence_s=FSW_SILENCE_S + 3.0 * cycle_timeout_s + watchdog_s)
     fsw, tm_r = None, None
     try:
         links.instrument_started()
@@ -202,6 +203,8 @@ def run_hil(scn, fault_spec=None, fault_seed: int = 0, link: str = "pipe", pace_
                                         ["--restart", str(doc_path)], keep=plan.pending)
         got, records = tel.got, tel.records
         status, error = _process_status(fsw, inst, wd, got)
+        if tel.lost_reason:
+            status, error = "fsw_lost", tel.lost_reason
         inst_summary = _read_summary(sum_r)
     finally:
         for proc in (fsw, inst):
@@ -292,10 +295,33 @@ class _Links:
         self.host_ends = []
 
 
-class _Telemetry:
-    """The ground's copy of the nav-solution records and each FSW host's last link status."""
+# telemetry silence of a running (not stopped) FSW host taken for a hung one, on top of the
+# cycle deadlines it may legitimately wait through: its start (imports, the load) takes seconds
+FSW_SILENCE_S = 60.0
 
-    def __init__(self, n_cycles: int, plan: RestartPlan, progress, on_cycle):
+
+def process_stopped(pid: int) -> bool:
+    """Whether process `pid` is stopped (SIGSTOP, SIGTSTP: state T or t in /proc/PID/stat);
+    False where /proc is absent (the silence bound still ends the wait)."""
+    try:
+        stat = Path(f"/proc/{pid}/stat").read_text()
+    except OSError:
+        return False
+    return stat.rpartition(")")[2].split()[:1] in (["T"], ["t"])
+
+
+class _Telemetry:
+    """The ground's copy of the nav-solution records and each FSW host's last link status.
+
+    The ground watches the flight host as the flight host watches the instrument: a host that
+    is stopped (SIGSTOP) for longer than `watchdog_s`, or that sends no telemetry for
+    `silence_s`, is killed and reported lost (`lost_reason`); before, a stopped host held the
+    harness for ever (it is alive, so its pipe never closes)."""
+
+    def __init__(self, n_cycles: int, plan: RestartPlan, progress, on_cycle,
+                 watchdog_s: float = 5.0, silence_s: float = FSW_SILENCE_S):
+        self.watchdog_s, self.silence_s = float(watchdog_s), float(silence_s)
+        self.lost_reason = ""
         self.records = np.zeros(n_cycles, dtype=ep.NAV_SOLUTION_DTYPE)
         self.got = np.zeros(n_cycles, dtype=bool)
         self.per_host_links: list = []
@@ -313,10 +339,18 @@ class _Telemetry:
         killed = False
         t_kill, self.t_kill = self.t_kill, None     # the previous host's kill (this restarts it)
         n = len(self.got)
+        last_t, stopped_since = time.monotonic(), None
         while True:
-            ready, _, _ = select.select([tm_r], [], [], 1.0)
+            ready, _, _ = select.select([tm_r], [], [], min(1.0, self.watchdog_s / 4))
             if ready:
                 rx.poll()
+            now = time.monotonic()
+            if rx.packets:
+                last_t, stopped_since = now, None
+            elif fsw.poll() is None and self._host_lost(fsw, now, last_t, stopped_since):
+                break
+            elif stopped_since is None and fsw.poll() is None and process_stopped(fsw.pid):
+                stopped_since = now
             for apid, pkt in rx.packets:
                 if apid == ep.APID_NAV_SOLUTION:
                     rec = ep.decode_nav_solution(pkt)
@@ -344,6 +378,22 @@ class _Telemetry:
                 break
         self.per_host_links.append(link_counts)
         return killed
+
+    def _host_lost(self, fsw, now: float, last_t: float, stopped_since) -> bool:
+        """Kill and report a flight host stopped for watchdog_s or silent for silence_s."""
+        if stopped_since is not None and now - stopped_since > self.watchdog_s \
+                and process_stopped(fsw.pid):
+            why = (f"FSW host process stopped (SIGSTOP) for {now - stopped_since:.1f} s "
+                   f"(limit {self.watchdog_s:g} s), no telemetry for {now - last_t:.1f} s: killed")
+        elif now - last_t > self.silence_s:
+            why = (f"FSW host process sent no telemetry for {now - last_t:.1f} s (limit "
+                   f"{self.silence_s:g} s): hung, killed")
+        else:
+            return False
+        fsw.kill()
+        fsw.wait()
+        self.lost_reason = f"{why} after {self.first_missing()} cycles"
+        return True
 
 
 def _read_summary(sum_r) -> dict:
