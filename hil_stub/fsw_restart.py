@@ -47,11 +47,18 @@ def store_checkpoint(path, blob: bytes) -> None:
     os.replace(tmp, path)
 
 
+MAX_CHECKPOINT_BYTES = 64 * 1024**2     # a checkpoint of 100 pulsars' tables is ~1 MB
+
+
 def load_checkpoint(path):
-    """The stored blob, or None when there is none (never stored, or unreadable)."""
+    """The stored blob, or None when there is none (never stored, unreadable, not a regular
+    file or larger than MAX_CHECKPOINT_BYTES: a FIFO would hang the restart, a huge file fill
+    memory); the restore then refuses nothing and the host cold-starts."""
     try:
+        if not os.path.isfile(path) or os.path.getsize(path) > MAX_CHECKPOINT_BYTES:
+            return None
         with open(path, "rb") as fh:
-            return fh.read()
+            return fh.read(MAX_CHECKPOINT_BYTES + 1)
     except OSError:
         return None
 

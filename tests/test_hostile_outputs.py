@@ -109,3 +109,27 @@ def test_replay_of_a_recording_whose_name_leaves_out_is_refused(tmp_path, capsys
     err = _one_line_error(capsys, ["replay", str(tmp_path / "rec.fits"), "--quiet"])
     assert "'../../x'" in err and "--out" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.fits"]
+
+
+def test_scenario_file_larger_than_the_limit_is_refused_before_reading(tmp_path, capsys):
+    big = tmp_path / "big.toml"
+    with open(big, "wb") as f:              # sparse: 2 MiB of nothing on disk
+        f.truncate(2 * 1024**2)
+    err = _one_line_error(capsys, ["run", str(big), "--quiet", "--out", str(tmp_path / "o")])
+    assert "big.toml" in err and "above the limit 1048576 bytes" in err
+
+
+def test_hil_checkpoint_that_is_a_fifo_or_too_large_is_not_read(tmp_path):
+    # a restart that would block on a FIFO, or read a huge file whole, cold-starts instead
+    from hil_stub.fsw_restart import MAX_CHECKPOINT_BYTES, load_checkpoint
+
+    fifo = tmp_path / "ck.fifo"
+    os.mkfifo(fifo)
+    assert load_checkpoint(fifo) is None
+    big = tmp_path / "ck.bin"
+    with open(big, "wb") as f:
+        f.truncate(MAX_CHECKPOINT_BYTES + 1)
+    assert load_checkpoint(big) is None
+    small = tmp_path / "ok.bin"
+    small.write_bytes(b"XNCK")
+    assert load_checkpoint(small) == b"XNCK"

@@ -279,6 +279,9 @@ def loads(text: str, source: str = "<string>") -> Scenario:
     return from_dict(data, source=source, complete=complete)
 
 
+MAX_SCENARIO_BYTES = 1024**2          # the packaged scenarios are ~5 kB
+
+
 def load(path) -> Scenario:
     """Load a scenario file (a path, or the name of one shipped with the package)."""
     p = Path(path)
@@ -296,6 +299,9 @@ def load(path) -> Scenario:
         p = packaged
     if not p.is_file():
         raise ScenarioError(f"{p}: not a regular file (a directory, FIFO or device is refused)")
+    if p.stat().st_size > MAX_SCENARIO_BYTES:
+        raise ScenarioError(f"{p}: {p.stat().st_size} bytes, above the limit "
+                            f"{MAX_SCENARIO_BYTES} bytes for a scenario file")
     try:
         text = p.read_text(encoding="utf-8")
     except OSError as exc:
