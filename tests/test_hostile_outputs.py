@@ -133,3 +133,26 @@ def test_hil_checkpoint_that_is_a_fifo_or_too_large_is_not_read(tmp_path):
     small = tmp_path / "ok.bin"
     small.write_bytes(b"XNCK")
     assert load_checkpoint(small) == b"XNCK"
+
+
+@pytest.mark.parametrize("where", ["directory", "unwritable"])
+def test_tim_into_a_directory_or_an_unwritable_place_is_refused_before_the_work(
+        tmp_path, capsys, toa_inputs, monkeypatch, where):
+    # refused in the flag checks, before any photon is read: the event reader must not run
+    import sim.formats.ogip_events as ogip
+
+    def not_reached(*a, **k):
+        raise AssertionError("the work started before the output was checked")
+    monkeypatch.setattr(ogip, "read_events", not_reached)
+    ev, par, _ = toa_inputs
+    target = str(tmp_path) if where == "directory" else "/proc/xnav_test.tim"
+    err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
+                                   "--tim", target])
+    assert f"--tim {target}" in err
+
+
+def test_trajectory_kind_of_the_wrong_type_is_refused(tmp_path, capsys):
+    scn = _scenario(tmp_path)
+    scn.write_text(scn.read_text().replace('kind = "static"', "kind = [1]"))
+    err = _one_line_error(capsys, ["run", str(scn), "--quiet", "--out", str(tmp_path / "o")])
+    assert "trajectory.kind: must be a string" in err
