@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import os
 import sys
-from pathlib import Path
 
 from ephemeris.constants import DAY_S
 from sim.loop.progress import ProgressBar, show_cache_builds
