@@ -4,11 +4,14 @@ A TOA line is ``name freq_MHz MJD error_us site [-flag value ...]``. The MJD is 
 exact two-part time with 16 decimals (1e-16 d = 9 ps). Our TOAs are SSB TDB epochs, so the site
 is ``@`` (barycentre) and the frequency 0 (Tempo/Tempo2/PINT: infinite, no dispersion delay).
 The reader understands FORMAT 1 TOA lines, comments (``#``, ``C ``) and the FORMAT/MODE
-commands; any other command (INCLUDE, JUMP, TIME, EFAC, ...) is refused by name and line.
+commands; any other command (INCLUDE, JUMP, TIME, EFAC, ...) is refused by name and line, and
+so is a TOA whose MJD is not finite, whose error is not finite and positive or whose frequency
+is negative or not finite.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
@@ -78,6 +81,11 @@ def read_tim(path) -> list[TimToa]:
         except Exception:
             raise FormatError(f"{path}, line {lineno}: command or malformed TOA "
                               f"{parts[0]!r} not supported") from None
+        if not (mjd.is_finite() and math.isfinite(err) and err > 0 and math.isfinite(freq)
+                and freq >= 0):
+            raise FormatError(f"{path}, line {lineno}: TOA {parts[0]!r} needs a finite MJD, a "
+                              f"finite positive error and a frequency >= 0 (MHz; 0 = infinite)"
+                              f", got {parts[2]}, {parts[3]}, {parts[1]}")
         rest = parts[5:]
         if len(rest) % 2:
             raise FormatError(f"{path}, line {lineno}: flags must come in -key value pairs")
