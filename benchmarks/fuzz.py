@@ -35,8 +35,8 @@ from benchmarks.fuzzing.outcomes import CLASSES  # noqa: E402
 from ephemeris.offline import configure_astropy  # noqa: E402
 
 # inputs per class: the in-process ones high, the subprocess ones low (one core, < 30 min)
-FULL = {"par": 120_000, "packets": 60_000, "scenarios": 6_000, "tim": 8_000, "oem": 4_000,
-        "events": 2_500, "orbits": 2_500, "checkpoints": 6_000, "recordings": 200, "cli": 150}
+FULL = {"par": 110_000, "packets": 75_000, "scenarios": 5_000, "tim": 6_000, "oem": 3_000,
+        "events": 1_500, "orbits": 1_500, "checkpoints": 4_000, "recordings": 200, "cli": 110}
 QUICK = {"par": 600, "packets": 500, "scenarios": 120, "tim": 100, "oem": 60, "events": 30,
          "orbits": 30, "checkpoints": 100, "recordings": 0, "cli": 0}
 

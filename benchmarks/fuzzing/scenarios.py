@@ -8,7 +8,8 @@ standard library's `tomllib`):
   wrong_refusal.
 - value and structure edits (`textmut.mutate_lines`: a value replaced by an extreme, a line
   deleted or duplicated, a truncation, a byte flip) and value edits of the same type (x10, /10,
-  negated, +1, a boolean flipped). Accepted: every scalar or list that tomllib reads in a
+  negated, +1, a boolean flipped; a vector doubled, zeroed, NaN, 1e300, one element short or
+  long). Accepted: every scalar or list that tomllib reads in a
   `[section]` of the mutated text appears unchanged in the resolved scenario (no silent drop or
   coercion of a value the user wrote).
 A refusal must be a ScenarioError (an InputError) with one line.
@@ -102,7 +103,8 @@ def value_edit(text: str, rng) -> str:
         new = ["x", "", v.upper(), v + " "][int(rng.integers(4))]
     elif isinstance(v, list) and v and all(isinstance(x, (int, float)) and not isinstance(x, bool)
                                            for x in v):
-        new = [x * 2 for x in v]
+        new = [[x * 2 for x in v], [0.0] * len(v), [float("nan")] * len(v),
+               [1e300] * len(v), v[:-1], v + v[-1:]][int(rng.integers(6))]
     else:
         return mutate_lines(text, rng)
     lines[i] = f"{key}= {_toml_value(new)}"
