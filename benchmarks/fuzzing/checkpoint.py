@@ -9,8 +9,8 @@ blob's meaning, not from the restore code:
   from 0; the filter epoch is not ahead of the clock);
 - every event, dwell, fault and log counter a non-negative integer;
 - x finite, |r| between 1e6 m and 1000 AU from the SSB, |v| below 618 km/s (the solar escape
-  speed at the Sun's surface); P finite, symmetric (1e-9 relative) and positive definite
-  (numpy's Cholesky);
+  speed at the Sun's surface); P finite, symmetric (each pair to 1e-9 of sqrt(P_ii P_jj)) and
+  positive definite (numpy's Cholesky of its symmetric part);
 - nis NaN (no measurement yet) or finite >= 0; TDB - tau finite and below 1e3 s in size (its
   rate is ~1.6e-8: 5 s over a ten-year mission); t_last_accept_s finite;
 - schedule: mode one of DWELL/SLEW/IDLE (0, 1, 2), target -1 .. n_pulsars - 1, rr and the
@@ -49,15 +49,13 @@ class NoEvents:
 
 
 def navigator_and_blob(n_steps: int = 5):
-    import json as _json
-
     from sim.ground.flight_load import flight_load, make_navigator
     from sim.scenario import schema as scenario
     from sim.scenario.specs import ground_spec, truth_spec
     from sim.truth.world import build_world
 
     scn = scenario.load("short_consistency").replace(scenario={"days": 2.0})
-    doc = _json.loads(_json.dumps(flight_load(ground_spec(scn), build_world(truth_spec(scn)))))
+    doc = json.loads(json.dumps(flight_load(ground_spec(scn), build_world(truth_spec(scn)))))
     nav = make_navigator(doc)
     for _ in range(n_steps):
         nav.step(NoEvents())
@@ -124,10 +122,11 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int) -> str:
         return "x/P non-finite"
     if not (1e6 <= np.linalg.norm(x[:3]) <= 1000 * AU_M and np.linalg.norm(x[3:6]) < 618e3):
         return "position/velocity unphysical"
-    if np.max(np.abs(P - P.T)) > 1e-9 * np.max(np.abs(P)):
+    scale = np.sqrt(np.abs(np.outer(np.diag(P), np.diag(P))))
+    if np.any(np.abs(P - P.T) > 1e-9 * scale):           # a correlation off by > 1e-9
         return "P not symmetric"
     try:
-        np.linalg.cholesky(P)
+        np.linalg.cholesky(0.5 * (P + P.T))     # numpy reads one triangle: test the whole
     except np.linalg.LinAlgError:
         return "P not positive definite"
     nis = s["nis"]
@@ -181,7 +180,7 @@ def fuzz_checkpoints(n: int, rng, navigator=None, blob=None) -> Tally:
                 else:
                     tally.add("wrong_refusal", what, f"valid state refused: status {got}")
             elif why_invalid:
-                tally.add("silently_wrong", what, f"restored although invalid ({why_invalid})")
+                tally.add("silently_wrong", what, f"restored although invalid: {why_invalid}")
             elif not finite:
                 tally.add("silently_wrong", what, "restored, then a non-finite estimate")
             else:

@@ -5,7 +5,8 @@ garbage (`junk_server`).
 
 Oracle per case:
 - hang: past the timeout; traceback: 'Traceback' on stderr, or an exit status other than 0/2;
-- clear_error: exit status 2 and the last stderr line an 'error:' line;
+- clear_error: exit status 2 and the last stderr line an 'error:' line (or `par check`'s
+  documented exit 1 with its JSON verdict 'refused');
 - an accepted run (exit 0) is ran_ok only if the files it was given are unchanged (SHA-256
   before and after: a command never overwrites its inputs), its `--json` output parses, and,
   for `par convert`, the converted file's phase (our `TimingModel`) equals PINT's absolute
@@ -20,6 +21,7 @@ import json
 import os
 import resource
 import shlex
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -162,17 +164,37 @@ def _convert_wrong(argv) -> str:
     return why if verdict == "disagree" else ""
 
 
+def _kill_group(pgid: int) -> None:
+    try:
+        os.killpg(pgid, signal.SIGKILL)
+    except (ProcessLookupError, PermissionError):
+        pass
+
+
 def run_case(argv, inputs, workdir: Path, timeout_s: float):
     """(class, why) of one command line."""
     xnav = str(Path(sys.executable).parent / "xnav")
     before = _sha(inputs)
+    # its own process group: on a timeout the whole group goes (pool or dask workers too)
+    proc = subprocess.Popen([xnav, *argv], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                            text=True, stdin=subprocess.DEVNULL, cwd=workdir,
+                            preexec_fn=_limit_memory, start_new_session=True)
     try:
-        p = subprocess.run([xnav, *argv], capture_output=True, text=True, timeout=timeout_s,
-                           stdin=subprocess.DEVNULL, cwd=workdir, preexec_fn=_limit_memory)
+        stdout, stderr = proc.communicate(timeout=timeout_s)
     except subprocess.TimeoutExpired:
+        _kill_group(proc.pid)
+        proc.communicate()
         return "hang", f"no answer in {timeout_s:g} s"
+    _kill_group(proc.pid)                     # anything it left behind
+    p = subprocess.CompletedProcess(argv, proc.returncode, stdout, stderr)
     err = p.stderr.strip().splitlines()
     last = err[-1] if err else ""
+    if argv[:2] == ["par", "check"] and p.returncode == 1 and "Traceback" not in p.stderr:
+        try:                                   # exit 1: the documented verdict 'refused'
+            if json.loads(p.stdout).get("status") == "refused":
+                return "clear_error", ""
+        except ValueError:
+            pass
     if "Traceback" in p.stderr or p.returncode not in (0, 2):
         return "traceback", f"exit {p.returncode}: {last[:200]}"
     if p.returncode == 2:
@@ -204,7 +226,7 @@ def fuzz_cli(n: int, rng, workdir: Path, timeout_s: float = 60.0) -> Tally:
     tally = Tally()
     with JunkServers() as junk:
         for address in junk.addresses:
-            cases.append((["ensemble", "short_consistency", "--seeds", "1", "--days", "0.05",
+            cases.append((["ensemble", "short_consistency", "--seeds", "1", "--days", "0.5",
                            "--engine", "dask", "--scheduler", address, "--quiet"], []))
         k = 0
         while len(cases) < n:

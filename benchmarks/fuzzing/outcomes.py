@@ -11,12 +11,19 @@
 
 from __future__ import annotations
 
+import re
 from collections import Counter
 
 CLASSES = ("clear_error", "ran_ok", "traceback", "hang", "silently_wrong", "wrong_refusal")
 SHOWN = ("traceback", "hang", "silently_wrong", "wrong_refusal")
 MAX_EXAMPLES = 4
 MAX_TEXT = 300
+MAX_REASONS = 8
+
+
+def reason_tag(why: str) -> str:
+    """A short key grouping like reasons: the text before the first digit, bracket or quote."""
+    return re.split(r"[\d\[\('\"{]", str(why), maxsplit=1)[0].strip(" :,=")[:80] or "?"
 
 
 def one_line(exc: BaseException) -> bool:
@@ -32,11 +39,13 @@ class Tally:
         self.counts = Counter()
         self.extra = Counter()
         self.examples: dict[str, list] = {}
+        self.reasons: dict[str, Counter] = {}
 
     def add(self, cls: str, what: str = "", why: str = "") -> None:
         assert cls in CLASSES, cls
         self.counts[cls] += 1
         if cls in SHOWN:
+            self.reasons.setdefault(cls, Counter())[reason_tag(why)] += 1
             shown = self.examples.setdefault(cls, [])
             if len(shown) < MAX_EXAMPLES:
                 shown.append({"input": str(what)[:MAX_TEXT], "why": str(why)[:MAX_TEXT]})
@@ -55,4 +64,5 @@ class Tally:
         out.update(dict(self.extra))
         if self.examples:
             out["examples"] = self.examples
+            out["reasons"] = {c: dict(r.most_common(MAX_REASONS)) for c, r in self.reasons.items()}
         return out

@@ -171,10 +171,14 @@ def fuzz_par(n: int, rng, pint_fraction: float = 0.01, pint_max: int = 400,
                 tally.add("traceback", what, f"{ex_name(exc)}: {exc}")
                 continue
             if not phase_ok(k, f):
-                tally.add("silently_wrong", what, f"accepted, phase {k} + {f}")
+                kind = "non-finite phase" if not np.all(np.isfinite(f)) else \
+                    "cycle count beyond 2^62 (int64 overflow)"
+                tally.add("silently_wrong", what, f"accepted with a {kind}: {k} + {f}")
                 continue
             try:
                 bad = check_invariants(text, k, f, absolute, model_class)
+            except InputError as exc:       # the same file with a comment added, refused
+                bad = ("wrong_refusal", f"with a comment line: {exc}")
             except Exception as exc:  # noqa: BLE001
                 bad = ("traceback", f"{ex_name(exc)}: {exc}")
             if bad is None and pint_done < pint_max and rng.random() < pint_fraction:

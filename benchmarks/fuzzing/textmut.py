@@ -65,7 +65,7 @@ def what_changed(base: str, mutated: str) -> str:
         new = b[i] if i < len(b) else "<end>"
         if old != new:
             a_tok, b_tok = old.split(), new.split()
-            if len(a_tok) == len(b_tok) and len(a_tok) > 2:       # the token that changed
+            if len(a_tok) == len(b_tok) > 2 and a_tok != b_tok:    # the token that changed
                 j = next(j for j in range(len(a_tok)) if a_tok[j] != b_tok[j])
                 return f"line {i + 1} ({a_tok[0]}) token {j}: {a_tok[j]!r} -> {b_tok[j]!r}"
             return f"line {i + 1}: {old.strip()[:100]!r} -> {new.strip()[:100]!r}"
