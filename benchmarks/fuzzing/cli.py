@@ -115,6 +115,17 @@ def _setup(workdir: Path) -> dict:
                 dir=workdir / "adir", scenario=scn, **copies)
 
 
+def _restore_copies(paths: dict) -> None:
+    for name, src in (("nicer_evt", NICER_EVT), ("nicer_par", NICER_PAR), ("tzr_par", TZR_PAR),
+                      ("scenario", ROOT / "sim/scenarios/short_consistency.toml")):
+        dst = Path(paths[name])
+        if dst.is_dir():
+            continue
+        data = src.read_bytes()
+        if not dst.is_file() or dst.read_bytes() != data:
+            dst.write_bytes(data)
+
+
 def _toa_case(rng, workdir: Path, k: int):
     """A `toa --events` command line on real data with one fuzzed flag or file."""
     fermi = k % 2 == 1
@@ -237,6 +248,7 @@ def fuzz_cli(n: int, rng, workdir: Path, timeout_s: float = 60.0) -> Tally:
                 cases.append(_par_case(rng, workdir, k, convert=r > 0.8))
             k += 1
         for argv, inputs in cases[:n]:
+            _restore_copies(paths)          # a case that overwrote its inputs spoils no other
             cls, why = run_case(argv, inputs, workdir, timeout_s)
             tally.add(cls, " ".join(a if len(a) < 80 else a[:20] + "..." for a in argv)
                       .replace(str(workdir), "WORK").replace(str(ROOT), "ROOT"), why)
