@@ -2,9 +2,9 @@
 astropy's own reading of OGIP times, the oracle of the event and orbit readers.
 
 The oracle's reading: t = MJDREF + TIMEZERO + TIME with MJDREF from MJDREFI + MJDREFF (else
-MJDREF) as astropy.io.fits gives the keywords, TIMEUNIT converted by astropy.units (default s),
-TIMEUNIT read case-blind, TIMESYS as astropy.time's scale, and the sum formed by astropy.time (`Time + TimeDelta`);
-returned as seconds since J2000.0 (JD 2451545.0) of that scale.
+MJDREF) as astropy.io.fits gives the keywords, TIMEUNIT converted by astropy.units (default s,
+read case-blind), TIMESYS as astropy.time's scale, and the sum formed by astropy.time
+(`Time + TimeDelta`); returned as seconds since J2000.0 (JD 2451545.0) of that scale.
 """
 
 from __future__ import annotations
@@ -29,8 +29,6 @@ KEY_VALUES = {
     "TUNIT1": ["s", "d", "m", "km", "", "cm"],
 }
 VALUE_EXTREMES = [np.nan, np.inf, -np.inf, 1e300, -1e300, 0.0, -1.0, 1e10, 1e-300]
-
-
 SENTINEL = 1.234567e77
 
 

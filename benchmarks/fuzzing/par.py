@@ -12,8 +12,9 @@ takes them unmutated. Oracles, for every accepted file:
   by 1e-4 at the epochs' >= 1e7 s from PEPOCH), where that move is above 1e-3 cycles and the
   file's own F0 and PEPOCH lines read as plain numbers; a refusal of the edited file is a
   wrong_refusal;
-- PINT (a seeded sample, `pint_fraction` of the accepted files): where PINT reads the text, its
-  phase at the same barycentric TDB epochs equals ours to PINT_TOL_CYCLES + 1e-15 |phase| (PINT's
+- PINT (a seeded sample: `pint_fraction` of the accepted files that pass the invariants, at
+  most `pint_max`): where PINT reads the text, its phase at the same barycentric TDB epochs
+  equals ours to PINT_TOL_CYCLES + 1e-15 |phase| (PINT's
   long-double TDB has 0.3 ns spacing near MJD 61000: 2e-7 cycles at 700 Hz; 1e-15 relative: the
   long-double product F0 * dt, as `benchmarks/timing_model.py` measures). Where PINT refuses the
   text, or gives a non-finite phase where ours is finite, that is counted, not compared.
