@@ -29,7 +29,7 @@ from ephemeris.errors import DataError, InputError
 
 # Order shown in `xnav --help` (registered subcommands follow, by name).
 SUBCOMMANDS = ("run", "ensemble", "replay", "catalog", "trajectory", "toa", "paper", "budget",
-               "par")
+               "covariance", "trade", "par")
 ENTRY_POINT_GROUP = "xnav.commands"
 
 

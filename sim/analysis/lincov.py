@@ -1,0 +1,351 @@
+"""Linear covariance analysis of a scenario: the flight filter's covariance along the reference
+trajectory and schedule, with no photons, and the true error covariance it implies.
+
+The filter side is the flight's own: the state model (`flightnav.state_model.StateModel`: the
+Picard propagator's STM per cycle, read off one segment per dwell-and-slew interval, and the
+process noise per cycle), the scheduler (`flightnav.scheduler.Scheduler`: round robin with the
+Sun exclusion, from the reference position as the flight does from its estimate), the
+pulsar-direction states (`flightnav.direction_states`), the measurement row and noise
+(`flightnav.measurement`, `flightnav.barycentre.delay_partials_s_per_m`), the cycle-ambiguity
+guard, the timing-model validity and stated error (`flightnav.upload_covariance`), the TCM
+execution covariance (`flightnav.guidance.execution_covariance`). Each dwell's TOA variance is
+the Fisher bound at the expected counts (`sim.analysis.lincov_toa`); a dwell that the H-test may
+refuse, or the gate reject, enters with its information times its chance of being accepted (the
+expected information: a stated approximation of the random acceptance). The update is the
+flight's delayed one (`flightnav.ekf`): applied with the mid-dwell covariance and carried to the
+dwell's end through the accumulated STM, which for the linear system is exactly "update at mid
+and re-propagate".
+
+The true error e = x - x_hat obeys, with the filter's gain K (Maybeck 1979, ch. 6; the
+"consider" analysis of Bierman 1977, ch. VIII):
+
+    time:   e <- F e + w_true                     (w_true: the world's process noise)
+    update: e <- (I - K H) e - K (h_c . c + v)     (v: the TOA noise; c: consider parameters)
+
+so its covariance is P_true = P_r + S C S^T with P_r the random part (initial error, process
+noise, TOA noise, each propagated on its own so that their shares can be stated) and S = de/dc
+the sensitivity to the consider parameters c (covariance C): each timing-model upload's error
+(phase, F0, F1 at its fit epoch, from the ground fit's covariance: constant over the upload's
+life, where the filter takes it as white noise in R) and each pulsar's distance error
+(1/D, from the parallax or the DM distance's fractional sigma: the wavefront-curvature term the
+filter computes with the catalogue distance). The world's clock coefficients are the filter's
+times the mean of their draw, its unmodelled acceleration a Gauss-Markov process taken at its
+low-frequency PSD 2 sigma^2 tau, and a fixed true SRP scale enters as its mean-square error.
+Not represented (stated in the README): the ephemeris offsets, Jupiter's Shapiro delay, glitches
+and the refusals around their notices, the finite templates' own Fisher information and zero
+points, the estimator's non-Gaussian tails at a few tens of source photons.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ephemeris.constants import C_MPS
+from flightnav import measurement as meas
+from flightnav.barycentre import delay_partials_s_per_m
+from flightnav.direction_states import DirectionStates
+from flightnav.guidance import execution_covariance
+from flightnav.process_noise import clock_q, snc_q
+from flightnav.scheduler import Scheduler
+from flightnav.state_model import StateModel
+from flightnav.status import MeasCode
+from flightnav.upload_covariance import model_error_sigma_s
+from sim.analysis.lincov_reference import reference_stms
+from sim.analysis.lincov_toa import ExpectedToa
+
+# parts of the random share of the true covariance
+PART_INITIAL, PART_PROCESS, PART_TOA = 0, 1, 2
+PART_NAMES = ("initial error", "process noise", "TOA noise")
+
+
+@dataclass
+class DwellRow:
+    k_end: int
+    pulsar: int
+    code: int
+    sigma_toa_s: float = math.nan
+    sigma_model_s: float = math.nan
+    weight: float = 0.0               # chance of acceptance the information is scaled by
+    r_filter_m2: float = math.nan
+    pos_var_reduction_m2: float = 0.0  # trace of the filter's position covariance, before - after
+
+
+@dataclass
+class BurnRow:
+    k: int
+    epoch_s: float
+    x: np.ndarray
+    P_filter: np.ndarray
+    P_true: np.ndarray
+
+
+@dataclass
+class LincovResult:
+    inputs: object
+    t_s: np.ndarray                    # (K + 1,) cycle epochs, TDB s since J2000
+    x_ref: np.ndarray                  # (K + 1, n) reference state
+    P_filter: np.ndarray               # (K + 1, 9, 9) filter covariance, navigation states
+    P_random: np.ndarray               # (3, K + 1, 9, 9) true random part by PART_*
+    S_nav: np.ndarray                  # (K + 1, 9, m) sensitivity to the consider parameters
+    consider_cov: np.ndarray           # (m, m)
+    consider_groups: list              # [(name, [indices])]
+    dwells: list = field(default_factory=list)
+    burns: list = field(default_factory=list)
+    pulsar_names: tuple = ()
+
+    @property
+    def P_true(self) -> np.ndarray:
+        """(K + 1, 9, 9) true error covariance of the navigation states."""
+        return self.P_random.sum(axis=0) + self.consider_part()
+
+    def consider_part(self, indices=None) -> np.ndarray:
+        S = self.S_nav if indices is None else self.S_nav[:, :, indices]
+        C = self.consider_cov if indices is None else self.consider_cov[np.ix_(indices, indices)]
+        return np.einsum("kim,mn,kjn->kij", S, C, S, optimize=True)
+
+
+class _Consider:
+    """Consider parameters: one (phase, F0, F1) block per upload, one 1/D per pulsar."""
+
+    def __init__(self, inp, names):
+        self.groups, blocks, self.upload_index, self.dist_index = [], [], [], []
+        m = 0
+        for i, ups in enumerate(inp.uploads):
+            rows = []
+            if inp.true.model_error_consider:
+                for up in ups:
+                    rows.append(m)
+                    blocks.append(up.covariance)
+                    m += 3
+            self.upload_index.append(rows)
+            if rows:
+                self.groups.append((f"timing model {names[i]}",
+                                    [j for r in rows for j in range(r, r + 3)]))
+        for i, s in enumerate(inp.true.inv_distance_sigma_1_m):
+            if s > 0:
+                self.dist_index.append(m)
+                blocks.append(np.array([[s * s]]))
+                self.groups.append((f"distance {names[i]}", [m]))
+                m += 1
+            else:
+                self.dist_index.append(-1)
+        self.m = m
+        self.cov = np.zeros((m, m))
+        j = 0
+        for b in blocks:
+            d = b.shape[0]
+            self.cov[j:j + d, j:j + d] = b
+            j += d
+
+
+class _Dwell:
+    """The running dwell's snapshot at mid (filter and true parts, sensitivity)."""
+
+    def __init__(self, n, m):
+        self.P = np.zeros((4, n, n))
+        self.S = np.zeros((n, m))
+        self.phi = np.eye(n)
+        self.start_k = 0
+        self.have_mid = False
+
+
+def _true_process_noise(inp, Qf, cycle_s, n_state):
+    """The world's process noise over one cycle, in the filter's layout."""
+    cfg, tw = inp.config, inp.true
+    Qt = np.array(Qf, dtype=float)
+    Qt[:6, :6] = snc_q(tw.accel_psd_m2_s3, cycle_s)
+    Qt[6:8, 6:8] = clock_q(cfg.noise.clock_h0_s * tw.clock_noise_factor,
+                           cfg.noise.clock_h_minus2_hz * tw.clock_noise_factor,
+                           cycle_s) * C_MPS ** 2
+    return Qt
+
+
+def run_lincov(inp) -> LincovResult:
+    """The covariance analysis of `inp` (`sim.analysis.lincov_inputs.build_inputs`)."""
+    cfg = inp.config
+    cycle_s = float(cfg.cycle_s)
+    ns = 9 if cfg.filter.estimate_srp_scale else 8
+    dirs = DirectionStates(inp.pulsars, ns, cfg.filter.direction_error_states,
+                           cfg.filter.proper_motion)
+    n = dirs.n_filter
+    model = StateModel(cfg, inp.ephemeris, n)
+    sched = Scheduler(cfg.schedule, cycle_s, dirs.n_hat, inp.ephemeris)
+    n_dwell = sched.n_dwell
+    names = tuple(p.name for p in inp.pulsars)
+    toa = ExpectedToa(inp.templates, inp.rate_src_hz, inp.rate_bkg_hz,
+                      [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s)
+    con = _Consider(inp, names)
+    m = con.m
+    K_tot = inp.n_cycles
+    x0 = np.zeros(n)
+    x0[:ns] = inp.x_ref0[:ns]
+    xs, F = reference_stms(model, x0, inp.t0_s, cycle_s, K_tot)
+    # P[0]: the filter's covariance; P[1 + PART_*]: the true error's random parts
+    P = np.zeros((4, n, n))
+    P[0, :ns, :ns] = inp.P0[:ns, :ns]
+    dirs.set_prior(P[0])
+    P[1 + PART_INITIAL] = P[0]
+    if inp.true.srp_scale_error_rms is not None and ns == 9:
+        P[1 + PART_INITIAL, 8, 8] = inp.true.srp_scale_error_rms ** 2
+    S = np.zeros((n, m))
+    Qs = np.zeros((4, n, n))
+    Qs[0] = model.process_noise(cycle_s)
+    Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s, ns)
+
+    t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
+    out_P = np.zeros((4, K_tot + 1, 9, 9))
+    out_S = np.zeros((K_tot + 1, 9, m))
+    out_P[:, 0, :ns, :ns] = P[:, :ns, :ns]
+    res = LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
+                       pulsar_names=names)
+    ctx = _Context(inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s)
+    dw = _Dwell(n, m)
+    tcm = sorted(float(t) for t in cfg.guidance.tcm_epochs_s) if inp.guidance else []
+    sched.begin_next(0, t_s[0], xs[0, 0:3])
+    for k in range(K_tot):
+        observing = sched.observing
+        if observing and sched.dwell_cycle == 0:
+            dw.start_k, dw.have_mid = k, False
+        phi = F[k]
+        P = phi @ P @ phi.T
+        P += Qs
+        S = phi @ S
+        if observing:
+            if k + 1 == dw.start_k + n_dwell // 2:
+                dw.P[:], dw.S[:] = P, S
+                dw.phi[:] = np.eye(n)
+                dw.have_mid = True
+            elif dw.have_mid:
+                dw.phi = phi @ dw.phi
+            sched.dwell_cycle += 1
+            if sched.dwell_cycle >= n_dwell:
+                P, S = ctx.end_dwell(res, k, sched.target, t_s, xs, dw, P, S)
+        while tcm and tcm[0] <= t_s[k + 1]:
+            tcm.pop(0)
+            g = cfg.guidance
+            q_exec = execution_covariance(np.zeros(3), g.sigma_mag_frac, g.sigma_point_rad,
+                                          g.sigma_fixed_mps)
+            P[0, 3:6, 3:6] += q_exec
+            P[1 + PART_PROCESS, 3:6, 3:6] += q_exec
+            sched.abort_dwell()
+            res.burns.append(BurnRow(k + 1, float(t_s[k + 1]), xs[k + 1].copy(), P[0].copy(),
+                                     P[1:].sum(axis=0) + S @ con.cov @ S.T))
+        out_P[:, k + 1, :ns, :ns] = P[:, :ns, :ns]
+        out_S[k + 1, :ns] = S[:ns]
+        sched.advance(k + 1, t_s[k + 1], xs[k + 1, 0:3])
+    return res
+
+
+class _Context:
+    """What a dwell's end needs: the measurement, the checks and the three updates."""
+
+    def __init__(self, inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s):
+        self.inp, self.cfg, self.dirs, self.toa, self.con = inp, cfg, dirs, toa, con
+        self.ns, self.n, self.n_dwell, self.cycle_s = ns, n, n_dwell, cycle_s
+        self.period_s = np.array([float(p.period_s) for p in inp.pulsars])
+        self.f0_hz = np.array([float(p.f0_hz) for p in inp.pulsars])
+        self.inv_d = np.array([1.0 / float(p.distance_m) if p.distance_m else 0.0
+                               for p in inp.pulsars])
+        self.sun = list(inp.ephemeris.bodies).index("sun")
+        self._bodies = np.zeros((len(inp.ephemeris.bodies), 3))
+        self.H = np.zeros(n)
+        self.guard = np.zeros(n)
+        # mean photon epoch - mid-dwell grid epoch (a dwell of an odd number of cycles)
+        self.dt_epoch_s = (0.5 * n_dwell - n_dwell // 2) * cycle_s
+
+    def _upload(self, i, t_now, t_mid):
+        """(index of the current upload, age s, sigma s) or (None, code) as timing.check."""
+        ups = self.inp.uploads[i]
+        j = max((u for u in range(len(ups)) if ups[u].deliver_s <= t_now + 1e-6), default=None)
+        if j is None:
+            return None, MeasCode.NO_MODEL
+        up = ups[j]
+        validity = (self.cfg.timing.validity_ms_s if self.inp.pulsars[i].kind == "ms"
+                    else self.cfg.timing.validity_fd_s)
+        end = min(up.valid_until_s, up.fit_s + validity)
+        if t_mid > end or t_mid < up.valid_from_s:
+            return None, MeasCode.MODEL_EXPIRED
+        age = t_mid - up.fit_s
+        if up.covariance is not None:
+            sig = model_error_sigma_s(up.covariance, up.red_noise_q, self.f0_hz[i], age)
+        else:
+            sig = self.inp.catalogue_model_error[i](age)
+        return j, age, sig
+
+    def end_dwell(self, res, k, i, t_s, xs, dw, P, S):
+        mid_k = dw.start_k + self.n_dwell // 2
+        t_mid = float(t_s[mid_k])
+        row = DwellRow(k + 1, int(i), MeasCode.ACCEPTED)
+        res.dwells.append(row)
+        up = self._upload(i, float(t_s[k]), t_mid)
+        if up[0] is None:
+            row.code = up[1]
+            return P, S
+        j_up, age, sigma_model = up
+        dirs, H = self.dirs, self.H
+        dirs.at_epoch(i, t_mid)
+        x_mid = xs[mid_k]
+        n_dir = dirs.estimated(i, x_mid)
+        r_mid = x_mid[0:3]
+        meas.guard_row(n_dir, self.ns, self.guard)
+        dirs.fill_row(i, r_mid, self.guard)
+        if not meas.ambiguity_ratio(dw.P[0], self.guard, self.period_s[i],
+                                    self.cfg.filter.ambiguity_n_sigma) < 1.0:
+            row.code = MeasCode.CYCLE_AMBIGUITY
+            return P, S
+        w = float(self.toa.p_detect[i]) * float(self.cfg.filter.gate_probability)
+        row.weight, row.sigma_toa_s, row.sigma_model_s = w, float(self.toa.sigma_s[i]), sigma_model
+        if not w > 0.0:
+            row.code = MeasCode.TOA_FAILED
+            return P, S
+        self.inp.ephemeris.positions_into(t_mid, self._bodies)
+        partials = delay_partials_s_per_m(r_mid, self._bodies[self.sun], n_dir, self.inv_d[i])
+        h_cb = C_MPS * (1.0 + float(n_dir @ x_mid[3:6]) / C_MPS)
+        meas.assemble(-C_MPS * partials, h_cb, self.dt_epoch_s, self.ns, H)
+        if dirs.fill_row(i, r_mid, H):
+            pos_err = 0.0
+        else:
+            pos_err = dirs.pos_err_mas[i] if self.cfg.filter.direction_error_in_r else 0.0
+        range_m = float(np.sqrt(r_mid @ r_mid))
+        R_f = meas.noise_variance_m2(row.sigma_toa_s, sigma_model, range_m, pos_err)
+        row.r_filter_m2 = R_f
+        consider_model = self.inp.true.model_error_consider and self.inp.uploads[i][j_up].covariance is not None
+        if consider_model:
+            # the fit's error is a consider parameter; what grows after the fit stays white
+            q = self.inp.uploads[i][j_up].red_noise_q
+            R_v = (C_MPS * row.sigma_toa_s) ** 2 + C_MPS ** 2 * q * max(age, 0.0) ** 3 / 3.0
+        else:
+            R_v = (C_MPS * row.sigma_toa_s) ** 2 + (C_MPS * sigma_model) ** 2
+        R_v += (range_m * pos_err * meas.MAS_TO_RAD) ** 2
+        h_c = np.zeros(self.con.m)
+        if consider_model:
+            a = max(age, 0.0)
+            c0 = self.con.upload_index[i][j_up]
+            h_c[c0:c0 + 3] = C_MPS * np.array([1.0, a, 0.5 * a * a]) / self.f0_hz[i]
+        jd = self.con.dist_index[i]
+        if jd >= 0:
+            nr = float(n_dir @ r_mid)
+            h_c[jd] = 0.5 * (nr * nr - float(r_mid @ r_mid))
+        return self._update(row, dw, H, R_f / w, R_v / w, h_c, P, S)
+
+    def _update(self, row, dw, H, R_f, R_v, h_c, P, S):
+        """The filter's update at mid and the true parts', carried to now through the STM."""
+        P_m = dw.P
+        ph = P_m[0] @ H
+        K = ph / (float(H @ ph) + R_f)
+        A = np.eye(self.n) - np.outer(K, H)
+        P_mid = A @ P_m @ A.T                       # Joseph form, the filter's gain on all parts
+        KK = np.outer(K, K)
+        P_mid[0] += KK * R_f
+        P_mid[1 + PART_TOA] += KK * R_v
+        P_mid[0] = 0.5 * (P_mid[0] + P_mid[0].T)
+        row.pos_var_reduction_m2 = float(np.trace(P_m[0, :3, :3]) - np.trace(P_mid[0, :3, :3]))
+        S_mid = A @ dw.S - np.outer(K, h_c)
+        phi = dw.phi
+        P = P + phi @ (P_mid - P_m) @ phi.T
+        S = S + phi @ (S_mid - dw.S)
+        P[0] = 0.5 * (P[0] + P[0].T)
+        return P, S
