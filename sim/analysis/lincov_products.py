@@ -95,6 +95,8 @@ def summary(res, every_days: float = 10.0) -> dict:
     days = (res.t_s - inp.t0_s) / DAY_S
     sf, st = pos_sigma_m(res.P_filter), pos_sigma_m(res.P_true)
     late = days >= EARLY_DAYS
+    if not late.any():                  # a run shorter than the transient: all of it
+        late[:] = True
     Pt = res.P_true
     rtn_t = rtn_sigma_m(Pt, res.x_ref)
     codes = {}
