@@ -38,6 +38,7 @@ points, the estimator's non-Gaussian tails at a few tens of source photons.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -171,7 +172,9 @@ def run_lincov(inp) -> LincovResult:
     dirs = DirectionStates(inp.pulsars, ns, cfg.filter.direction_error_states,
                            cfg.filter.proper_motion)
     n = dirs.n_filter
-    model = StateModel(cfg, inp.ephemeris, n)
+    # the STMs come from `reference_stms`: the model's own per-dwell segment is not needed
+    model = StateModel(dataclasses.replace(cfg, dynamics=dataclasses.replace(
+        cfg.dynamics, propagate_per_dwell=False)), inp.ephemeris, n)
     sched = Scheduler(cfg.schedule, cycle_s, dirs.n_hat, inp.ephemeris)
     n_dwell = sched.n_dwell
     names = tuple(p.name for p in inp.pulsars)
@@ -196,21 +199,25 @@ def run_lincov(inp) -> LincovResult:
     Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s, ns)
 
     t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
-    out_P = np.zeros((4, K_tot + 1, 9, 9))
+    out_P = np.zeros((K_tot + 1, 4, 9, 9))       # one contiguous block per cycle: cheap stores
     out_S = np.zeros((K_tot + 1, 9, m))
-    out_P[:, 0, :ns, :ns] = P[:, :ns, :ns]
-    res = LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
-                       pulsar_names=names)
+    out_P[0, :, :ns, :ns] = P[:, :ns, :ns]
+    res = LincovResult(inp, t_s, xs, out_P[:, 0], out_P[:, 1:].transpose(1, 0, 2, 3), out_S,
+                       con.cov, con.groups, pulsar_names=names)
     ctx = _Context(inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s)
+    ctx.sun_m = np.asarray(inp.ephemeris.position("sun", t_s), dtype=float).reshape(-1, 3)
     dw = _Dwell(n, m)
     tcm = sorted(float(t) for t in cfg.guidance.tcm_epochs_s) if inp.guidance else []
     sched.begin_next(0, t_s[0], xs[0, 0:3])
+    FT = F.transpose(0, 2, 1)
+    tmp = np.empty_like(P)
     for k in range(K_tot):
         observing = sched.observing
         if observing and sched.dwell_cycle == 0:
             dw.start_k, dw.have_mid = k, False
         phi = F[k]
-        P = phi @ P @ phi.T
+        np.matmul(phi, P, out=tmp)
+        np.matmul(tmp, FT[k], out=P)
         P += Qs
         S = phi @ S
         if observing:
@@ -233,7 +240,7 @@ def run_lincov(inp) -> LincovResult:
             sched.abort_dwell()
             res.burns.append(BurnRow(k + 1, float(t_s[k + 1]), xs[k + 1].copy(), P[0].copy(),
                                      P[1:].sum(axis=0) + S @ con.cov @ S.T))
-        out_P[:, k + 1, :ns, :ns] = P[:, :ns, :ns]
+        out_P[k + 1, :, :ns, :ns] = P[:, :ns, :ns]
         out_S[k + 1, :ns] = S[:ns]
         sched.advance(k + 1, t_s[k + 1], xs[k + 1, 0:3])
     return res
@@ -249,8 +256,7 @@ class _Context:
         self.f0_hz = np.array([float(p.f0_hz) for p in inp.pulsars])
         self.inv_d = np.array([1.0 / float(p.distance_m) if p.distance_m else 0.0
                                for p in inp.pulsars])
-        self.sun = list(inp.ephemeris.bodies).index("sun")
-        self._bodies = np.zeros((len(inp.ephemeris.bodies), 3))
+        self.sun_m = None              # the Sun at every cycle epoch (set by the caller)
         self.H = np.zeros(n)
         self.guard = np.zeros(n)
         # mean photon epoch - mid-dwell grid epoch (a dwell of an odd number of cycles)
@@ -301,8 +307,7 @@ class _Context:
         if not w > 0.0:
             row.code = MeasCode.TOA_FAILED
             return P, S
-        self.inp.ephemeris.positions_into(t_mid, self._bodies)
-        partials = delay_partials_s_per_m(r_mid, self._bodies[self.sun], n_dir, self.inv_d[i])
+        partials = delay_partials_s_per_m(r_mid, self.sun_m[mid_k], n_dir, self.inv_d[i])
         h_cb = C_MPS * (1.0 + float(n_dir @ x_mid[3:6]) / C_MPS)
         meas.assemble(-C_MPS * partials, h_cb, self.dt_epoch_s, self.ns, H)
         if dirs.fill_row(i, r_mid, H):

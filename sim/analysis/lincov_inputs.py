@@ -223,7 +223,9 @@ def build_inputs(scn) -> LincovInputs:
     return LincovInputs(
         scenario=scn, config=config, pulsars=pulsars, ephemeris=OnboardEphemeris.load_default(),
         t0_s=t0_s, x_ref0=x0, P0=np.diag(sig ** 2),
-        templates=[PulseTemplate.from_profile(p.profile, n=4096) for p in pulsars],
+        # point values of the generating profile at 4096 phases: the Fisher information of the
+        # flight's fallback (bin means, `from_profile`) to 1e-4, at 1/300 of its cost
+        templates=[PulseTemplate.from_function(p.profile.evaluate, n=4096) for p in pulsars],
         rate_src_hz=src, rate_bkg_hz=bkg, uploads=_uploads(scn, ground, pulsars, t0_s),
         catalogue_model_error=[(lambda a, p=p: float(timing_model_error_s(p, max(a, 0.0))))
                                for p in pulsars],
