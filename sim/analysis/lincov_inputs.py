@@ -129,7 +129,7 @@ def _initial_reference(scn):
     if tj.kind == "oem":
         raise LincovInputError(f"{scn.source}: trajectory.kind = \"oem\": the covariance analysis "
                                "needs a dynamical reference (cruise_to_mars or a state)")
-    t0 = utc_to_mission(tj.start_utc or DEFAULT_START_UTC)
+    t0 = utc_to_mission(getattr(scn.scenario, "start_utc", None) or DEFAULT_START_UTC)
     return (t0, ecliptic_to_icrf(np.array(tj.position_au) * AU_M),
             ecliptic_to_icrf(np.array(tj.velocity_kms) * 1e3))
 

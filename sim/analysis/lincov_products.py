@@ -31,6 +31,11 @@ def rtn_sigma_m(P, x) -> np.ndarray:
     r, v = x[:, 0:3], x[:, 3:6]
     e_r = r / np.linalg.norm(r, axis=1, keepdims=True)
     e_n = np.cross(r, v)
+    # a state with v along r (the paper's static cases) has no orbit plane: take the one that
+    # holds the ICRF z axis
+    flat = np.linalg.norm(e_n, axis=1) <= 1e-9 * np.linalg.norm(r, axis=1) * np.maximum(
+        np.linalg.norm(v, axis=1), 1e-30)
+    e_n[flat] = np.cross(r[flat], np.array([0.0, 0.0, 1.0]))
     e_n /= np.linalg.norm(e_n, axis=1, keepdims=True)
     e_t = np.cross(e_n, e_r)
     M = np.stack([e_r, e_t, e_n], axis=1)                      # (K, 3, 3) rows: R, T, N

@@ -163,7 +163,10 @@ def plot_trade(path, out, values, values2, args) -> str:
     if not numeric:
         ax.set_xticks(xs)
         ax.set_xticklabels([_label(v) for v in values], rotation=15, fontsize=7)
-    ax.set_xlabel(args.key)
+    from sim.cli.settings import ALIASES
+
+    full = ALIASES.get(args.key, args.key)
+    ax.set_xlabel(args.key if full == args.key else f"{args.key} ({full})")
     ax.set_ylabel("km (true error, consider parameters included)")
     ax.set_ylim(bottom=0)
     ax.set_title(f"xnav trade {out['scenario']}: {args.key}")
