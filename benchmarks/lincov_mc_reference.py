@@ -64,6 +64,12 @@ def _member(args):
     return out
 
 
+def rounded(values, digits: int = 6) -> list:
+    """Floats to `digits` significant digits: the file is a statistic of 30 runs (its own
+    sampling error is percent), so the stored digits beyond that are noise and bytes."""
+    return [float(f"{v:.{digits - 1}e}") for v in values]
+
+
 def parse_seeds(text: str) -> list[int]:
     if "-" in text:
         lo, hi = text.split("-", 1)
@@ -101,8 +107,8 @@ def main(argv=None) -> int:
     out = {"variant": args.variant, "scenario": VARIANTS[args.variant][0],
            "changes": VARIANTS[args.variant][1], "seeds": seeds, "wall_s": wall,
            "cycle_s": float(scn.filter.cycle_s), "cycle": members[0]["cycle"],
-           "mean_err2_m2": err2.mean(axis=0).tolist(),
-           "mean_filter_var_m2": var.mean(axis=0).tolist(),
+           "mean_err2_m2": rounded(err2.mean(axis=0)),
+           "mean_filter_var_m2": rounded(var.mean(axis=0)),
            "pos_err_rms_km": [m["pos_err_rms_km"] for m in members],
            "accepted": [m["accepted"] for m in members]}
     if "delivery_error_km" in members[0]:
