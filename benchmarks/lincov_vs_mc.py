@@ -66,7 +66,8 @@ def compare(name: str, mc: dict) -> dict:
            "n_epochs": int(k),
            "fraction_within_15pct": float(np.mean(np.abs(ratio - 1) <= TOLERANCE)),
            "median_ratio_lincov_over_mc": float(np.median(ratio)),
-           "fraction_within_15pct_after_day30": float(np.mean(np.abs(ratio[late] - 1) <= TOLERANCE)),
+           "fraction_within_15pct_after_day30": float(np.mean(np.abs(ratio[late] - 1)
+                                                               <= TOLERANCE)),
            "filter_sigma_fraction_within_15pct": float(np.mean(np.abs(fratio - 1) <= TOLERANCE)),
            "filter_sigma_median_ratio": float(np.median(fratio)),
            "mc_rms_over_mc_filter_sigma_median": float(np.median(rms / fsig)),

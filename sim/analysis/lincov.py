@@ -153,7 +153,7 @@ class _Dwell:
         self.have_mid = False
 
 
-def _true_process_noise(inp, Qf, cycle_s, n_state):
+def _true_process_noise(inp, Qf, cycle_s):
     """The world's process noise over one cycle, in the filter's layout."""
     cfg, tw = inp.config, inp.true
     Qt = np.array(Qf, dtype=float)
@@ -196,7 +196,7 @@ def run_lincov(inp) -> LincovResult:
     S = np.zeros((n, m))
     Qs = np.zeros((4, n, n))
     Qs[0] = model.process_noise(cycle_s)
-    Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s, ns)
+    Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s)
 
     t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
     out_P = np.zeros((K_tot + 1, 4, 9, 9))       # one contiguous block per cycle: cheap stores
@@ -317,7 +317,8 @@ class _Context:
         range_m = float(np.sqrt(r_mid @ r_mid))
         R_f = meas.noise_variance_m2(row.sigma_toa_s, sigma_model, range_m, pos_err)
         row.r_filter_m2 = R_f
-        consider_model = self.inp.true.model_error_consider and self.inp.uploads[i][j_up].covariance is not None
+        consider_model = (self.inp.true.model_error_consider
+                          and self.inp.uploads[i][j_up].covariance is not None)
         if consider_model:
             # the fit's error is a consider parameter; what grows after the fit stays white
             q = self.inp.uploads[i][j_up].red_noise_q

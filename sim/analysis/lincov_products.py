@@ -139,9 +139,11 @@ def summary(res, every_days: float = 10.0) -> dict:
 
 def format_summary(s: dict) -> str:
     lines = [f"{s['scenario']}: covariance analysis over {s['days']:.1f} days",
-             f"  position 1-sigma RMS after day 30: true {s['pos_sigma_true_km_rms_after_day30']:.2f}"
-             f" km, filter {s['pos_sigma_filter_km_rms_after_day30']:.2f} km (true / filter median"
-             f" {s['filter_optimism_ratio_median']:.3f}); final true {s['pos_sigma_true_km_final']:.2f} km",
+             "  position 1-sigma RMS after day 30: true "
+             f"{s['pos_sigma_true_km_rms_after_day30']:.2f} km, filter "
+             f"{s['pos_sigma_filter_km_rms_after_day30']:.2f} km (true / filter median "
+             f"{s['filter_optimism_ratio_median']:.3f}); final true "
+             f"{s['pos_sigma_true_km_final']:.2f} km",
              "  dwells: " + ", ".join(f"{k} {v}" for k, v in s["dwells"].items())
              + f" (expected accepted {s['expected_accepted']:.1f})",
              "  information share: " + ", ".join(f"{k} {100 * v:.1f}%"
@@ -159,7 +161,8 @@ def format_summary(s: dict) -> str:
     lines.append("  day   sigma true km  filter km   R / T / N true km")
     for r in s["per_epoch"][::max(1, len(s["per_epoch"]) // 15)]:
         rt = r["rtn_sigma_true_km"]
-        lines.append(f"  {r['day']:5.0f}  {r['pos_sigma_true_km']:12.2f}  {r['pos_sigma_filter_km']:9.2f}"
+        lines.append(f"  {r['day']:5.0f}  {r['pos_sigma_true_km']:12.2f}"
+                     f"  {r['pos_sigma_filter_km']:9.2f}"
                      f"   {rt[0]:.2f} / {rt[1]:.2f} / {rt[2]:.2f}")
     return "\n".join(lines)
 

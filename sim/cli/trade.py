@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 import math
-import sys
 from pathlib import Path
 
 HELP = "trade sweep of one or two keys (area, dwell, pulsars, cycle, clock_factor) by covariance"
@@ -89,7 +88,8 @@ def run(args) -> int:
             if v2 is not None:
                 scn = apply_one(scn, "--values2", args.key2, v2)
             s = lp.summary(run_lincov(build_inputs(scn)))
-            row = {args.key: v, "pos_sigma_true_km_rms_after_day30": s["pos_sigma_true_km_rms_after_day30"],
+            row = {args.key: v,
+                   "pos_sigma_true_km_rms_after_day30": s["pos_sigma_true_km_rms_after_day30"],
                    "pos_sigma_true_km_final": s["pos_sigma_true_km_final"],
                    "pos_sigma_filter_km_rms_after_day30": s["pos_sigma_filter_km_rms_after_day30"],
                    "information_share": s["information_share"]}
@@ -102,8 +102,7 @@ def run(args) -> int:
             if not args.json:
                 print(f"  {_label(v):>24s}" + (f"  {_label(v2):>12s}" if v2 is not None else "")
                       + f"  {row['pos_sigma_true_km_rms_after_day30']:8.2f} km RMS"
-                      f"  {row['pos_sigma_true_km_final']:8.2f} km final", file=sys.stderr
-                      if args.json else sys.stdout)
+                      f"  {row['pos_sigma_true_km_final']:8.2f} km final")
     out = {"scenario": base.name, "key": args.key, "key2": args.key2, "rows": rows,
            "knee": {}, "meets_requirement": {}}
     for v2 in values2:
