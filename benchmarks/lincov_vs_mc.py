@@ -12,7 +12,7 @@ filter's over the runs: does it reproduce the flight's covariance); with TCMs, t
 covariance of truth - aim). Timing: one closed-loop run of the default cruise
 (`sim.loop.closed_loop.simulate`, seed 1: what `xnav run` does before its files and figures)
 and the covariance analysis of the same scenario (inputs, run, summary), in this process, each
-twice interleaved (the better of each), and their ratio.
+twice interleaved after a garbage collection (the better of each), and their ratio.
 
 The statistical bound that goes with a 30-run RMS: the mean of 30 squared 3-D errors has a
 relative standard deviation of about sqrt(2 / (3 * 30)) = 0.15, i.e. 7.5 % on the RMS, so 15 %
@@ -22,6 +22,7 @@ is two of its standard deviations at each cycle (and the cycles are correlated o
 from __future__ import annotations
 
 import argparse
+import gc
 import json
 import sys
 import time
@@ -103,9 +104,11 @@ def timing() -> dict:
     _lincov(scn)                       # imports and caches warm on both sides before timing
     t_run, t_cov = [], []
     for _ in range(2):
+        gc.collect()                   # each side starts without the other's garbage
         t = time.perf_counter()
         simulate(scn)
         t_run.append(time.perf_counter() - t)
+        gc.collect()
         t = time.perf_counter()
         _lincov(scn)
         t_cov.append(time.perf_counter() - t)

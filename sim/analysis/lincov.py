@@ -210,7 +210,7 @@ def run_lincov(inp) -> LincovResult:
     tcm = sorted(float(t) for t in cfg.guidance.tcm_epochs_s) if inp.guidance else []
     sched.begin_next(0, t_s[0], xs[0, 0:3])
     FT = F.transpose(0, 2, 1)
-    tmp = np.empty_like(P)
+    tmp, S_next = np.empty_like(P), np.empty_like(S)
     for k in range(K_tot):
         observing = sched.observing
         if observing and sched.dwell_cycle == 0:
@@ -219,7 +219,8 @@ def run_lincov(inp) -> LincovResult:
         np.matmul(phi, P, out=tmp)
         np.matmul(tmp, FT[k], out=P)
         P += Qs
-        S = phi @ S
+        np.matmul(phi, S, out=S_next)
+        S, S_next = S_next, S
         if observing:
             if k + 1 == dw.start_k + n_dwell // 2:
                 dw.P[:], dw.S[:] = P, S

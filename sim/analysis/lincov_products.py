@@ -98,11 +98,11 @@ def summary(res, every_days: float = 10.0) -> dict:
     """The JSON summary of `xnav covariance`."""
     inp = res.inputs
     days = (res.t_s - inp.t0_s) / DAY_S
-    sf, st = pos_sigma_m(res.P_filter), pos_sigma_m(res.P_true)
+    Pt = res.P_true                     # computed once: it sums the parts and the consider term
+    sf, st = pos_sigma_m(res.P_filter), pos_sigma_m(Pt)
     late = days >= EARLY_DAYS
     if not late.any():                  # a run shorter than the transient: all of it
         late[:] = True
-    Pt = res.P_true
     rtn_t = rtn_sigma_m(Pt, res.x_ref)
     codes = {}
     names = status_names(MeasCode)
