@@ -25,7 +25,7 @@ import sys
 import numpy as np
 import pytest
 
-from ephemeris.constants import C_MPS, DAY_S
+from ephemeris.constants import C_MPS
 from sim.analysis import lincov as L
 from sim.analysis.lincov_inputs import build_inputs
 from sim.analysis.lincov_products import pos_sigma_m, summary
