@@ -1,0 +1,54 @@
+"""Catalogue pulsars built from their .par files: proper motion in SI, and bad X-ray fields
+refused naming the file, line and field.
+
+Truth for the proper motion: the PMRA / PMDEC numbers as written in the shipped .par text
+(read here by splitting the line, not by our reader) converted by astropy.units from mas/yr
+(Julian year) to rad/s.
+"""
+
+import shutil
+
+import astropy.units as u
+import pytest
+
+from ephemeris.par_keys import ParFileError
+from ephemeris.pulsars import get_pulsar, pulsar_from_files
+
+
+def _par_value(path, key):
+    for line in open(path, encoding="utf-8"):
+        parts = line.split()
+        if parts and parts[0] == key:
+            return float(parts[1])
+    raise KeyError(key)
+
+
+@pytest.mark.parametrize("name", ["J0437-4715", "B1937+21", "B0531+21"])
+def test_proper_motion_in_rad_per_s(name):
+    psr = get_pulsar(name)
+    path = psr.par.source
+    to_rad_s = (1.0 * u.mas / u.yr).to_value(u.rad / u.s)
+    want_dec = _par_value(path, "PMDEC") * to_rad_s
+    assert want_dec != 0.0
+    assert psr.pm_dec_rad_s == pytest.approx(want_dec, rel=1e-12, abs=0.0)
+    if psr.par.get_float("PMRA", 0.0) != 0.0 and "ELONG" not in psr.par:
+        want_ra = _par_value(path, "PMRA") * to_rad_s
+        assert psr.pm_ra_cosdec_rad_s == pytest.approx(want_ra, rel=1e-12, abs=0.0)
+
+
+@pytest.mark.parametrize("key, value", [("XPULSEDFRAC", "1.5"), ("XPULSEDFRAC", "0"),
+                                        ("XDUTY", "1.0")])
+def test_bad_x_ray_field_is_refused_by_file_line_and_field(tmp_path, key, value):
+    src = get_pulsar("J0437-4715")
+    lines = open(src.par.source, encoding="utf-8").read().splitlines()
+    lineno = next(i for i, ln in enumerate(lines, 1) if ln.split()[:1] == [key])
+    lines[lineno - 1] = f"{key} {value}"
+    par = tmp_path / "J0437-4715.par"
+    par.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    profile = tmp_path / "J0437-4715.prof"
+    shutil.copy(src.par.source.replace("/pulsars/", "/profiles/").replace(".par", ".prof"),
+                profile)
+    with pytest.raises(ParFileError) as err:
+        pulsar_from_files(par, profile)
+    assert err.value.line == lineno and err.value.key == key
+    assert f"line {lineno}" in str(err.value) and str(par) in str(err.value)
