@@ -1,0 +1,47 @@
+"""A damaged onboard ephemeris file is refused naming the file, the array and what is wrong.
+
+Truth: the file format (docs/interfaces.md: coef_<series> of shape (segments, 3, degree + 1)).
+The damaged copies are the shipped file with one array replaced and the digest recomputed, as
+a builder that wrote a wrong shape would sign it (an unsigned edit is caught by the digest).
+"""
+
+import numpy as np
+import pytest
+
+from ephemeris.onboard import OnboardEphemeris, OnboardEphemerisFileError, content_digest
+from ephemeris.par_keys import ParFileError
+from ephemeris.pulsars import get_pulsar
+
+SHIPPED = OnboardEphemeris.load_default().path
+
+
+def _damaged(tmp_path, **replace):
+    with np.load(SHIPPED, allow_pickle=False) as z:
+        arrays = {k: z[k] for k in z.files}
+    arrays.update(replace)
+    arrays["digest"] = np.array(content_digest(arrays))
+    out = tmp_path / "damaged.npz"
+    np.savez(out, **arrays)
+    return out
+
+
+@pytest.mark.parametrize("shape", [(4, 3), (4, 2, 8), (4, 3, 1)])
+def test_coefficients_of_the_wrong_shape_are_refused_by_name(tmp_path, shape):
+    with np.load(SHIPPED, allow_pickle=False) as z:
+        name = str(z["series"][0])
+    path = _damaged(tmp_path, **{f"coef_{name}": np.zeros(shape)})
+    with pytest.raises(OnboardEphemerisFileError) as err:
+        OnboardEphemeris(path)
+    text = str(err.value)
+    assert str(path) in text and f"coef_{name} has shape {shape}" in text
+    assert "expected (segments, 3, degree+1)" in text
+
+
+def test_setting_a_refused_par_key_names_the_file_and_the_key():
+    """ParFile.set of a key the reader refuses (KIN: the DDK orientation, not modelled) raises the
+    same error as reading it would: file and field named."""
+    par = get_pulsar("J0437-4715").par.copy()
+    with pytest.raises(ParFileError) as err:
+        par.set("KIN", 70.0)
+    assert err.value.key == "KIN" and err.value.source == par.source
+    assert "not supported" in str(err.value) and par.source in str(err.value)
