@@ -152,3 +152,23 @@ def test_seven_state_propagator_same_dv(case):
     res7 = BPlaneTargeter(prop7).solve(np.append(c["x_tcm"], 1.3), c["t_tcm"], c["t_b"], *aim)
     assert res6.status == res7.status == TargetingStatus.OK
     assert np.allclose(res6.dv_mps, res7.dv_mps, atol=1e-6)
+
+
+def test_no_encounter_while_still_approaching_from_beyond_the_limit(case):
+    """A B-plane epoch 30 days after the TCM: the craft is still approaching Mars but more
+    than max_encounter_distance_m (3e9 m) away (the truth trajectory and DE421 say so here):
+    no encounter, whatever the approach direction; nothing commanded."""
+    c = case
+    t_early = c["t_tcm"] + 30 * DAY_S
+    tr = propagate_truth(c["x_tcm"][:3], c["x_tcm"][3:6], c["t_tcm"], t_early + DAY_S,
+                         TruthForceModel())
+    r, v = tr.state(t_early)
+    nb = len(c["de"].bodies)
+    rb, vb = np.zeros((nb, 3)), np.zeros((nb, 3))
+    c["de"].posvel_into(t_early, rb, vb)
+    rel_r, rel_v = r - rb[c["im"]], v - vb[c["im"]]
+    assert np.linalg.norm(rel_r) > TargetingConfig().max_encounter_distance_m
+    assert float(rel_r @ rel_v) < 0.0                       # approaching
+    aim = (c["aim"].b_dot_t_m, c["aim"].b_dot_r_m)
+    res = BPlaneTargeter(c["prop"]).solve(c["x_tcm"], c["t_tcm"], t_early, *aim)
+    assert res.status == TargetingStatus.NO_ENCOUNTER and np.all(res.dv_mps == 0.0)
