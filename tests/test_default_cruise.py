@@ -7,7 +7,8 @@ Besides the fixed figures, the errors are held to what the filter's own covarian
 99.8 % interval of sqrt(chi2(3 n) / 3 n), with n = 5 independent samples assumed over the 250
 days (the errors are correlated over the tens of days the filter remembers; fewer samples
 widen the interval, so 5 is the cautious end). A 10 mm/s velocity bound against a 1.37 mm/s
-result could not see a velocity twice too large; this ratio can.
+result would pass an error seven times larger; the ratio fails at 1.6 times the filter's own
+prediction (seed 1 on 2026-12-22: position 0.99, velocity 0.79).
 """
 
 import numpy as np

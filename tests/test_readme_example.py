@@ -39,7 +39,8 @@ def test_readme_python_api_example_runs(capsys):
     # 3 days of 2000 s cycles, one record per cycle, 1 sigma and error finite
     assert len(res.records) == res.summary["cycles"] == int(3 * 86400 // 2000)
     assert np.all(np.isfinite(namespace["sigma_km"])) and np.all(np.isfinite(namespace["error_km"]))
-    # the example's own claim, the 1 sigma beside the error: truth (the simulated world's
-    # trajectory) minus estimate inside 5 sigma on each axis. A filter whose measurement row
-    # had the wrong sign walks away from the truth while its sigma shrinks, and fails this.
+    # what the example prints side by side, the 1 sigma and the error, must agree: truth (the
+    # simulated world's trajectory) minus estimate inside 5 sigma on each axis. (Three days are
+    # too short to show a wrong-signed measurement row here: tests/test_toa_estimator.py and
+    # tests/test_measurement_guard_row.py check the row's sign against the geometry.)
     assert np.all(np.abs(namespace["error_km"]) < 5.0 * namespace["sigma_km"])
