@@ -13,6 +13,12 @@ def test_defaults_are_valid():
     NavigatorConfig().check()
 
 
+def test_limits_themselves_are_valid():
+    """Each documented bound is inclusive: one event, one dwell of hold-off, one buffer slot."""
+    sched = ScheduleConfig(min_events=1, max_holdoff_dwells=1, dwell_buffer_events=1)
+    dataclasses.replace(NavigatorConfig(), schedule=sched).check()
+
+
 @pytest.mark.parametrize("change, field", [
     ({"cycle_s": 0.0}, "cycle_s"),
     ({"cycle_s": float("nan")}, "cycle_s"),
@@ -24,6 +30,7 @@ def test_defaults_are_valid():
     ({"schedule": ScheduleConfig(pulsars=("B1937+21", "B1937+21"))}, "schedule.pulsars"),
     ({"schedule": ScheduleConfig(order="random")}, "schedule.order"),
     ({"schedule": ScheduleConfig(dwell_buffer_events=0)}, "schedule.dwell_buffer_events"),
+    ({"schedule": ScheduleConfig(min_events=0)}, "schedule.min_events"),
     ({"timing": TimingConfig(validity_ms_s=-1.0)}, "timing.validity_ms_s"),
     ({"timing": TimingConfig(suspect_after_rejections=0)}, "timing.suspect_after_rejections"),
 ])
