@@ -226,6 +226,12 @@ def main(argv=None) -> int:
                          "(implied by --sample or --files)")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
+    try:
+        import mutmut  # noqa: F401
+    except ImportError:
+        print("benchmarks/mutation.py: mutmut is not installed: pip install -e '.[mutation]'",
+              file=sys.stderr)
+        return 2
     packages = args.package or list(PACKAGES)
     if args.run and not all(meta_files(p) for p in packages):
         generate()

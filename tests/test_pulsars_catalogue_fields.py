@@ -15,6 +15,10 @@ from ephemeris.par_keys import ParFileError
 from ephemeris.pulsars import get_pulsar, pulsar_from_files
 
 
+def _profile_path(par_path):
+    return str(par_path).replace("/pulsars/", "/profiles/").replace(".par", ".prof")
+
+
 def _par_value(path, key):
     for line in open(path, encoding="utf-8"):
         parts = line.split()
@@ -25,8 +29,9 @@ def _par_value(path, key):
 
 @pytest.mark.parametrize("name", ["J0437-4715", "B1937+21", "B0531+21"])
 def test_proper_motion_in_rad_per_s(name):
-    psr = get_pulsar(name)
-    path = psr.par.source
+    path = get_pulsar(name).par.source
+    # built afresh from its files (the catalogue itself is cached at first use)
+    psr = pulsar_from_files(path, _profile_path(path))
     to_rad_s = (1.0 * u.mas / u.yr).to_value(u.rad / u.s)
     want_dec = _par_value(path, "PMDEC") * to_rad_s
     assert want_dec != 0.0
@@ -46,8 +51,7 @@ def test_bad_x_ray_field_is_refused_by_file_line_and_field(tmp_path, key, value)
     par = tmp_path / "J0437-4715.par"
     par.write_text("\n".join(lines) + "\n", encoding="utf-8")
     profile = tmp_path / "J0437-4715.prof"
-    shutil.copy(src.par.source.replace("/pulsars/", "/profiles/").replace(".par", ".prof"),
-                profile)
+    shutil.copy(_profile_path(src.par.source), profile)
     with pytest.raises(ParFileError) as err:
         pulsar_from_files(par, profile)
     assert err.value.line == lineno and err.value.key == key
