@@ -28,7 +28,7 @@ def _par_value(path, key):
 
 
 @pytest.mark.parametrize("name", ["J0437-4715", "B1937+21", "B0531+21"])
-def test_proper_motion_in_rad_per_s(name):
+def test_proper_motion_of_a_pulsar_built_from_its_files(name):
     path = get_pulsar(name).par.source
     # built afresh from its files (the catalogue itself is cached at first use)
     psr = pulsar_from_files(path, _profile_path(path))
