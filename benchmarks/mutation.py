@@ -206,8 +206,7 @@ def run_mutmut(names: set[str]) -> None:
     """mutmut on the chosen mutants, niced, one child (the machine is shared)."""
     mutmut = Path(sys.executable).with_name("mutmut")
     cmd = ["nice", "-n", "10", str(mutmut), "run", "--max-children", "1", *sorted(names)]
-    subprocess.run(cmd, cwd=ROOT, check=False, stdout=sys.stderr, stderr=sys.stderr,
-                   env={**os.environ, "PYTHONHASHSEED": "0"})
+    subprocess.run(cmd, cwd=ROOT, check=False, stdout=sys.stderr, stderr=sys.stderr)
 
 
 def main(argv=None) -> int:
@@ -221,9 +220,6 @@ def main(argv=None) -> int:
                     help="run mutmut on the chosen mutants first (else read mutants/)")
     ap.add_argument("--sample", type=int, help="with --run: N random mutants per package")
     ap.add_argument("--seed", type=int, default=1, help="seed of --sample")
-    ap.add_argument("--only-chosen", action="store_true",
-                    help="report only the chosen mutants (--files / --sample) "
-                         "(implied by --sample or --files)")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
     try:
@@ -241,7 +237,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     chosen = None
-    if args.files or args.sample is not None or args.only_chosen:
+    if args.files or args.sample is not None:
         chosen = choose(results, packages, args.files, args.sample, args.seed)
     if args.run:
         run_mutmut(chosen if chosen is not None else

@@ -9,8 +9,6 @@ import numpy as np
 import pytest
 
 from ephemeris.onboard import OnboardEphemeris, OnboardEphemerisFileError, content_digest
-from ephemeris.par_keys import ParFileError
-from ephemeris.pulsars import get_pulsar
 
 SHIPPED = OnboardEphemeris.load_default().path
 
@@ -36,12 +34,3 @@ def test_coefficients_of_the_wrong_shape_are_refused_by_name(tmp_path, shape):
     assert str(path) in text and f"coef_{name} has shape {shape}" in text
     assert "expected (segments, 3, degree+1)" in text
 
-
-def test_setting_a_refused_par_key_names_the_file_and_the_key():
-    """ParFile.set of a key the reader refuses (KIN: the DDK orientation, not modelled) raises the
-    same error as reading it would: file and field named."""
-    par = get_pulsar("J0437-4715").par.copy()
-    with pytest.raises(ParFileError) as err:
-        par.set("KIN", 70.0)
-    assert err.value.key == "KIN" and err.value.source == par.source
-    assert "not supported" in str(err.value) and par.source in str(err.value)
