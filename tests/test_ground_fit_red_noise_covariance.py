@@ -8,8 +8,9 @@ a step h), started 30 days before the first TOA, and fitted by numpy least squar
 design (1, dt, dt^2/2), dt = t - t_fit. The fitted parameters' error against the process's own
 time offset and frequency at the fit epoch (and 0 for F1), in cycles, Hz and Hz/s, has the
 covariance the upload must add: `fit_upload(known_q=q)` minus the white-noise fit's covariance.
-The existing closed-loop check (`tests/test_ground_fit_uploads.py`) tests this through a 60-seed
-chi-square, whose 99% interval (a factor ~1.6 either way) would pass a halved C_red.
+The existing check (`tests/test_ground_fit_uploads.py`) tests this through a 60-seed chi-square,
+whose 99% interval (0.6..1.5 times its expectation) cannot see a C_red off by tens of percent;
+this one holds it to 5%.
 """
 
 import numpy as np
