@@ -88,12 +88,13 @@ def test_red_noise_density_is_the_method_of_moments_estimate():
     """TOAs = the model's pulses + RW FM of density q (drawn as above) + white noise of the
     stated 1 us: the fit's method-of-moments q averages to the q drawn. Truth: the moment
     identity E[chi2] = dof + q tr(Rp K Rp') / sigma^2 holds for the process drawn here (exact
-    discretisation, not the code's K1). Red noise ~20x the white level, so max(0, .) rarely
-    clips; 300 fits of 24 dof give a mean with ~2% 1 sigma, bound 10%."""
+    discretisation, not the code's K1). The red part's expected chi-square is ~74 against the
+    dof's 24, so an estimate that forgot to take the dof off would read ~1.3, and max(0, .)
+    rarely clips; 300 fits give a mean with a few % 1 sigma, bound 10%."""
     psr = get_pulsar("B1821-24")
     offsets, sigma = _toa_offsets_s()
     base = _on_pulses(psr.timing_model, FIT + offsets)
-    q_drawn = 1e-30          # 400 days: sqrt(q t^3 / 3) ~ 0.1 ms = 0.04 cycles, no wrapping
+    q_drawn = 2e-31          # 400 days: sqrt(q t^3 / 3) ~ 0.05 ms = 0.02 cycles, no wrapping
     rng = np.random.default_rng(5)
     t = np.concatenate([[offsets[0] - 30 * DAY_S], offsets])
     qs = []
@@ -111,8 +112,9 @@ def test_red_noise_density_is_the_method_of_moments_estimate():
     ratio = float(np.mean(qs)) / q_drawn
     print(f"mean q / q drawn {ratio:.3f}")
     assert abs(ratio - 1.0) < 0.10, ratio
-    # white noise alone: chi2 ~ dof, q = 0 in about half the fits and small in the others
+    # white noise alone: chi2 ~ dof, q = 0 in about half the fits; 3 sigma of chi2(24) above
+    # its dof (21) is 0.28 q_drawn
     up_white = gs.fit_upload(psr, base + sigma * rng.standard_normal(offsets.size), sigma, 2.0,
                              red_noise=True)
     print(f"white only: q / q drawn {up_white.red_noise_q / q_drawn:.4f}, chi2/dof {up_white.reduced_chi2:.2f}")
-    assert up_white.red_noise_q < 0.05 * q_drawn
+    assert up_white.red_noise_q < 0.3 * q_drawn
