@@ -29,6 +29,8 @@ from sim.formats import FormatError
 FWHM_PER_SIGMA = 2.0 * math.sqrt(2.0 * math.log(2.0))
 _LINE_RE = re.compile(r"^\s*(const|phas|fwhm|ampl)(\d*)\s*=\s*([-+0-9.eE]+)")
 WRAP_TERMS = 5     # images of each Gaussian summed on either side (fwhm < 0.5: error < 1e-30)
+MAX_COMPONENTS = 100          # real templates have 1-10 peaks; each costs a pass over the grid
+GRID_BINS = 4096              # the flight's template table (pulse_template's default n)
 
 
 class GaussianTemplate:
@@ -79,13 +81,26 @@ def read_gauss_template(path) -> GaussianTemplate:
         m = _LINE_RE.match(s)
         if m is None:
             raise FormatError(f"{path}, line {lineno}: not a gaussian template line: {s!r}")
-        key, idx, value = m.group(1), m.group(2), float(m.group(3))
+        key, idx = m.group(1), m.group(2)
+        try:
+            value = float(m.group(3))
+        except ValueError:
+            raise FormatError(f"{path}, line {lineno}: {key}{idx} = {m.group(3)!r} is not a "
+                              "number") from None
+        if not math.isfinite(value):
+            raise FormatError(f"{path}, line {lineno}: {key}{idx} = {m.group(3)} is not finite")
         if key == "const":
             const = value
             continue
         if not idx:
             raise FormatError(f"{path}, line {lineno}: {key} without a component number")
-        comps.setdefault(int(idx), {})[key] = value
+        comp = comps.setdefault(int(idx), {})
+        if key in comp:
+            raise FormatError(f"{path}, line {lineno}: {key}{idx} given twice")
+        comp[key] = value
+        if len(comps) > MAX_COMPONENTS:
+            raise FormatError(f"{path}, line {lineno}: more than {MAX_COMPONENTS} Gaussian "
+                              "components")
     if not comps:
         raise FormatError(f"{path}: no Gaussian components (phasN/fwhmN/amplN)")
     for k, c in sorted(comps.items()):
@@ -93,9 +108,24 @@ def read_gauss_template(path) -> GaussianTemplate:
         if missing:
             raise FormatError(f"{path}: component {k} lacks {', '.join(sorted(missing))}")
     keys = sorted(comps)
-    return GaussianTemplate(const, [comps[k]["phas"] for k in keys],
+    narrow = [k for k in keys if comps[k]["fwhm"] < 1.0 / GRID_BINS]
+    if narrow:
+        raise FormatError(f"{path}: component {narrow[0]}'s FWHM {comps[narrow[0]]['fwhm']:g} "
+                          f"cycles is below one bin of the {GRID_BINS}-bin template grid")
+    # a phase is a position on the cycle: taken mod 1 (only a few images are summed)
+    tmpl = GaussianTemplate(const, [comps[k]["phas"] % 1.0 for k in keys],
                             [comps[k]["fwhm"] for k in keys], [comps[k]["ampl"] for k in keys],
                             source=str(path))
+    with np.errstate(all="ignore"):
+        grid = tmpl.density(np.arange(GRID_BINS) / GRID_BINS)
+    if not np.all(np.isfinite(grid)):
+        raise FormatError(f"{path}: the template is not finite over the cycle (amplitudes too "
+                          "large)")
+    if np.min(grid) < 0.0:
+        raise FormatError(f"{path}: the template density is negative at phase "
+                          f"{np.argmin(grid) / GRID_BINS:.4f} (const or an amplitude < 0): a "
+                          "photon density cannot be")
+    return tmpl
 
 
 class FourierTemplate:
