@@ -156,3 +156,25 @@ def test_trajectory_kind_of_the_wrong_type_is_refused(tmp_path, capsys):
     scn.write_text(scn.read_text().replace('kind = "static"', "kind = [1]"))
     err = _one_line_error(capsys, ["run", str(scn), "--quiet", "--out", str(tmp_path / "o")])
     assert "trajectory.kind: must be a string" in err
+
+
+def test_two_outputs_on_one_path_are_refused_before_the_run(tmp_path, capsys):
+    # --out X --record X ended in IsADirectoryError after the whole run
+    out = tmp_path / "o"
+    rc = main(["run", "static_1au_x", "--days", "1", "--no-plots", "--quiet", "--out", str(out),
+               "--record", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2 and "two outputs cannot share a path" in err and not out.exists()
+
+
+def test_a_recording_inside_the_output_folder_it_creates_is_accepted(tmp_path):
+    out = tmp_path / "fresh"
+    assert main(["run", "static_1au_x", "--days", "1", "--no-plots", "--quiet", "--out",
+                 str(out), "--record", str(out / "rec.fits")]) == 0
+    assert (out / "rec.fits").is_file()
+
+
+def test_trajectory_plot_must_be_a_png(tmp_path, capsys):
+    # matplotlib raised "Format 'toml' is not supported" after the design
+    assert main(["trajectory", "--plot", str(tmp_path / "sc.toml")]) == 2
+    assert "the plot is a PNG" in capsys.readouterr().err

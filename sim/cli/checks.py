@@ -66,9 +66,12 @@ def check_out_dir(flag, text):
         raise FlagError(f"{flag} {text}: exists and is not a directory")
 
 
-def check_out_file(flag, text):
+def check_out_file(flag, text, made_dir=None):
+    """A file to write: its folder must exist, or be `made_dir` (the --out folder the command
+    creates before writing into it)."""
     p = _path_ok(flag, text)
-    if not p.parent.is_dir():
+    parent_made = made_dir is not None and p.parent.resolve() == Path(made_dir).resolve()
+    if not p.parent.is_dir() and not parent_made:
         raise FlagError(f"{flag} {text}: directory {p.parent} does not exist")
     if p.exists() and not p.is_file():
         raise FlagError(f"{flag} {text}: exists and is not a regular file (a directory, FIFO "
@@ -127,15 +130,31 @@ def check_args(args) -> None:
         else:
             check_out_dir("--out", get("out"))
     if isinstance(get("record"), str):
-        check_out_file("--record", get("record"))
+        out = get("out") if get("par_command") != "convert" else None
+        check_out_file("--record", get("record"), made_dir=out if isinstance(out, str) else None)
     if isinstance(get("plot"), str):
         check_out_file("--plot", get("plot"))
+        if Path(get("plot")).suffix.lower() != ".png":
+            raise FlagError(f"--plot {get('plot')}: the plot is a PNG; give a FILE.png")
     if isinstance(get("tim"), str):
         check_out_file("--tim", get("tim"))
     if isinstance(get("records"), str):        # numpy.save appends .npy when it is missing
         records = get("records")
         check_out_file("--records", records if records.endswith(".npy") else records + ".npy")
     check_outputs_apart(_outputs(args), input_paths(args))
+    check_outputs_distinct(_outputs(args))
+
+
+def check_outputs_distinct(outputs: dict[str, str]) -> None:
+    """Two outputs may not be one path (`--out X --record X` failed after the whole run); a
+    file may sit inside the output folder."""
+    seen = {}
+    for flag, text in outputs.items():
+        key = Path(text).resolve()
+        if key in seen:
+            raise FlagError(f"{flag} {text} is the same path as {seen[key][0]} {seen[key][1]}: "
+                            "two outputs cannot share a path")
+        seen[key] = (flag, text)
 
 
 # flags whose value is a file the command reads (a scenario only when it names a file: else it is
