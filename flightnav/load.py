@@ -39,7 +39,19 @@ def time_to_json(t: MissionTime) -> list:
     return [int(t.sec), float(t.frac)]
 
 
-def time_from_json(v) -> MissionTime:
+# |TDB seconds from J2000| of any epoch a document may name: +-10,000 years, far inside int64
+MAX_ABS_EPOCH_S = 10_000 * 366 * 86_400
+
+
+def time_from_json(v, where: str = "epoch") -> MissionTime:
+    """[sec, frac] -> MissionTime; anything else (huge, non-integer seconds, a fraction outside
+    [0, 1)) is a LoadError naming `where`, not an OverflowError."""
+    ok = (isinstance(v, (list, tuple)) and len(v) == 2 and isinstance(v[0], int)
+          and not isinstance(v[0], bool) and isinstance(v[1], (int, float))
+          and abs(v[0]) <= MAX_ABS_EPOCH_S and 0.0 <= float(v[1]) < 1.0)
+    if not ok:
+        raise LoadError(f"load document: {where} = {str(v)[:80]} is not an epoch [seconds from "
+                        f"J2000 within +-{MAX_ABS_EPOCH_S:.3g}, fraction in [0, 1)]")
     return MissionTime(np.int64(v[0]), float(v[1]))
 
 
@@ -69,7 +81,7 @@ def _default(f):
 def _from_json(default, v, where: str):
     """`v` read as the type of the field's default (nested dataclasses table by table)."""
     if isinstance(default, MissionTime):
-        return time_from_json(v)
+        return time_from_json(v, where)
     if dataclasses.is_dataclass(default):
         return _from_table(type(default), v, where)
     return tuple(v) if isinstance(default, tuple) else v

@@ -32,3 +32,13 @@ def test_load_document_holds_float_states_even_from_integer_input():
     assert all(isinstance(v, float) for v in doc["x0"])
     assert all(isinstance(v, float) for row in doc["P0"] for v in row)
     assert np.array(doc["x0"]).dtype == np.float64
+
+
+@pytest.mark.parametrize("bad", [[10 ** 30, 0.5], [1.5, 0.0], [0, 1.0], [0, -0.1], [0], "x",
+                                 [True, 0.0]])
+def test_an_epoch_that_is_not_one_is_a_load_error_naming_the_key(bad):
+    # a recording whose CONFIG t0 was [1e30, 0.5] (valid checksums) raised OverflowError
+    from flightnav.load import LoadError, time_from_json
+
+    with pytest.raises(LoadError, match=r"config\.t0 = .* is not an epoch"):
+        time_from_json(bad, "config.t0")
