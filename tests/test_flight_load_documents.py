@@ -7,6 +7,7 @@ documented type (float64 values: `docs/interfaces.md`, load document).
 import json
 
 import numpy as np
+import pytest
 
 from flightnav import config as fc
 from flightnav.interfaces import Command
