@@ -8,8 +8,8 @@
 * the consider algebra against a sample-based Monte Carlo of the same linear system (numpy
   draws, no lincov code on that side), within its statistical bound;
 * the expected TOA: the Fisher sigma against the scatter of the flight estimator's fits of
-  photons drawn from the profile (an independent sampler), the detection probability against
-  the flight estimator's own H-test decisions;
+  photons drawn from the profile (an independent sampler), the detection probability (the
+  simulated H-test at the expected counts) against the flight estimator's own H-test decisions;
 * the world equal to the filter's model: the true covariance equals the filter's;
 * the reference STMs against the flight state model stepped cycle by cycle (its own path);
 * the commands: one-line errors, the trade's table.
@@ -158,19 +158,23 @@ def test_consider_update_matches_a_sample_monte_carlo_of_the_same_linear_system(
 
 
 def test_expected_toa_sigma_and_detection_against_the_flight_estimator():
-    """Photons drawn from the profile (sim.ground.templates.draw_profile_phases) and estimated
-    by the flight's ToaEstimator: its scatter against the Fisher sigma; its H-test decisions
-    against the detection probability (a lower bound, so the fraction must not be below it
-    beyond the binomial 3 sigma)."""
+    """Photons drawn from the profile (sim.ground.templates.draw_profile_phases, an independent
+    sampler) and estimated by the flight's ToaEstimator: its scatter against the Fisher sigma;
+    the fraction of its H-test detections against `detection_probability` (the simulated H at
+    the expected counts, 20 000 dwells) within the binomial 3 sigma of both, at B1821-24's
+    default dwell (~21 source photons) and the 2.5e4 s dwell (~10.5). The former estimate (the
+    analytic lower bound max_m P(Z^2_m >= threshold)) must fail the same check at ~10 photons."""
     from ephemeris.pulsars import load_catalogue
     from flightnav.toa import PulseTemplate, ToaEstimator
-    from sim.analysis.lincov_toa import detection_probability, fisher_sigma_cycles
+    from sim.analysis.lincov_toa import (H_TRIALS, detection_lower_bound, detection_probability,
+                                         fisher_sigma_cycles)
     from sim.ground.templates import draw_profile_phases
 
     cat = load_catalogue()
     rng = np.random.default_rng(11)
     for name, n_src, n_bkg, trials in (("B1937+21", 700.0, 1050.0, 300),
-                                        ("B1821-24", 21.1, 94.0, 400)):
+                                        ("B1821-24", 21.1, 94.0, 600),
+                                        ("B1821-24", 10.5, 47.0, 800)):
         prof = cat[name].profile
         tmpl = PulseTemplate.from_profile(prof, n=4096)
         est = ToaEstimator(tmpl, max_events=10_000)
@@ -179,22 +183,26 @@ def test_expected_toa_sigma_and_detection_against_the_flight_estimator():
             ns, nb = rng.poisson(n_src), rng.poisson(n_bkg)
             ph = np.concatenate([draw_profile_phases(prof, ns, rng), rng.random(nb)])
             r = est.estimate_phases(ph)
-            if r.ok or r.status != 2:     # 2: NOT_DETECTED
-                detected += r.false_alarm <= est.max_false_alarm
+            detected += r.false_alarm <= est.max_false_alarm   # nan (no events): not detected
             if r.ok:
                 thetas.append((r.theta_cycles + 0.5) % 1.0 - 0.5)
         p_mc = detected / trials
-        p_lo = detection_probability(tmpl, n_src, n_bkg)
-        sd = math.sqrt(max(p_lo * (1 - p_lo), 0.01) / trials)
-        assert p_mc >= p_lo - 3 * sd, (name, p_mc, p_lo)
+        p = detection_probability(tmpl, n_src, n_bkg)
+        var = max(p * (1 - p), 0.01)
+        sd = math.sqrt(var / trials + var / H_TRIALS)
+        assert abs(p_mc - p) <= 3 * sd, (name, n_src, p_mc, p, sd)
         if name == "B1937+21":
-            assert p_lo > 0.999
+            assert p > 0.999
             s_mc = float(np.std(thetas))
             s_f = fisher_sigma_cycles(tmpl, n_src, n_bkg)
             # std of a std from 300 draws: ~4 %; 12 % bound
             assert abs(s_mc / s_f - 1) < 0.12, (s_mc, s_f)
         else:
-            assert 0.3 < p_lo < 0.9 and p_mc < p_lo + 0.15
+            assert 0.1 < p < 0.9
+            p_lo = detection_lower_bound(tmpl, n_src, n_bkg)
+            assert p_lo <= p + 3 * sd                         # it is a lower bound
+            if n_src < 15:
+                assert abs(p_mc - p_lo) > 3 * sd, (p_mc, p_lo)  # and loose at ~10 photons
 
 
 def test_true_equals_filter_when_the_world_is_the_filters_model():
