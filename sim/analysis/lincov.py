@@ -39,6 +39,7 @@ points, the estimator's non-Gaussian tails at a few tens of source photons.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass, field
 
@@ -97,15 +98,24 @@ class LincovResult:
     burns: list = field(default_factory=list)
     pulsar_names: tuple = ()
 
-    @property
+    @functools.cached_property
     def P_true(self) -> np.ndarray:
-        """(K + 1, 9, 9) true error covariance of the navigation states."""
-        return self.P_random.sum(axis=0) + self.consider_part()
+        """(K + 1, 9, 9) true error covariance of the navigation states (computed once)."""
+        P = self.consider_part()
+        P += self.P_random.sum(axis=0)
+        return P
 
     def consider_part(self, indices=None) -> np.ndarray:
+        """(K + 1, 9, 9) S C S^T: one matrix product for S C over all cycles, then one batched
+        product with S^T (the einsum's sum, associated so)."""
         S = self.S_nav if indices is None else self.S_nav[:, :, indices]
         C = self.consider_cov if indices is None else self.consider_cov[np.ix_(indices, indices)]
-        return np.einsum("kim,mn,kjn->kij", S, C, S, optimize=True)
+        k, r, m = S.shape
+        if m == 0:
+            return np.zeros((k, r, r))
+        S = np.ascontiguousarray(S)
+        SC = (S.reshape(k * r, m) @ C).reshape(k, r, m)
+        return np.matmul(SC, S.transpose(0, 2, 1))
 
 
 class _Consider:
@@ -140,6 +150,13 @@ class _Consider:
             d = b.shape[0]
             self.cov[j:j + d, j:j + d] = b
             j += d
+
+
+class _Rows:
+    """Where `_Context.end_dwell` appends its rows (a result's `dwells`, before there is one)."""
+
+    def __init__(self, dwells):
+        self.dwells = dwells
 
 
 class _Dwell:
@@ -187,42 +204,54 @@ def run_lincov(inp) -> LincovResult:
     x0[:ns] = inp.x_ref0[:ns]
     xs, F = reference_stms(model, x0, inp.t0_s, cycle_s, K_tot)
     # P[0]: the filter's covariance; P[1 + PART_*]: the true error's random parts
-    P = np.zeros((4, n, n))
-    P[0, :ns, :ns] = inp.P0[:ns, :ns]
-    dirs.set_prior(P[0])
-    P[1 + PART_INITIAL] = P[0]
+    P_init = np.zeros((4, n, n))
+    P_init[0, :ns, :ns] = inp.P0[:ns, :ns]
+    dirs.set_prior(P_init[0])
+    P_init[1 + PART_INITIAL] = P_init[0]
     if inp.true.srp_scale_error_rms is not None and ns == 9:
-        P[1 + PART_INITIAL, 8, 8] = inp.true.srp_scale_error_rms ** 2
+        P_init[1 + PART_INITIAL, 8, 8] = inp.true.srp_scale_error_rms ** 2
     S = np.zeros((n, m))
     Qs = np.zeros((4, n, n))
     Qs[0] = model.process_noise(cycle_s)
     Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s)
 
     t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
-    out_P = np.zeros((K_tot + 1, 4, 9, 9))       # one contiguous block per cycle: cheap stores
+    # The four covariances side by side, X[a, i, b] = P[i][a, b]: one cycle's F P_i F^T for all
+    # four is two plain matrix products, (F X) then, read as (4 n, n), times F^T (the rows of
+    # F P_i are row a of block i of F X). P is a (4, n, n) view of X for the dwell's algebra.
+    X = np.zeros((n, 4, n))
+    P = X.transpose(1, 0, 2)
+    P[...] = P_init
+    X2, X4 = X.reshape(n, 4 * n), X.reshape(4 * n, n)
+    Y2 = np.empty((n, 4 * n))
+    Y4 = Y2.reshape(4 * n, n)
+    Q2 = np.ascontiguousarray(Qs.transpose(1, 0, 2)).reshape(n, 4 * n)
+    out_X = np.zeros((K_tot + 1, ns, 4, ns))       # one contiguous block per cycle: cheap stores
     out_S = np.zeros((K_tot + 1, 9, m))
-    out_P[0, :, :ns, :ns] = P[:, :ns, :ns]
-    res = LincovResult(inp, t_s, xs, out_P[:, 0], out_P[:, 1:].transpose(1, 0, 2, 3), out_S,
-                       con.cov, con.groups, pulsar_names=names)
+    out_X[0] = X[:ns, :, :ns]
     ctx = _Context(inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s)
     ctx.sun_m = np.asarray(inp.ephemeris.position("sun", t_s), dtype=float).reshape(-1, 3)
     dw = _Dwell(n, m)
+    dwells, burns = [], []
+    res_rows = _Rows(dwells)
     tcm = sorted(float(t) for t in cfg.guidance.tcm_epochs_s) if inp.guidance else []
+    next_tcm = tcm[0] if tcm else math.inf
     sched.begin_next(0, t_s[0], xs[0, 0:3])
     FT = F.transpose(0, 2, 1)
-    tmp, S_next = np.empty_like(P), np.empty_like(S)
+    S_next = np.empty_like(S)
+    half = n_dwell // 2
     for k in range(K_tot):
         observing = sched.observing
         if observing and sched.dwell_cycle == 0:
             dw.start_k, dw.have_mid = k, False
         phi = F[k]
-        np.matmul(phi, P, out=tmp)
-        np.matmul(tmp, FT[k], out=P)
-        P += Qs
+        np.matmul(phi, X2, out=Y2)
+        np.matmul(Y4, FT[k], out=X4)
+        X2 += Q2
         np.matmul(phi, S, out=S_next)
         S, S_next = S_next, S
         if observing:
-            if k + 1 == dw.start_k + n_dwell // 2:
+            if k + 1 == dw.start_k + half:
                 dw.P[:], dw.S[:] = P, S
                 dw.phi[:] = np.eye(n)
                 dw.have_mid = True
@@ -230,20 +259,29 @@ def run_lincov(inp) -> LincovResult:
                 dw.phi = phi @ dw.phi
             sched.dwell_cycle += 1
             if sched.dwell_cycle >= n_dwell:
-                P, S = ctx.end_dwell(res, k, sched.target, t_s, xs, dw, P, S)
-        while tcm and tcm[0] <= t_s[k + 1]:
+                P_new, S_new = ctx.end_dwell(res_rows, k, sched.target, t_s, xs, dw, P, S)
+                if P_new is not P:
+                    P[...] = P_new
+                if S_new is not S:
+                    S[...] = S_new
+        while next_tcm <= t_s[k + 1]:
             tcm.pop(0)
+            next_tcm = tcm[0] if tcm else math.inf
             g = cfg.guidance
             q_exec = execution_covariance(np.zeros(3), g.sigma_mag_frac, g.sigma_point_rad,
                                           g.sigma_fixed_mps)
             P[0, 3:6, 3:6] += q_exec
             P[1 + PART_PROCESS, 3:6, 3:6] += q_exec
             sched.abort_dwell()
-            res.burns.append(BurnRow(k + 1, float(t_s[k + 1]), xs[k + 1].copy(), P[0].copy(),
-                                     P[1:].sum(axis=0) + S @ con.cov @ S.T))
-        out_P[k + 1, :, :ns, :ns] = P[:, :ns, :ns]
+            burns.append(BurnRow(k + 1, float(t_s[k + 1]), xs[k + 1].copy(), P[0].copy(),
+                                 P[1:].sum(axis=0) + S @ con.cov @ S.T))
+        out_X[k + 1] = X[:ns, :, :ns]
         out_S[k + 1, :ns] = S[:ns]
         sched.advance(k + 1, t_s[k + 1], xs[k + 1, 0:3])
+    out_P = np.zeros((4, K_tot + 1, 9, 9))
+    out_P[:, :, :ns, :ns] = out_X.transpose(2, 0, 1, 3)
+    res = LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
+                       dwells=dwells, burns=burns, pulsar_names=names)
     return res
 
 
