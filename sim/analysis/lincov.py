@@ -166,8 +166,19 @@ class _Dwell:
         self.P = np.zeros((4, n, n))
         self.S = np.zeros((n, m))
         self.phi = np.eye(n)
+        self.phi_next = np.empty((n, n))
+        self.eye = np.eye(n)
         self.start_k = 0
         self.have_mid = False
+
+
+def _congruence(M, P):
+    """(k, n, n): M P_i M^T for each of the k matrices P_i, as two plain matrix products (the
+    layout of the cycle loop in `run_lincov`)."""
+    k, n, _ = P.shape
+    X = np.ascontiguousarray(P.transpose(1, 0, 2)).reshape(n, k * n)
+    Z = (M @ X).reshape(k * n, n) @ M.T
+    return Z.reshape(n, k, n).transpose(1, 0, 2)
 
 
 def _true_process_noise(inp, Qf, cycle_s):
@@ -253,10 +264,11 @@ def run_lincov(inp) -> LincovResult:
         if observing:
             if k + 1 == dw.start_k + half:
                 dw.P[:], dw.S[:] = P, S
-                dw.phi[:] = np.eye(n)
+                dw.phi[:] = dw.eye
                 dw.have_mid = True
             elif dw.have_mid:
-                dw.phi = phi @ dw.phi
+                np.matmul(phi, dw.phi, out=dw.phi_next)
+                dw.phi, dw.phi_next = dw.phi_next, dw.phi
             sched.dwell_cycle += 1
             if sched.dwell_cycle >= n_dwell:
                 P_new, S_new = ctx.end_dwell(res_rows, k, sched.target, t_s, xs, dw, P, S)
@@ -382,7 +394,7 @@ class _Context:
         ph = P_m[0] @ H
         K = ph / (float(H @ ph) + R_f)
         A = np.eye(self.n) - np.outer(K, H)
-        P_mid = A @ P_m @ A.T                       # Joseph form, the filter's gain on all parts
+        P_mid = _congruence(A, P_m)                 # Joseph form, the filter's gain on all parts
         KK = np.outer(K, K)
         P_mid[0] += KK * R_f
         P_mid[1 + PART_TOA] += KK * R_v
@@ -390,7 +402,7 @@ class _Context:
         row.pos_var_reduction_m2 = float(np.trace(P_m[0, :3, :3]) - np.trace(P_mid[0, :3, :3]))
         S_mid = A @ dw.S - np.outer(K, h_c)
         phi = dw.phi
-        P = P + phi @ (P_mid - P_m) @ phi.T
+        P = P + _congruence(phi, P_mid - P_m)
         S = S + phi @ (S_mid - dw.S)
         P[0] = 0.5 * (P[0] + P[0].T)
         return P, S
