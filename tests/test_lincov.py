@@ -274,3 +274,19 @@ def test_trade_command_writes_a_table_with_area_improving_sigma(tmp_path):
     assert [r["area"] for r in rows] == [25, 100]
     assert rows[1]["pos_sigma_true_km_final"] < rows[0]["pos_sigma_true_km_final"]
     assert (tmp_path / "trade.json").is_file()
+
+
+def test_batched_products_equal_their_plain_forms():
+    """The loop's and the result's reassociated products (`_congruence`, `consider_part`)
+    against the plain numpy expressions they replace, to rounding."""
+    rng = np.random.default_rng(5)
+    M = rng.standard_normal((6, 6))
+    P = np.stack([_random_spd(rng, 6) for _ in range(4)])
+    np.testing.assert_allclose(L._congruence(M, P), M @ P @ M.T, rtol=1e-12, atol=1e-12)
+    res = L.run_lincov(build_inputs(_short(6.0)))
+    S, C = res.S_nav, res.consider_cov
+    ref = np.einsum("kim,mn,kjn->kij", S, C, S)
+    np.testing.assert_allclose(res.consider_part(), ref, rtol=1e-12, atol=1e-12 * np.max(ref))
+    idx = res.consider_groups[0][1]
+    ref = np.einsum("kim,mn,kjn->kij", S[:, :, idx], C[np.ix_(idx, idx)], S[:, :, idx])
+    np.testing.assert_allclose(res.consider_part(idx), ref, rtol=1e-12, atol=1e-12 * np.max(ref))
