@@ -16,7 +16,7 @@ source photons (B1821-24 in a 2.5e4 s dwell: 0.08 against 0.21). The chance of d
 therefore the fraction of simulated dwells (Poisson counts at the expected means, source phases
 from the template, background uniform; 20 000 per (template, counts), seeded from them, cached)
 whose H, computed as the flight computes it, reaches H_min; the bound stands where it already
-exceeds 1 - 1e-9. The LOW_SNR refusal is taken at the expected sigma (the fitted pulsed
+exceeds 1 - 1e-6. The LOW_SNR refusal is taken at the expected sigma (the fitted pulsed
 fraction's scatter is not represented), the template-mismatch test not at all.
 """
 
@@ -47,7 +47,7 @@ def fisher_sigma_cycles(template, n_src: float, n_bkg: float) -> float:
     return math.sqrt(fis[1, 1] / det)
 
 
-H_TRIALS = 20_000                    # simulated dwells per (template, counts): binomial sd <= 0.0036
+H_TRIALS = 20_000       # simulated dwells per (template, counts): binomial sd <= 0.0036
 _H_CACHE: dict = {}
 
 
@@ -108,18 +108,19 @@ def detection_probability(template, n_src: float, n_bkg: float,
                           trials: int = H_TRIALS) -> float:
     """P(the flight's H-test detects the pulse at its false-alarm limit) at the expected counts.
 
-    Where the analytic lower bound already exceeds 1 - 1e-9 it is the answer (to 1e-9); else the
+    Where the analytic lower bound already exceeds 1 - 1e-6 it is the answer (to 1e-6, below
+    the simulation's resolution 1 / trials: the bright pulsars, costly to simulate); else the
     fraction of `trials` simulated dwells (`simulated_h_values`, seeded from the template and
     the counts: the same answer every time) whose H exceeds -ln(max_false_alarm) / 0.4, kept in
     this process and on disk (`$XNAV_CACHE_DIR/lincov_h_test`): binomial error
     sqrt(p (1 - p) / trials), <= 0.0036 at the default 20 000."""
     lb = detection_lower_bound(template, n_src, n_bkg, max_false_alarm)
-    if not n_src > 0 or lb >= 1.0 - 1e-9:
+    if not n_src > 0 or lb >= 1.0 - 1e-6:
         return lb
     from sim.truth import disk_cache as dc
 
-    key = dc.digest(template.bin_means(0.0, template.n_table).tobytes(), float(n_src), float(n_bkg),
-                    float(max_false_alarm), int(trials), H_TEST_HARMONICS, _SIM_VERSION)
+    key = dc.digest(template.bin_means(0.0, template.n_table).tobytes(), float(n_src),
+                    float(n_bkg), float(max_false_alarm), int(trials), H_TEST_HARMONICS, _SIM_VERSION)
     if key in _H_CACHE:
         return _H_CACHE[key]
     path = dc.cache_root() / "lincov_h_test" / f"{key}.txt"
