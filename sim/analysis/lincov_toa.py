@@ -120,7 +120,8 @@ def detection_probability(template, n_src: float, n_bkg: float,
     from sim.truth import disk_cache as dc
 
     key = dc.digest(template.bin_means(0.0, template.n_table).tobytes(), float(n_src),
-                    float(n_bkg), float(max_false_alarm), int(trials), H_TEST_HARMONICS, _SIM_VERSION)
+                    float(n_bkg), float(max_false_alarm), int(trials), H_TEST_HARMONICS,
+                    _SIM_VERSION)
     if key in _H_CACHE:
         return _H_CACHE[key]
     path = dc.cache_root() / "lincov_h_test" / f"{key}.txt"
