@@ -124,3 +124,16 @@ def test_a_real_scheduler_still_connects_through_the_bounded_path():
             assert client.submit(sum, [1, 2, 3]).result(timeout=30) == 6
         finally:
             client.close()
+
+
+@needs_dask
+def test_a_scheduler_without_workers_is_a_bounded_one_line_error(monkeypatch):
+    # a connected scheduler with no worker queued the members for ever (killed at 120 s)
+    from dask.distributed import Client, LocalCluster
+
+    monkeypatch.setattr(engines, "SCHEDULER_WORKERS_TIMEOUT_S", 2.0)
+    with LocalCluster(n_workers=0, processes=False, dashboard_address=None) as cluster:
+        t0 = time.perf_counter()
+        with pytest.raises(EngineError, match="no worker joined within 2 s"):
+            engines._remote_client(Client, cluster.scheduler_address)
+        assert time.perf_counter() - t0 < 2.0 + 5.0

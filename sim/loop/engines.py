@@ -36,6 +36,7 @@ from ephemeris.errors import InputError, RunError
 
 ENGINES = ("serial", "process", "dask")
 SCHEDULER_TIMEOUT_S = 10.0
+SCHEDULER_WORKERS_TIMEOUT_S = 30.0   # a connected scheduler must have a worker by then
 DASK_EXTRA_HINT = "install the optional extra: pip install 'xnav[dask]'"
 
 
@@ -332,7 +333,17 @@ def _remote_client(client_cls, address):
     thread.start()
     thread.join(SCHEDULER_TIMEOUT_S + 2.0)
     if "client" in box:
-        return box["client"]
+        client = box["client"]
+        if not client.scheduler_info().get("workers"):
+            # a scheduler with no worker queues the members for ever: wait a bounded time
+            try:
+                client.wait_for_workers(1, timeout=SCHEDULER_WORKERS_TIMEOUT_S)
+            except (TimeoutError, OSError) as exc:
+                client.close()
+                raise EngineError(f"dask scheduler {address}: no worker joined within "
+                                  f"{SCHEDULER_WORKERS_TIMEOUT_S:g} s (start workers with "
+                                  f"`dask worker {address}`)") from exc
+        return client
     exc = box.get("error")
     if exc is None:
         why = "connected, but no dask scheduler answered"
