@@ -27,10 +27,12 @@ import numpy as np
 from ephemeris.constants import DAY_S, JULIAN_YEAR_S
 from ephemeris.double_double import two_prod, two_sum
 from ephemeris.parfile import ParFile, ParFileError
+from ephemeris.par_keys import PLAUSIBLE
 from ephemeris.timescales import MissionTime
 
 # G M_sun / c^3 as PINT uses it (IAU 2015 nominal GM_sun), for the binary Shapiro delay.
 T_SUN_SHAPIRO_S = 4.925490947641267e-06
+M2_MAX_MSUN = PLAUSIBLE["M2"][1]          # companion mass bound (Msun), par_keys
 KEPLER_MAX_ITER = 30
 KEPLER_TOL_RAD = 1e-15
 TEMPO_SCALE_THRESHOLD = 1e-7      # above this a PBDOT-like value is in units of 1e-12
@@ -261,8 +263,22 @@ class ELL1HBinary(ELL1Binary):
             self.exact = self.stigma is not None
         if self.exact and self.stigma <= 0.0:
             raise ParFileError(par.source, par.entry("STIGMA").line, "STIGMA", "must be positive")
+        if not self.exact and self.stigma is not None and not 0.0 <= self.stigma < 1.0:
+            raise ParFileError(par.source, par.entry("H4").line, "H4",
+                               f"H4/H3 = {self.stigma:g} is the orthometric ratio stigma, which "
+                               "is in [0, 1) (Freire & Wex 2010)")
+        if self.exact and self.h3 != 0.0:
+            # H3 = T_sun M2 stigma^3: the companion mass it implies must be a star's
+            # (par_keys.PLAUSIBLE's M2 bound, 100 Msun).
+            s3 = self.stigma ** 3
+            if s3 == 0.0 or self.h3 / s3 > M2_MAX_MSUN * T_SUN_SHAPIRO_S:
+                raise ParFileError(par.source, par.entry("STIGMA").line, "STIGMA",
+                                   f"{self.stigma:g} with H3 = {self.h3:g} s implies a companion "
+                                   f"mass H3 / (T_sun STIGMA^3) above {M2_MAX_MSUN:g} Msun")
 
     def shapiro_delay(self, phi):
+        if self.exact and self.h3 == 0.0:
+            return np.zeros(np.shape(phi))
         if self.exact:        # Freire & Wex eq. 29, all harmonics
             s = self.stigma
             return -2.0 * self.h3 / s ** 3 * np.log(1.0 + s * s - 2.0 * s * np.sin(phi))

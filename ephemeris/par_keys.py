@@ -188,3 +188,78 @@ def survey(text: str) -> list[tuple[int, str, str, str]]:
             key = canonical(tokens[0])
             rows.append((lineno, key, *classify(key)))
     return rows
+
+
+# ---- plausibility limits per key ------------------------------------------------------------
+# A value outside these is a corrupted file, not a new pulsar: each bound comes from physics or
+# from the known pulsar population (with a wide margin), and the refusal names the field and the
+# bound. key -> (low, high, high_open, why); both ends inclusive unless high_open.
+_KEPLER_A1_LT_S = 2.0e4     # a sin i of a 50-yr orbit about 20 Msun (Kepler's third law): 1.8e4
+PLAUSIBLE = {
+    # Orbits. Shortest known binary-pulsar period: 75 min (PSR J1653-0158, 0.052 d); 1e-3 d
+    # (86 s) is below any orbit outside two touching neutron stars. Longest: PSR J2032+4127's
+    # ~50 yr; 1e6 d is 2700 yr.
+    "PB": (1e-3, 1e6, False, "orbital period (days): shortest known binary pulsar 0.052 d, "
+                             "longest ~50 yr"),
+    "FB0": (1.0 / (1e6 * 86400.0), 1.0 / (1e-3 * 86400.0), False,
+            "orbital frequency (Hz): 1/PB for PB in [1e-3, 1e6] days"),
+    # a sin i / c is positive by definition; the widest pulsar orbits (B1259-63: 1296 lt-s;
+    # J2032+4127) are below the a sin i of a 50-yr orbit about 20 Msun, 1.8e4 lt-s.
+    "A1": (0.0, _KEPLER_A1_LT_S, False, "projected semi-major axis (lt-s): a 50-yr orbit about "
+                                       "20 Msun has 1.8e4 lt-s"),
+    "ECC": (0.0, 1.0, True, "eccentricity of a bound orbit"),
+    "EPS1": (-1.0, 1.0, True, "Laplace-Lagrange parameter e sin(om) of a bound orbit"),
+    "EPS2": (-1.0, 1.0, True, "Laplace-Lagrange parameter e cos(om) of a bound orbit"),
+    "SINI": (0.0, 1.0, False, "sine of the inclination"),
+    "STIGMA": (0.0, 1.0, True, "orthometric ratio sin i / (1 + |cos i|) (Freire & Wex 2010)"),
+    # Companion masses: the heaviest known pulsar companions are Be/O stars of 10-30 Msun.
+    "M2": (0.0, 100.0, False, "companion mass (Msun): heaviest known pulsar companions ~30 Msun"),
+    # H3 = T_sun M2 stigma^3 <= 4.9e-6 s x 100 Msun; H4 = H3 stigma <= H3.
+    "H3": (0.0, 1e-3, False, "orthometric Shapiro amplitude (s): T_sun M2 stigma^3 with M2 <= "
+                             "100 Msun"),
+    "H4": (0.0, 1e-3, False, "orthometric Shapiro amplitude (s): H3 stigma with M2 <= 100 Msun"),
+    # The series of Freire & Wex eq. 19 converges as stigma^k; PINT's default is 7 harmonics.
+    "NHARMS": (1.0, 100.0, False, "number of Shapiro harmonics (a small positive integer)"),
+    # Einstein delay: 4.3 ms for B1913+16, the largest measured; aberration terms are smaller.
+    "GAMMA": (-1.0, 1.0, False, "Einstein delay amplitude (s): largest measured 4.3e-3 s"),
+    "A0": (-1.0, 1.0, False, "aberration delay (s): measured values are microseconds"),
+    "B0": (-1.0, 1.0, False, "aberration delay (s): measured values are microseconds"),
+    "DR": (-1.0, 1.0, False, "relativistic deformation (dimensionless, ~1e-6 measured)"),
+    "DTH": (-1.0, 1.0, False, "relativistic deformation (dimensionless, ~1e-6 measured)"),
+    # Largest measured periastron advance: 25 deg/yr (PSR J1757-1854, 16.9 for J0737-3039A).
+    "OMDOT": (-1e3, 1e3, False, "periastron advance (deg/yr): largest measured 25 deg/yr"),
+}
+# Glitches: the largest glitches have dF/F ~ 1e-5 (PSR J1718-3718 3.3e-5, magnetars ~1e-4);
+# |GLF0|, |GLF0D| <= 1e-2 F0 is far above. |GLF1| has the spin-down bound of F1. Recoveries last
+# days to years (GLTD > 0; 1e5 d = 270 yr above). A glitch's phase step is a fraction of a turn.
+GLITCH_REL_F0 = 1e-2
+GLITCH_LIMITS = {
+    "GLF1": (-MAX_ABS_F1_HZ_S, MAX_ABS_F1_HZ_S, "glitch spin-down step (Hz/s), the F1 bound"),
+    "GLF2": (-1e-16, 1e-16, "glitch F2 step (Hz/s^2): measured |F2| are below 1e-18"),
+    "GLTD": (0.0, 1e5, "glitch recovery time (days): days to years measured"),
+    "GLPH": (-1e3, 1e3, "glitch phase step (cycles): a fraction of a turn measured"),
+}
+
+
+def plausibility_violation(key: str, value: float, f0_hz: float | None = None) -> str | None:
+    """Why `value` is not a value `key` can have (physics or the known population), or None."""
+    limit = PLAUSIBLE.get(key)
+    if limit is not None:
+        low, high, high_open, why = limit
+        above = value >= high if high_open else value > high
+        if value < low or above:
+            return (f"{value!r} outside [{low:g}, {high:g}{')' if high_open else ']'}: {why}")
+        if key == "NHARMS" and value != int(value):
+            return f"{value!r} is not an integer: {why}"
+        return None
+    name, _, index = key.partition("_")
+    if index and name in GLITCH_LIMITS:
+        low, high, why = GLITCH_LIMITS[name]
+        if not low <= value <= high:
+            return f"{value!r} outside [{low:g}, {high:g}]: {why}"
+    if index and name in ("GLF0", "GLF0D") and f0_hz is not None:
+        bound = GLITCH_REL_F0 * f0_hz
+        if abs(value) > bound:
+            return (f"|{name}| = {abs(value):g} Hz above {GLITCH_REL_F0:g} F0 = {bound:g} Hz "
+                    "(the largest glitches have dF/F ~ 1e-5)")
+    return None

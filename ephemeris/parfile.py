@@ -31,7 +31,7 @@ import numpy as np
 from ephemeris.constants import MJD_J2000
 from ephemeris.par_astrometry import OBLIQUITY_ARCSEC, equatorial_astrometry
 from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MJD_RANGE,  # noqa: F401
-                                ParFileError, canonical, classify)
+                                ParFileError, canonical, classify, plausibility_violation)
 from ephemeris.text_files import read_utf8_text
 from ephemeris.timescales import MissionTime
 
@@ -353,6 +353,7 @@ class ParFile:
                     raise ParFileError(self.source, self.entries[key].line, key,
                                        "binary parameter given but no BINARY model")
         self._check_spin()
+        self._check_plausible()
         for key in self.entries:
             if key.startswith("GL") and "_" in key and key.split("_")[0] != "GLEP":
                 self._require("GLEP_" + key.split("_", 1)[1], f"missing: {key} needs its epoch",
@@ -360,6 +361,23 @@ class ParFile:
         if "WAVE1" in self.entries or "WAVE_OM" in self.entries:
             self._require("WAVE_OM", "missing: WAVE terms need WAVE_OM")
             self._require("WAVE1", "missing: WAVE_OM given but no WAVE1")
+
+    def _check_plausible(self) -> None:
+        """Every numeric field within the bounds of `par_keys.PLAUSIBLE` / `GLITCH_LIMITS`
+        (physics or the known population), and ELL1's eccentricity sqrt(EPS1^2 + EPS2^2) < 1."""
+        f0 = self.get_float("F0")
+        for key, e in self.entries.items():
+            if not is_numeric_key(key):
+                continue
+            why = plausibility_violation(key, self.get_float(key), f0)
+            if why:
+                raise ParFileError(self.source, e.line, key, why)
+        if "EPS1" in self.entries and "EPS2" in self.entries:
+            ecc = math.hypot(self.get_float("EPS1"), self.get_float("EPS2"))
+            if not ecc < 1.0:
+                raise ParFileError(self.source, self.entries["EPS1"].line, "EPS1",
+                                   f"eccentricity sqrt(EPS1^2 + EPS2^2) = {ecc:g} not below 1 "
+                                   "(a bound orbit)")
 
     def _check_spin(self) -> None:
         """Spin values a rotation-powered pulsar can have (a corrupted file, not a new pulsar)."""

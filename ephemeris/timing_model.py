@@ -39,13 +39,26 @@ import numpy as np
 from ephemeris.binary_models import (BINARY_MODELS, T_SUN_SHAPIRO_S, DDBinary,  # noqa: F401
                                      ELL1Binary, solve_kepler)
 from ephemeris.double_double import dd_add, dd_from_decimal, dd_mul, two_sum, wrap_phase
-from ephemeris.par_keys import MAX_SPIN_DERIVATIVE, is_frequency_dependent
+from ephemeris.par_keys import MAX_SPIN_DERIVATIVE, MJD_RANGE, is_frequency_dependent
 from ephemeris.parfile import (BARYCENTRE_SITES, ParFile, ParFileError, _is_number,
                                mission_to_mjd_decimal)
 from ephemeris.phase_terms import Glitches, Waves
 from ephemeris.timescales import MissionTime
 
 _SPIN_RE = re.compile(r"^F(\d+)$")
+
+# The phase guard: a model is evaluated at GUARD_POINTS epochs over its span (START..FINISH if
+# the file gives them, else PEPOCH +- GUARD_HALF_SPAN_YR) and over the mission era, and refused
+# if a phase is not finite or its cycle count reaches MAX_GUARD_CYCLES (2^53: beyond it a float64
+# no longer holds whole cycles, so the phase has lost its precision; a 2 kHz pulsar turns 2^53
+# times in 140 kyr), or a binary delay is not finite or beyond MAX_BINARY_DELAY_S (the
+# plausibility bound of A1, 2e4 lt-s, plus its eccentricity factor and relativistic terms).
+GUARD_HALF_SPAN_YR = 20.0
+GUARD_POINTS = 9
+# The era the flight uses models in (2025-01-01 .. 2041-01-01): checked whatever the file's span.
+MISSION_ERA_MJD = (60676.0, 66520.0)
+MAX_GUARD_CYCLES = 2.0 ** 53
+MAX_BINARY_DELAY_S = 5e4
 
 
 def spin_derivative_count(par: ParFile) -> int:
@@ -116,8 +129,62 @@ class TimingModel:
         self.waves = Waves.from_par(par)
         self._tzr = None
         tzr = tzr_reference(par)
-        if tzr is not None:
-            self._tzr = self._phase_dd(tzr, with_phoff=False)
+        with np.errstate(all="ignore"):
+            if tzr is not None:
+                self._tzr = self._phase_dd(tzr, with_phoff=False)
+                self._refuse_unless_sane(self._tzr, "the TZR reference TOA")
+            self._check_span()
+
+    # -- the phase guard ----------------------------------------------------------------------
+    def guard_epochs_mjd(self):
+        """The MJDs the phase guard evaluates the model at (see GUARD_HALF_SPAN_YR)."""
+        pepoch = float(self.par.get_float("PEPOCH"))
+        span = [self._span_mjd(k) for k in ("START", "FINISH")]
+        if None not in span:       # START/FINISH are fit bookkeeping: used only when readable
+            lo, hi = (min(max(v, MJD_RANGE[0]), MJD_RANGE[1]) for v in span)
+        else:
+            half = GUARD_HALF_SPAN_YR * 365.25
+            lo, hi = pepoch - half, pepoch + half
+        return np.concatenate([np.linspace(lo, hi, GUARD_POINTS),
+                               np.linspace(*MISSION_ERA_MJD, GUARD_POINTS)])
+
+    def _span_mjd(self, key: str):
+        """START or FINISH as a finite MJD, or None (absent or not a plain number)."""
+        value = self.par.get_str(key)
+        if value is None or not _is_number(value):
+            return None
+        mjd = float(value.replace("D", "E").replace("d", "e"))
+        return mjd if math.isfinite(mjd) else None
+
+    def _refuse_unless_sane(self, phase_dd, where: str, delay=None):
+        ph, pl = (np.asarray(v, dtype=np.float64) for v in phase_dd)
+        bad = None
+        if delay is not None and not np.all(np.isfinite(delay)):
+            bad = "the binary delay is not finite"
+        elif delay is not None and np.any(np.abs(delay) > MAX_BINARY_DELAY_S):
+            bad = (f"the binary delay reaches {np.max(np.abs(delay)):.3g} s "
+                   f"(beyond {MAX_BINARY_DELAY_S:g} s: A1 <= 2e4 lt-s and small relativistic terms)")
+        elif not (np.all(np.isfinite(ph)) and np.all(np.isfinite(pl))):
+            bad = "the phase is not finite"
+        elif np.any(np.abs(ph) >= MAX_GUARD_CYCLES):
+            bad = (f"the phase reaches {np.max(np.abs(ph)):.3g} cycles (beyond 2^53, where a "
+                   "float64 loses whole cycles)")
+        if bad:
+            raise ParFileError(self.par.source, None, None,
+                               f"the model is unusable at {where}: {bad}; check the spin, "
+                               "glitch, WAVE and binary fields")
+
+    def _check_span(self):
+        """Refuse (ParFileError) a model whose phase is not finite, or beyond 2^53 cycles, or
+        whose binary delay is absurd, anywhere over its span and the mission era."""
+        mjd = self.guard_epochs_mjd()
+        whole = np.floor(mjd)
+        t = MissionTime.from_mjd(whole.astype(np.int64), mjd - whole)
+        delay = self.binary_delay_s(t)
+        ph, pl = self._phase_dd(t)
+        if self._tzr is not None:
+            ph, pl = dd_add(ph, pl, -self._tzr[0], -self._tzr[1])
+        self._refuse_unless_sane((ph, pl), f"MJD {mjd.min():.0f}..{mjd.max():.0f}", delay)
 
     # -- delays and times ---------------------------------------------------------------------
     def binary_delay_s(self, t: MissionTime):
