@@ -55,8 +55,10 @@ _SPIN_RE = re.compile(r"^F(\d+)$")
 # plausibility bound of A1, 2e4 lt-s, plus its eccentricity factor and relativistic terms).
 GUARD_HALF_SPAN_YR = 20.0
 GUARD_POINTS = 9
-# The era the flight uses models in (2025-01-01 .. 2041-01-01): checked whatever the file's span.
-MISSION_ERA_MJD = (60676.0, 66520.0)
+# The mission window, where the flight evaluates models: the onboard ephemeris covers
+# 2026-01-01 .. 2032-01-01 TDB (`ephemeris.onboard`, `ephemeris.build_onboard`), and the flight
+# barycentres only inside it; checked whatever the file's own span.
+MISSION_ERA_MJD = (61041.0, 63232.0)
 MAX_GUARD_CYCLES = 2.0 ** 53
 MAX_BINARY_DELAY_S = 5e4
 

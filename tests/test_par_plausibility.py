@@ -68,7 +68,7 @@ def test_absurd_value_refused_naming_the_field(name, key, value, field):
 
 
 def test_guard_refuses_a_phase_overflow_outside_the_limits_of_single_keys():
-    # F3 alone, no per-key limit: 1e-17 Hz/s^3 gives F3 dt^4 / 24 ~ 1e17 cycles by 2041
+    # F3 alone, no per-key limit: 1e-17 Hz/s^3 gives F3 dt^4 / 24 ~ 1e16 cycles by 2032
     with pytest.raises(ParFileError, match="beyond 2\\^53"):
         _model(_edit("spin_f3_f12.par", "F3", "1e-17"))
 
@@ -85,7 +85,7 @@ def test_ell1_eccentricity_from_both_eps_below_one():
 def test_guard_span_uses_start_finish_and_ignores_an_unreadable_one():
     model = _model((PROBES / "ell1h_stigma.par").read_text())
     mjd = model.guard_epochs_mjd()
-    assert mjd.min() == pytest.approx(57500.0) and mjd.max() >= 66000.0
+    assert mjd.min() == pytest.approx(57500.0) and mjd.max() == pytest.approx(63232.0)
     model = _model(_edit("ell1h_stigma.par", "START", "nan"))   # bookkeeping: not refused
     assert model.guard_epochs_mjd().min() == pytest.approx(58000.0 - 20 * 365.25)
 
