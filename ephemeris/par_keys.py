@@ -233,6 +233,9 @@ PLAUSIBLE = {
 # |GLF0|, |GLF0D| <= 1e-2 F0 is far above. |GLF1| has the spin-down bound of F1. Recoveries last
 # days to years (GLTD > 0; 1e5 d = 270 yr above). A glitch's phase step is a fraction of a turn.
 GLITCH_REL_F0 = 1e-2
+# WAVE terms fit timing noise as a delay (s): the noisiest young pulsars wander by well under
+# 10 s over decades; 1e3 s (17 min) is far above and keeps F0 x amplitude a few 1e6 cycles.
+MAX_WAVE_AMPLITUDE_S = 1e3
 GLITCH_LIMITS = {
     "GLF1": (-MAX_ABS_F1_HZ_S, MAX_ABS_F1_HZ_S, "glitch spin-down step (Hz/s), the F1 bound"),
     "GLF2": (-1e-16, 1e-16, "glitch F2 step (Hz/s^2): measured |F2| are below 1e-18"),

@@ -30,7 +30,8 @@ import numpy as np
 
 from ephemeris.constants import MJD_J2000
 from ephemeris.par_astrometry import OBLIQUITY_ARCSEC, equatorial_astrometry
-from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MJD_RANGE,  # noqa: F401
+from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_WAVE_AMPLITUDE_S,  # noqa: F401
+                                MJD_RANGE,
                                 ParFileError, canonical, classify, plausibility_violation)
 from ephemeris.text_files import read_utf8_text
 from ephemeris.timescales import MissionTime
@@ -372,6 +373,13 @@ class ParFile:
             why = plausibility_violation(key, self.get_float(key), f0)
             if why:
                 raise ParFileError(self.source, e.line, key, why)
+        for key, e in self.entries.items():
+            if _WAVE_PATTERN.match(key):
+                for amp in (float(_normalise_number(v)) for v in e.value.split()):
+                    if not abs(amp) <= MAX_WAVE_AMPLITUDE_S:
+                        raise ParFileError(self.source, e.line, key,
+                                           f"amplitude {amp!r} s beyond +-{MAX_WAVE_AMPLITUDE_S:g} s "
+                                           "(a timing-noise delay of a pulsar is seconds at most)")
         if "EPS1" in self.entries and "EPS2" in self.entries:
             ecc = math.hypot(self.get_float("EPS1"), self.get_float("EPS2"))
             if not ecc < 1.0:

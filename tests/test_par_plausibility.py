@@ -51,6 +51,7 @@ REFUSED = [
     ("glitches.par", "GLF0D_1", "-1e300", "GLF0D_1"),
     ("glitches.par", "GLF1_1", "-1", "GLF1_1"),
     ("glitches.par", "GLTD_1", "-3", "GLTD_1"),
+    ("wave.par", "WAVE2", "1e-4 1e10", "WAVE2"),               # found at 110,000 inputs
     ("spin_f3_f12.par", "F4", "3.5", None),
     ("spin_f3_f12.par", "F2", "1e300", None),
 ]
