@@ -194,11 +194,15 @@ class ParFile:
         entries: dict = {}
         header = []
         extra = []
+        # a UTF-8 byte-order mark (some editors write one) is not part of the first key
+        text = text[1:] if text.startswith("\ufeff") else text
         for lineno, raw in enumerate(text.splitlines(), start=1):
             stripped = raw.strip()
             if not stripped:
                 continue
-            if stripped.startswith("#") or stripped.startswith("C ") or stripped == "C":
+            # TEMPO's comment: a lone C, or C then any blank ("C CLK ...", "C<TAB>CLK ...")
+            if stripped.startswith("#") or stripped == "C" or (stripped[0] == "C"
+                                                                and stripped[1].isspace()):
                 if not entries:
                     header.append(stripped.lstrip("#").strip() if stripped.startswith("#")
                                   else stripped[1:].strip())

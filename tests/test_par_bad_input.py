@@ -138,3 +138,14 @@ def test_a_par_that_is_not_a_regular_file_is_one_line_not_a_traceback_or_a_hang(
     assert main(args + [str(par)] if argv[0] == "toa" else argv[:2] + [str(par)] + args[2:]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "not a regular file" in err[0] and str(par) in err[0], err
+
+
+def test_tempo_comment_after_a_tab_and_a_byte_order_mark_read_as_the_file_without_them():
+    # "C<TAB>..." was refused as an unknown key C, and a BOM made the first key '\ufeffPSRJ'
+    from ephemeris.parfile import ParFile
+
+    base = "PSRJ J0000+0000\nRAJ 00:00:00\nDECJ 00:00:00\nF0 100\nPEPOCH 58000\n"
+    plain = ParFile.parse(base)
+    for text in ("C\tCLK UTC(NIST)\n" + base, "\ufeff" + base, base + "C\tcomment at the end\n"):
+        par = ParFile.parse(text)
+        assert par.keys() == plain.keys() and par.same_values(plain)
