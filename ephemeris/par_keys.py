@@ -27,7 +27,10 @@ class ParFileError(InputError):
     def __init__(self, source: str, line: int | None, key: str | None, reason: str):
         self.source, self.line, self.key, self.reason = source, line, key, reason
         where = source if line is None else f"{source}, line {line}"
-        what = f"field {key}: " if key else ""
+        # a 10 MB token as a key must not become a 10 MB "one-line" error
+        shown = key if key is None or len(key) <= 40 else key[:40] + f"... ({len(key)} chars)"
+        what = f"field {shown}: " if key else ""
+        reason = reason if len(reason) <= 400 else reason[:400] + " ..."
         super().__init__(f"{where}: {what}{reason}")
 
 

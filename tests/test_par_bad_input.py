@@ -149,3 +149,15 @@ def test_tempo_comment_after_a_tab_and_a_byte_order_mark_read_as_the_file_withou
     for text in ("C\tCLK UTC(NIST)\n" + base, "\ufeff" + base, base + "C\tcomment at the end\n"):
         par = ParFile.parse(text)
         assert par.keys() == plain.keys() and par.same_values(plain)
+
+
+def test_a_huge_unknown_key_is_named_in_a_short_line(tmp_path, capsys):
+    # a 10 MB token as a key was echoed whole: a 10 MB "one-line" error (20 MB from par check)
+    from sim.cli import main
+
+    p = tmp_path / "big.par"
+    p.write_text("PSRJ J0\nRAJ 00:00:00\nDECJ 00:00:00\nF0 100\nPEPOCH 58000\n" + "X" * 10**6
+                 + " 1\n")
+    main(["par", "check", str(p)])
+    out = capsys.readouterr()
+    assert len(out.out) + len(out.err) < 2000 and "(1000000 chars)" in out.out + out.err

@@ -91,7 +91,8 @@ def _print(res: dict) -> None:
         print(f"  catalogue: {' '.join(res['catalogue'])}")
     print(f"  ignored (no effect at infinite frequency): {_families(res['ignored'])}")
     for r in res["refused"]:
-        print(f"  REFUSED line {r['line']}: {r['key']}: {r['reason']}")
+        key = r["key"] if len(r["key"]) <= 40 else r["key"][:40] + f"... ({len(r['key'])} chars)"
+        print(f"  REFUSED line {r['line']}: {key}: {r['reason'][:400]}")
     if "against_pint" in res:
         p = res["against_pint"]
         how = ""
