@@ -30,7 +30,7 @@ import zlib
 
 import numpy as np
 
-from flightnav.scheduler import MODE_DWELL, MODE_IDLE
+from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW
 from flightnav.status import CheckpointStatus
 
 MAGIC = b"XNCK"
@@ -95,25 +95,58 @@ def decode(blob, n_filter: int, names, config):
 # ---- what a decoded state must satisfy before it is used ---------------------------------------
 
 MAX_CYCLE = 2**31 - 1
-SYMMETRY_RTOL = 1e-9             # |P - P^T| relative to the largest variance
+MAX_COUNT = 2**63 - 1            # the counters live in int64 (numpy arrays, telemetry fields)
+SYMMETRY_RTOL = 1e-9             # |P_ij - P_ji| relative to sqrt(P_ii P_jj)
+AU_M = 149_597_870_700.0
+R_MIN_M = 1e6                    # |r| from the SSB: inside the Sun is not a trajectory ...
+R_MAX_M = 1000.0 * AU_M          # ... nor beyond 1000 AU for a mission
+V_MAX_MPS = 618e3                # the solar escape speed at the Sun's surface
+TDB_TAU_MAX_S = 1e3              # TDB - tau drifts ~1.6e-8 s/s: 5 s in ten years
 
 
-def _count_ok(v) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool) and 0 <= v <= MAX_CYCLE
+def _is_int(v) -> bool:
+    return isinstance(v, int) and not isinstance(v, bool)
+
+
+def _count_ok(v, top: int = MAX_CYCLE) -> bool:
+    return _is_int(v) and 0 <= v <= top
+
+
+def _real(v) -> bool:
+    """A JSON number that converts to a float64 (an int past 2^1023 would raise)."""
+    return isinstance(v, float) or (_is_int(v) and abs(v) < 2**1023)
+
+
+def _reals(seq) -> bool:
+    return isinstance(seq, list) and all(_real(v) for v in seq)
 
 
 def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) -> bool:
     """Whether a decoded state can be flown: cycle k in 0 .. MAX_CYCLE and not after cycle
-    `not_after` (now), 0 <= k_state <= k, every counter a non-negative integer, x finite, P
-    finite, symmetric (to SYMMETRY_RTOL) and positive definite (Cholesky), TDB - tau and the
-    last accepted epoch finite, the latter between the grid's start and the state epoch, and
-    the schedule's pulsar indices inside the table. `grid_s(k)`: the epoch of cycle k."""
-    if not all(_count_ok(d.get(name)) for name in _NAV_INTS):
+    `not_after` (now), 0 <= k_state <= k, the per-cycle counters (`_NAV_INTS`, int32 in the
+    navigation record, at most one a cycle) and the schedule's cycle counts integers in
+    0 .. MAX_CYCLE, the event and log counters integers in 0 .. MAX_COUNT, x and P
+    lists of numbers (no booleans), x finite with |r| in R_MIN_M .. R_MAX_M and |v| below
+    V_MAX_MPS, P finite, symmetric (each pair to SYMMETRY_RTOL of sqrt(P_ii P_jj)) and positive
+    definite (Cholesky), nis NaN or finite >= 0, TDB - tau finite and below TDB_TAU_MAX_S, the
+    last accepted epoch finite, between the grid's start and the state epoch, the schedule's
+    mode one of DWELL/SLEW/IDLE, its pulsar indices inside the table and its dwell counters
+    non-negative integers, and the timing table's epochs finite (valid_until_s may be +-inf, not
+    NaN), f0 > 0 and the red-noise level >= 0. `grid_s(k)`: the epoch of cycle k.
+    Every value's type is checked before it is converted: this never raises on a dict."""
+    if not all(_count_ok(d.get(name)) for name in _NAV_INTS):       # int32 in the record
+        return False
+    if not all(_count_ok(d.get(name), MAX_COUNT) for name in _NAV_COUNTERS):
         return False
     k, k_state = d["k"], d["k_state"]
     if k_state > k or (not_after is not None and k > int(not_after)):
         return False
-    if not all(_count_ok(v) for v in list(d["fault_counts"].values()) + list(d["log_by_code"])):
+    if not (isinstance(d["fault_counts"], dict) and isinstance(d["log_by_code"], list)):
+        return False
+    if not all(_count_ok(v, MAX_COUNT)
+               for v in list(d["fault_counts"].values()) + list(d["log_by_code"])):
+        return False
+    if not (_reals(d["x"]) and _reals(d["P"])):
         return False
     x = np.asarray(d["x"], dtype=np.float64)
     P = np.asarray(d["P"], dtype=np.float64)
@@ -122,19 +155,43 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
     P = P.reshape(n_filter, n_filter)
     if not (np.all(np.isfinite(x)) and np.all(np.isfinite(P))):
         return False
-    scale = float(np.max(np.abs(np.diag(P))))
-    if not scale > 0.0 or np.max(np.abs(P - P.T)) > SYMMETRY_RTOL * scale:
+    r, v = float(np.linalg.norm(x[0:3])), float(np.linalg.norm(x[3:6]))
+    if not (R_MIN_M <= r <= R_MAX_M and v < V_MAX_MPS):
+        return False
+    diag = np.abs(np.diag(P))
+    if not np.all(diag > 0.0):
+        return False
+    if np.any(np.abs(P - P.T) > SYMMETRY_RTOL * np.sqrt(np.outer(diag, diag))):
         return False
     try:
-        np.linalg.cholesky(P)
+        np.linalg.cholesky(0.5 * (P + P.T))     # numpy reads one triangle: test the whole
     except np.linalg.LinAlgError:
         return False
-    t_accept, tdb_tau = float(d["t_last_accept_s"]), float(d["tdb_minus_tau_s"])
-    if not (np.isfinite(tdb_tau) and grid_s(0) - 1e-6 <= t_accept <= grid_s(k_state) + 1e-6):
+    nis, t_accept, tdb_tau = d["nis"], d["t_last_accept_s"], d["tdb_minus_tau_s"]
+    if not (_real(nis) and _real(t_accept) and _real(tdb_tau)):
+        return False
+    nis, t_accept, tdb_tau = float(nis), float(t_accept), float(tdb_tau)
+    if not (np.isnan(nis) or (np.isfinite(nis) and nis >= 0.0)):
+        return False
+    if not (np.isfinite(tdb_tau) and abs(tdb_tau) < TDB_TAU_MAX_S):
+        return False
+    if not (np.isfinite(t_accept) and grid_s(0) - 1e-6 <= t_accept <= grid_s(k_state) + 1e-6):
         return False
     sch = d["schedule"]
-    return (-1 <= int(sch["target"]) < n_pulsars and 0 <= int(sch["rr"]) < max(n_pulsars, 1)
-            and int(sch["left"]) >= 0 and len(sch["skip"]) == n_pulsars)
+    if not all(_count_ok(sch.get(name)) for name in _SCHEDULE_INTS if name != "target"):
+        return False
+    if not (_is_int(sch["target"]) and -1 <= sch["target"] < n_pulsars
+            and sch["mode"] in (MODE_DWELL, MODE_SLEW, MODE_IDLE)
+            and sch["rr"] < max(n_pulsars, 1) and len(sch["skip"]) == n_pulsars):
+        return False
+    tm = d["timing"]
+    for name in ("fit_s", "valid_from_s", "valid_until_s", "f0_hz", "red_noise_q"):
+        if not (_reals(tm[name]) and len(tm[name]) == n_pulsars):
+            return False
+    finite = all(np.all(np.isfinite(np.asarray(tm[name], dtype=np.float64)))
+                 for name in ("fit_s", "valid_from_s", "f0_hz", "red_noise_q"))
+    return (finite and not np.any(np.isnan(np.asarray(tm["valid_until_s"], dtype=np.float64)))
+            and all(f > 0.0 for f in tm["f0_hz"]) and all(q >= 0.0 for q in tm["red_noise_q"]))
 
 
 # ---- the parts' state <-> plain JSON values ----------------------------------------------------
@@ -209,6 +266,7 @@ def set_schedule_state(sch, d: dict, mode_dwell: int, mode_idle: int) -> None:
 
 _NAV_INTS = ("k", "k_state", "last_dwell_events", "n_accepted", "n_rejected", "n_dwells",
              "n_internal_faults", "n_restores", "n_cold_starts")
+_NAV_COUNTERS = ("log_total", "n_unexpected_events", "n_bad_events")
 
 
 def navigator_state(nav, to_text) -> dict:

@@ -79,12 +79,12 @@ class ResetRestoreMixin:
                 if not ck.contents_ok(state, self.n_filter, len(self.pulsar_names),
                                       self._grid_s, limit):
                     status = CheckpointStatus.BAD_CONTENTS
-            except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError):
                 status = CheckpointStatus.BAD_PAYLOAD
         if status == CheckpointStatus.OK:
             try:
                 ck.set_navigator_state(self, state, from_text or model_from_text)
-            except (KeyError, TypeError, ValueError, IndexError, AttributeError):
+            except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError):
                 status = CheckpointStatus.BAD_PAYLOAD
         self.last_restore_status = int(status)
         if status == CheckpointStatus.OK:

@@ -7,14 +7,20 @@ Oracle, a statement of what a restorable state is, written here from the physics
 blob's meaning, not from the restore code:
 - cycle counters k, k_state: integers, 0 <= k_state <= k < 2^31 (a cycle index counts up
   from 0; the filter epoch is not ahead of the clock);
-- every event, dwell, fault and log counter a non-negative integer;
+- every event, dwell, fault and log counter a non-negative integer: below 2^31 for the ones
+  that count at most one a cycle (dwells, acceptances, rejections, restores: int32 in the
+  navigation record, and bounded by k < 2^31 anyway), below 2^63 for the event and log
+  counters (int64 in flight: 10^30 cannot have been counted);
 - x finite, |r| between 1e6 m and 1000 AU from the SSB, |v| below 618 km/s (the solar escape
   speed at the Sun's surface); P finite, symmetric (each pair to 1e-9 of sqrt(P_ii P_jj)) and
   positive definite (numpy's Cholesky of its symmetric part);
 - nis NaN (no measurement yet) or finite >= 0; TDB - tau finite and below 1e3 s in size (its
-  rate is ~1.6e-8: 5 s over a ten-year mission); t_last_accept_s finite;
-- schedule: mode one of DWELL/SLEW/IDLE (0, 1, 2), target -1 .. n_pulsars - 1, rr and the
-  dwell counters non-negative.
+  rate is ~1.6e-8: 5 s over a ten-year mission); t_last_accept_s finite and a grid epoch
+  between the grid's start and the state epoch (it is only ever set to such an epoch: an
+  acceptance before the mission began is impossible, and its age drives the coast check);
+- schedule: mode one of DWELL/SLEW/IDLE (0, 1, 2), target -1 .. n_pulsars - 1, rr (the next pulsar
+  of the round robin, an index: always set to (i + 1) % n) in 0 .. n_pulsars - 1, and the
+  dwell counters (cycle counts and a cycle index, bounded like k) in 0 .. 2^31 - 1.
 A valid state must be restored (OK) and then step without raising, its estimate finite; an
 invalid one must be refused by status (not restored). Restore and step raising: traceback.
 """
@@ -34,8 +40,10 @@ from flightnav import checkpoint as ck
 from flightnav.status import CheckpointStatus
 
 AU_M = 149_597_870_700.0
-COUNTERS = ("last_dwell_events", "n_accepted", "n_rejected", "n_dwells", "n_internal_faults",
-            "n_restores", "n_cold_starts", "log_total", "n_unexpected_events", "n_bad_events")
+CYCLE_COUNTERS = ("last_dwell_events", "n_accepted", "n_rejected", "n_dwells",
+                  "n_internal_faults", "n_restores", "n_cold_starts")
+EVENT_COUNTERS = ("log_total", "n_unexpected_events", "n_bad_events")
+COUNTERS = CYCLE_COUNTERS + EVENT_COUNTERS
 SCALARS = ("k", "k_state", "nis", "tdb_minus_tau_s", "t_last_accept_s") + COUNTERS
 VALUES = [-5, -1, 0, 1, 2**31, 2**62, 10**30, float("nan"), float("inf"), -float("inf"), 1e300,
           -1e300, 1e-300, 0.5, "x", None, [1], True]
@@ -108,11 +116,13 @@ def _num(v) -> bool:
     return isinstance(v, (int, float)) and not isinstance(v, bool)
 
 
-def invalid_reason(s: dict, n_filter: int, n_pulsars: int) -> str:
-    """'' when the state is restorable by the module's statement, else why not."""
+def invalid_reason(s: dict, n_filter: int, n_pulsars: int, t_window=None) -> str:
+    """'' when the state is restorable by the module's statement, else why not; `t_window`:
+    (grid start, state epoch) in s, the bounds of t_last_accept_s."""
     if not (_int(s["k"]) and _int(s["k_state"]) and 0 <= s["k_state"] <= s["k"] < 2**31):
         return "cycle counters"
-    if not all(_int(s[c]) and s[c] >= 0 for c in COUNTERS):
+    if not (all(_int(s[c]) and 0 <= s[c] < 2**31 for c in CYCLE_COUNTERS)
+            and all(_int(s[c]) and 0 <= s[c] < 2**63 for c in EVENT_COUNTERS)):
         return "a counter"
     x, P = s["x"], s["P"]
     if not (len(x) == n_filter and len(P) == n_filter * n_filter and all(map(_num, x + P))):
@@ -137,10 +147,15 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int) -> str:
         return "TDB - tau"
     if not (_num(s["t_last_accept_s"]) and math.isfinite(s["t_last_accept_s"])):
         return "t_last_accept_s"
+    if t_window is not None and not (t_window[0] - 1e-6 <= s["t_last_accept_s"]
+                                     <= t_window[1] + 1e-6):
+        return "t_last_accept_s"
     sch = s["schedule"]
     if not (sch["mode"] in (0, 1, 2) and _int(sch["mode"]) and _int(sch["target"])
             and -1 <= sch["target"] < n_pulsars and all(
-                _int(sch[k]) and sch[k] >= 0 for k in ("left", "rr", "dwell_start_k", "dwell_cycle"))):
+                _int(sch[k]) and 0 <= sch[k] < 2**31
+                for k in ("left", "rr", "dwell_start_k", "dwell_cycle"))
+            and sch["rr"] < max(n_pulsars, 1)):
         return "schedule"
     tm = s["timing"]
     if not all(_num(tm[k][0]) and math.isfinite(tm[k][0])
@@ -164,7 +179,9 @@ def fuzz_checkpoints(n: int, rng, navigator=None, blob=None) -> Tally:
     with np.errstate(all="ignore"):
         for _ in range(n):
             s, what = mutate(state, rng)
-            why_invalid = invalid_reason(s, nav0.n_filter, n_pulsars)
+            k_state = s["k_state"] if _int(s["k_state"]) and 0 <= s["k_state"] < 2**31 else 0
+            why_invalid = invalid_reason(s, nav0.n_filter, n_pulsars,
+                                         (nav0._grid_s(0), nav0._grid_s(k_state)))
             nav = nav0              # one navigator: every restore overwrites the whole state
             try:
                 got = nav.restore(reseal(blob, s))
