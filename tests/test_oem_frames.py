@@ -27,6 +27,8 @@ def _r(axis, a):
 
 
 def _states():
+    """Random states (not one trajectory: read with check_dynamics=False, the frame conversions
+    being the point here, not the kinematics)."""
     t = MissionTime.from_seconds(8.47e8 + np.arange(8) * 3600.0)
     rng = np.random.default_rng(0)
     xv = np.hstack([rng.normal(0, 1.5e11, (8, 3)), rng.normal(0, 3e4, (8, 3))])
@@ -44,7 +46,7 @@ def test_sun_centred_oem_moved_to_the_ssb(tmp_path):
     sun = np.hstack([pos.xyz.to_value("m").T, vel.xyz.to_value("m/s").T])
     write_oem_states(tmp_path / "a.oem", t, xv - sun)
     _rewrite(tmp_path / "a.oem", tmp_path / "sun.oem", "SOLAR SYSTEM BARYCENTER", "SUN")
-    _, back, _ = read_oem(tmp_path / "sun.oem")
+    _, back, _ = read_oem(tmp_path / "sun.oem", check_dynamics=False)
     assert np.max(np.abs(back[:, :3] - xv[:, :3])) < 0.01          # m (15-digit KVN)
     assert np.max(np.abs(back[:, 3:] - xv[:, 3:])) < 1e-8          # m/s
 
@@ -57,7 +59,7 @@ def test_eme2000_oem_rotated_to_icrf(tmp_path):
     cov = np.tile(np.diag([1e6, 4e6, 9e6, 1e-4, 4e-4, 9e-4]), (8, 1, 1))
     write_oem_states(tmp_path / "a.oem", t, xv @ rot.T, rot @ cov @ rot.T)
     _rewrite(tmp_path / "a.oem", tmp_path / "eme.oem", "REF_FRAME = ICRF", "REF_FRAME = EME2000")
-    _, back, cov_back = read_oem(tmp_path / "eme.oem")
+    _, back, cov_back = read_oem(tmp_path / "eme.oem", check_dynamics=False)
     # unconverted, the 23 mas bias would move 1.5e11 m by ~17 km
     assert np.max(np.abs(back[:, :3] - xv[:, :3])) < 0.01
     assert np.max(np.abs(back[:, 3:] - xv[:, 3:])) < 1e-8

@@ -27,7 +27,8 @@ from oem import OrbitEphemerisMessage
 from ephemeris.constants import BODY_RADII_KM, GM_M3S2
 from ephemeris.errors import InputFileMissing
 from ephemeris.planets import default_de421
-from ephemeris.timescales import MissionTime, mission_to_astropy, mission_to_utc_iso
+from ephemeris.timescales import (MissionTime, TimeRangeError, mission_to_astropy,
+                                  mission_to_utc_iso)
 from sim.formats import FormatError
 
 CENTER = "SOLAR SYSTEM BARYCENTER"
@@ -39,6 +40,11 @@ KM = 1e3
 MAX_OEM_BYTES = 256 * 1024**2
 # above the Sun's escape speed at its surface (618 km/s): nothing in the solar system is faster
 MAX_SPEED_MPS = 1.0e6
+# no craft's ephemeris reaches 1000 AU (Voyager 1: ~165 AU in 2025); further is a unit slip
+MAX_RADIUS_M = 1000.0 * 149_597_870_700.0
+# thrust a single segment may carry: electric propulsion is 1e-5..1e-3 m/s^2; an impulsive
+# manoeuvre starts a new segment (CCSDS 502.0-B-3: interpolation does not cross one)
+MAX_THRUST_MPS2 = 1e-3
 
 
 def _record_times(records) -> MissionTime:
@@ -108,8 +114,13 @@ def _now_utc_iso() -> str:
     return datetime.now(timezone.utc).strftime("%Y-%m-%dT%H:%M:%S.%f")
 
 
-def read_oem(path):
+def read_oem(path, check_dynamics: bool = True):
     """(times MissionTime TDB, states (N, 6) m and m/s, covariances (N, 6, 6) SI or None).
+
+    An OEM is an ephemeris: one trajectory. With `check_dynamics` (the default) the states must
+    be one a craft can fly (`check_trajectory`: outside every body, velocities that agree with
+    the positions' differences); False reads states that are not a trajectory (a frame test's
+    random states).
 
     CENTER_NAME SOLAR SYSTEM BARYCENTER or SUN (moved to the SSB with DE421), REF_FRAME ICRF or
     EME2000 (rotated to ICRF by the IAU 2000 frame bias, ERFA `bp00`: up to 23 mas, 17 km at
@@ -137,6 +148,13 @@ def read_oem(path):
         if str(md[key]).upper() not in allowed:
             raise FormatError(f"{path}: {key} = {md[key]} not supported "
                               f"(supported: {', '.join(allowed)})")
+    try:
+        return _states_of(path, seg, md, check_dynamics)
+    except TimeRangeError as exc:           # DE421 (SUN centre, the bodies' positions)
+        raise FormatError(f"{path}: {exc}") from None
+
+
+def _states_of(path, seg, md, check_dynamics: bool):
     states = list(seg.states)
     times = _times_from_astropy([s.epoch for s in states])
     xv = np.array([np.concatenate([s.position, s.velocity]) for s in states]) * KM
@@ -149,7 +167,10 @@ def read_oem(path):
     if str(md["CENTER_NAME"]).upper() == "SUN":
         r_sun, v_sun = default_de421().posvel("sun", times.to_seconds())
         xv = xv + np.concatenate([r_sun, v_sun], axis=-1)
-    _check_records(path, times, xv)
+    if check_dynamics:
+        check_trajectory(path, times, xv)
+    else:
+        _check_records(path, times, xv)
     return times, xv, cov
 
 
@@ -165,6 +186,11 @@ def _check_records(path, times: MissionTime, xv) -> None:
     if np.any(dt <= 0):
         raise FormatError(f"{path}: state {int(np.argmax(dt <= 0)) + 1}: epochs must increase "
                           "strictly")
+    radius = np.linalg.norm(xv[:, :3], axis=1)
+    if np.any(radius > MAX_RADIUS_M):
+        k = int(np.argmax(radius))
+        raise FormatError(f"{path}: state {k}: {radius[k] / KM:.6g} km from the SSB, beyond "
+                          "1000 AU (positions in m labelled km?)")
     speed = np.linalg.norm(xv[:, 3:], axis=1)
     if np.any(speed > MAX_SPEED_MPS):
         k = int(np.argmax(speed))
@@ -174,14 +200,18 @@ def _check_records(path, times: MissionTime, xv) -> None:
 
 
 def check_trajectory(path, times: MissionTime, xv) -> None:
-    """Refuse, for a file flown as a trajectory, states no craft can have: those `read_oem`
+    """Refuse, for a file read as a trajectory, states no craft can have: those `_check_records`
     refuses, a position inside the Sun or a planet, or velocities that disagree with the
     positions' differences.
 
-    The last is kinematics: over a step dt the mean velocity (r1 - r0) / dt differs from the
-    mean of the end velocities by at most the change of velocity over the step, which is at most
-    |v1 - v0| plus the gravity there (sum of GM / d^2 over DE421's bodies at either end) times
-    dt; tolerance twice that, plus the file's 14-digit rounding of the positions. Velocities in
+    The last is kinematics: over a step dt, (r1 - r0) / dt is the mean velocity, and the
+    trapezoid rule gives |(r1 - r0) / dt - (v0 + v1) / 2| <= dt^2 / 12 max|da/dt| for a smooth
+    acceleration a. Gravity's jerk from a body at distance d, relative velocity u is at most
+    2 GM |u| / d^3 (d/dt of GM d_vec / d^3), taken at the larger of the step's ends and doubled
+    (the step is short against the encounter time d / u: coarser sampling cannot be
+    interpolated anyway; a step longer than the Sun's d / u is refused). Thrust inside one segment (at most MAX_THRUST_MPS2, switching on or
+    off anywhere in the step) adds at most MAX_THRUST_MPS2 dt. Tolerance twice the sum, plus
+    the file's 14-digit rounding of the positions. A velocity scaled or replaced, velocities in
     m/s labelled km/s, positions in the wrong unit, or states made up miss it by orders of
     magnitude."""
     xv = np.asarray(xv, np.float64)
@@ -190,26 +220,36 @@ def check_trajectory(path, times: MissionTime, xv) -> None:
     r, v = xv[:, :3], xv[:, 3:]
     eph = default_de421()
     t_s = times.to_seconds()
-    accel = np.zeros(len(r))
+    jerk = np.zeros(len(r))
     for body, radius_km in BODY_RADII_KM.items():
-        d = np.linalg.norm(r - eph.position(body, t_s), axis=1)
+        r_b, v_b = eph.posvel(body, t_s)
+        d = np.linalg.norm(r - r_b, axis=1)
+        if body == "sun":
+            reach = np.minimum(d[1:], d[:-1]) / np.maximum(np.linalg.norm(v - v_b, axis=1)[1:],
+                                                           1.0)
+            if np.any(dt > reach):
+                k = int(np.argmax(dt / reach))
+                raise FormatError(f"{path}: states {k}-{k + 1}: {dt[k]:g} s apart, longer than "
+                                  f"the {reach[k]:.4g} s in which the craft moves by its "
+                                  "distance from the Sun: no interpolation crosses such a step")
         inside = d < radius_km * KM
         if np.any(inside):
             k = int(np.argmax(inside))
             raise FormatError(f"{path}: state {k} is inside the {body} ({d[k] / KM:.0f} km from "
                               f"its centre, radius {radius_km:g} km)")
-        accel += GM_M3S2[body] / d**2
+        jerk += 2.0 * GM_M3S2[body] * np.linalg.norm(v - v_b, axis=1) / d**3
     v_from_r = np.diff(r, axis=0) / dt[:, None]
     mismatch = np.linalg.norm(v_from_r - 0.5 * (v[1:] + v[:-1]), axis=1)
-    a_step = np.maximum(accel[1:], accel[:-1])
+    j_step = 2.0 * np.maximum(jerk[1:], jerk[:-1])
     rounding = 2e-13 * np.linalg.norm(r[1:], axis=1) / dt
-    tol = 2.0 * (np.linalg.norm(np.diff(v, axis=0), axis=1) + a_step * dt) + rounding
+    tol = 2.0 * (j_step * dt**2 / 12.0 + MAX_THRUST_MPS2 * dt) + rounding
     if np.any(mismatch > tol):
         k = int(np.argmax(mismatch / tol))
         raise FormatError(f"{path}: states {k}-{k + 1}: the velocities differ from the "
                           f"positions' difference by {mismatch[k] / KM:.6g} km/s over "
-                          f"{dt[k]:g} s (at most {tol[k] / KM:.3g} km/s under gravity): "
-                          "velocity or position in the wrong unit, or not one trajectory")
+                          f"{dt[k]:g} s (at most {tol[k] / KM:.3g} km/s under gravity and "
+                          f"{MAX_THRUST_MPS2:g} m/s^2 of thrust): velocity or position in the "
+                          "wrong unit, or not one trajectory")
 
 
 def _frame_bias() -> np.ndarray:

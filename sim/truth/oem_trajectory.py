@@ -10,7 +10,7 @@ import numpy as np
 
 from ephemeris.timescales import MissionTime
 from sim.formats import FormatError
-from sim.formats.oem import check_trajectory, read_oem
+from sim.formats.oem import read_oem
 from sim.truth.kinematics import einstein_rate
 
 # Lagrange through more than 16 points oscillates between them (Runge) with no gain
@@ -84,8 +84,7 @@ def load_oem_trajectory(path) -> OemTrajectory:
     # lazy: the oem package ~0.26 s at import; only an OEM truth needs it
     from oem import OrbitEphemerisMessage
 
-    times, xv, _ = read_oem(path)
-    check_trajectory(path, times, xv)
+    times, xv, _ = read_oem(path)          # checks the dynamics (check_trajectory)
     seg = next(iter(OrbitEphemerisMessage.open(str(path)).segments))
     method = str(seg.metadata["INTERPOLATION"]).upper() if "INTERPOLATION" in seg.metadata \
         else "LAGRANGE"
