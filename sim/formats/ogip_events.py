@@ -309,13 +309,22 @@ def open_fits(path: str, what: str):
             hdul = fits.open(path, memmap=False)
         except OSError as exc:
             raise FormatError(f"{path}: not a FITS file ({exc})") from None
+        hdu = None
         try:
             for hdu in hdul:          # every table read now: a truncated file fails here, named
                 _ = hdu.data
+                if isinstance(hdu, (fits.BinTableHDU, fits.TableHDU)):
+                    # the column cards (TTYPEn, TFORMn, TUNITn) parsed now, not at first use
+                    _ = [(c.name, c.format, c.unit) for c in hdu.columns]
         except (ValueError, OSError, TypeError, IndexError) as exc:
             hdul.close()
             raise FormatError(f"{what} {path} [{hdu.name}]: truncated or damaged FITS file "
                               f"(the table is shorter than its header says: {exc})") from None
+        except (fits.VerifyError, KeyError, AttributeError) as exc:   # a damaged header card
+            name = getattr(hdu, "name", "?")
+            hdul.close()
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise FormatError(f"{what} {path} [{name}]: damaged FITS header ({first})") from None
     return hdul
 
 

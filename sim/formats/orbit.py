@@ -34,6 +34,9 @@ ORBIT_TABLES = {"SC_DATA": "FT2", "ORBIT": "FPORBIT", "XTE_PE": "FPORBIT"}
 LENGTH_UNIT_M = {"M": 1.0, "KM": 1e3}
 DEFAULT_MAX_GAP_S = 120.0     # PINT refuses extrapolation beyond 2 minutes likewise
 EARTH_ORBIT_RADIUS_M = (6.314e6, 1.6e9)
+# no Earth orbiter is faster than the escape speed at the Earth's surface (11.19 km/s); 10 % for
+# the Sun's and the Moon's pull far out. A chord between samples is never faster than the orbit.
+MAX_CHORD_SPEED_MPS = 11.2e3 * 1.1
 
 
 @dataclass
@@ -59,6 +62,13 @@ class OrbitFile:
         self._x, r = x[keep], r[keep]
         if len(self._x) < 4:
             raise FormatError(f"{self.path}: orbit file has {len(self._x)} usable rows (need 4)")
+        speed = np.linalg.norm(np.diff(r, axis=0), axis=1) / np.diff(self._x)
+        if np.any(speed > MAX_CHORD_SPEED_MPS):
+            k = int(np.argmax(speed > MAX_CHORD_SPEED_MPS))
+            raise FormatError(f"{self.path}: positions of samples {k}-{k + 1} (in time order) "
+                              f"imply {speed[k] / 1e3:.6g} km/s, above "
+                              f"{MAX_CHORD_SPEED_MPS / 1e3:.4g} km/s (no Earth orbit is faster "
+                              "than the escape speed at the surface, 11.2 km/s): a corrupted row")
         self._spline = CubicSpline(self._x, r, axis=0)
 
     @property
