@@ -77,7 +77,8 @@ def _toa(path, *extra):
 @pytest.mark.parametrize("key,raw,expect", [
     ("MJDREFI", "1E30", "MJDREF = "),                  # was OverflowError
     ("TIMEZERO", "1E300", "TIMEZERO + TIME reaches MJD"),  # was OverflowError
-    ("TIMEZERO", "NAN", "keyword TIMEZERO = \"'NAN     '\" is not a number"),  # was ValueError
+    # a card astropy cannot parse: refused when the file is opened, by the card's name
+    ("TIMEZERO", "NAN", "damaged FITS header (Unparsable card (TIMEZERO)"),  # was ValueError
     ("TIMEZERO", "1E400", "TIMEZERO = 1E+400 is not finite"),
 ])
 def test_reference_epoch_out_of_range_is_refused(tmp_path, capsys, key, raw, expect):

@@ -97,7 +97,12 @@ def _where(path, hdu) -> str:
 def _keyword(path, hdu, primary, key, required=True):
     for h in (hdu.header, primary.header):
         if key in h:
-            return h[key]
+            try:
+                return h[key]
+            except (fits.VerifyError, ValueError) as exc:    # a damaged card: astropy's words
+                first = str(exc).strip().splitlines()[0][:120]
+                raise FormatError(f"{_where(path, hdu)}: keyword {key} unreadable "
+                                  f"({first})") from None
     if required:
         raise FormatError(f"{_where(path, hdu)}: keyword {key} missing")
     return None
@@ -110,7 +115,7 @@ def _decimal_keyword(path, hdu, primary, key) -> Decimal | None:
             text = h.cards[key].image[10:].split("/")[0].strip().upper().replace("D", "E")
             try:
                 return Decimal(text)
-            except InvalidOperation:
+            except (InvalidOperation, ValueError):
                 raise FormatError(f"{_where(path, hdu)}: keyword {key} = {text!r} is not "
                                   "a number") from None
     return None
@@ -221,9 +226,20 @@ def _gti_mask(path, hdul, primary, evt_hdu, times: MissionTime, apply_gti=True):
         ccd = np.asarray(evt_hdu.data["CCDNR"])
     mask = np.zeros(len(times.sec), bool)
     starts, stops = [], []
+    evt_sys = str(_keyword(path, evt_hdu, primary, "TIMESYS")).strip().upper()
     for h in gtis:
+        # the GTI's own TIMESYS (its or the primary's) is the scale of START/STOP: compared
+        # with the events' in that scale only (TT and UTC differ by ~69 s)
+        # (absent from the GTI and the primary: the FITS time standard's default, UTC)
+        gti_sys = _keyword(path, h, primary, "TIMESYS", required=False)
+        gti_sys = "UTC" if gti_sys is None else str(gti_sys)
+        if gti_sys.strip().upper() != evt_sys:
+            raise FormatError(f"{_where(path, h)}: TIMESYS {gti_sys.strip() or repr(gti_sys)} "
+                              f"differs from the events' {evt_sys} (GTIs in another time scale "
+                              "are not converted)")
         start = column_times(path, h, primary, "START")
         stop = column_times(path, h, primary, "STOP")
+        _check_gti_rows(path, h, start, stop)
         starts.append(start)
         stops.append(stop)
         inside = _inside(times, start, stop)
@@ -232,6 +248,29 @@ def _gti_mask(path, hdul, primary, evt_hdu, times: MissionTime, apply_gti=True):
             inside &= ccd == int(m.group(2))
         mask |= inside
     return mask, MissionTime.concatenate(starts), MissionTime.concatenate(stops)
+
+
+def _check_gti_rows(path, hdu, start: MissionTime, stop: MissionTime) -> None:
+    """Refuse, by row, a GTI that ends before it starts or overlaps another of the same table:
+    a GTI table lists disjoint intervals (OGIP/94-003 and every HEASoft tool write them sorted
+    and disjoint; stingray's check_gtis refuses both too), so either is a damaged value -- a
+    corrupted START that reaches back years would otherwise make every event good time."""
+    length = stop - start
+    bad = length < 0
+    if np.any(bad):
+        k = int(np.argmax(bad))
+        raise FormatError(f"{_where(path, hdu)}: STOP[{k}] is {-float(length[k]):.9g} s before "
+                          f"START[{k}] (an inverted GTI)")
+    order = np.lexsort((start.frac, start.sec))
+    rel_start = start[order] - start[order][0]
+    rel_stop = stop[order] - start[order][0]
+    overlap = rel_start[1:] < rel_stop[:-1]
+    if np.any(overlap):
+        j = int(np.argmax(overlap))
+        a, b = int(order[j]), int(order[j + 1])
+        raise FormatError(f"{_where(path, hdu)}: GTI rows {a} and {b} overlap by "
+                          f"{float(rel_stop[j] - rel_start[j + 1]):.9g} s (GTIs of one table "
+                          "are disjoint intervals)")
 
 
 def _inside(times: MissionTime, start: MissionTime, stop: MissionTime):
@@ -307,12 +346,17 @@ def open_fits(path: str, what: str):
         warnings.simplefilter("ignore")
         try:
             hdul = fits.open(path, memmap=False)
-        except OSError as exc:
-            raise FormatError(f"{path}: not a FITS file ({exc})") from None
+        except (OSError, ValueError, TypeError, KeyError, IndexError, AttributeError,
+                fits.VerifyError) as exc:         # astropy on a damaged primary header
+            first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise FormatError(f"{path}: not a readable FITS file ({first})") from None
         hdu = None
         try:
             for hdu in hdul:          # every table read now: a truncated file fails here, named
                 _ = hdu.data
+                _ = hdu.name              # EXTNAME parsed now (readers pick tables by name)
+                for card in hdu.header.cards:     # every card's value parsed now: a damaged
+                    _ = card.value                # card is refused here, by name, not later
                 if isinstance(hdu, (fits.BinTableHDU, fits.TableHDU)):
                     # the column cards (TTYPEn, TFORMn, TUNITn) parsed now, not at first use
                     _ = [(c.name, c.format, c.unit) for c in hdu.columns]
@@ -320,8 +364,11 @@ def open_fits(path: str, what: str):
             hdul.close()
             raise FormatError(f"{what} {path} [{hdu.name}]: truncated or damaged FITS file "
                               f"(the table is shorter than its header says: {exc})") from None
-        except (fits.VerifyError, KeyError, AttributeError) as exc:   # a damaged header card
-            name = getattr(hdu, "name", "?")
+        except (fits.VerifyError, KeyError, AttributeError, UnicodeError) as exc:   # a damaged card
+            try:
+                name = hdu.name if hdu is not None else "?"
+            except Exception:                 # noqa: BLE001 -- the EXTNAME card itself
+                name = "?"
             hdul.close()
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise FormatError(f"{what} {path} [{name}]: damaged FITS header ({first})") from None
