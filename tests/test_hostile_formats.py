@@ -183,3 +183,31 @@ def test_orbit_of_nan_is_refused(tmp_path):
 
     with pytest.raises(FormatError, match=r"400 of 400 positions are not finite"):
         read_orbit(_fporbit(tmp_path, nan=True))
+
+
+def test_a_file_cut_inside_a_later_extension_header_is_refused(tmp_path, capsys):
+    # the GTI extension's header cut: astropy drops that HDU without a word, and the photons
+    # outside the good time were all kept (3361 instead of 660, exit 0)
+    def quarter_gti(hdul):
+        g = hdul["GTI"]
+        start = float(g.data["START"][0])
+        span = float(hdul["EVENTS"].data["TIME"].max() - hdul["EVENTS"].data["TIME"].min())
+        new = fits.BinTableHDU(g.data[:1].copy(), header=g.header, name="GTI")
+        new.data["STOP"][0] = start + span / 4
+        hdul["GTI"] = new
+    whole = _edited_events(tmp_path, quarter_gti, "whole.evt")
+    names = [h.name for h in fits.open(whole)]
+    offset = sum(len(h.header.tostring()) + h._data_size + (-h._data_size % 2880)
+                 for h in fits.open(whole)[:names.index("GTI")])
+    cut = tmp_path / "cut.evt"
+    cut.write_bytes(whole.read_bytes()[:offset + 1000])   # inside the GTI header
+    err = _one_line_error(capsys, _toa(cut))
+    assert str(cut) in err and "not a whole number of 2880-byte FITS blocks" in err
+
+
+@pytest.mark.parametrize("tunit", ["d", "ms", "day"])
+def test_a_time_column_not_in_seconds_is_refused(tmp_path, capsys, tunit):
+    def days(hdul):
+        hdul["EVENTS"].columns["TIME"].unit = tunit
+    err = _one_line_error(capsys, _toa(_edited_events(tmp_path, days), "--no-gti"))
+    assert f"column TIME in {tunit!r}: only seconds" in err

@@ -50,6 +50,7 @@ TIMESYS_SUPPORTED = ("TT", "TDB")
 TIMEREF_ALIASES = {"LOCAL": "LOCAL", "GEOCENTRIC": "GEOCENTRIC", "GEOCENTER": "GEOCENTRIC",
                    "SOLARSYSTEM": "SOLARSYSTEM"}
 TIMEUNIT_S = {"S": 1.0}
+FITS_BLOCK_BYTES = 2880       # FITS standard 4.0, 3.1: every HDU fills whole blocks
 MJD_RANGE = (36_934.0, 88_069.0)          # 1960-01-01 .. 2100-01-01
 MAX_FITS_BYTES = 4 * 1024**3
 # keV per PI channel (and offset) by TELESCOP, where the mission defines one linear scale.
@@ -172,6 +173,12 @@ def column_times(path, hdu, primary, column="TIME") -> MissionTime:
     tz = 0.0 if tz_dec is None else float(tz_dec) * scale
     if not math.isfinite(tz):
         raise FormatError(f"{_where(path, hdu)}: keyword TIMEZERO = {tz_dec} is not finite")
+    col_unit = str(hdu.columns[names.index(column)].unit or "s").strip().lower()
+    if col_unit not in ("s", "sec", "second", "seconds"):
+        # TUNIT says what the numbers are; seconds is the only unit read (TIME in days squeezed
+        # every photon next to MJDREF, status ok)
+        raise FormatError(f"{_where(path, hdu)}: column {column} in {col_unit!r}: only seconds "
+                          "(TUNIT s) are read")
     t = np.asarray(hdu.data[column], dtype=np.float64) * scale
     if not np.all(np.isfinite(t)):
         raise FormatError(f"{_where(path, hdu)}: column {column} has non-finite values")
@@ -372,6 +379,14 @@ def open_fits(path: str, what: str):
             hdul.close()
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise FormatError(f"{what} {path} [{name}]: damaged FITS header ({first})") from None
+    size = p.stat().st_size
+    if size % FITS_BLOCK_BYTES:
+        # astropy drops a trailing HDU cut inside its header without a word (a GTI table lost:
+        # every photon kept); the standard makes every HDU whole 2880-byte blocks
+        hdul.close()
+        raise FormatError(f"{what} {path}: truncated or damaged FITS file ({size} bytes, not a "
+                          f"whole number of {FITS_BLOCK_BYTES}-byte FITS blocks: the last "
+                          "extension is cut)")
     return hdul
 
 
