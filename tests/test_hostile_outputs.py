@@ -178,3 +178,10 @@ def test_trajectory_plot_must_be_a_png(tmp_path, capsys):
     # matplotlib raised "Format 'toml' is not supported" after the design
     assert main(["trajectory", "--plot", str(tmp_path / "sc.toml")]) == 2
     assert "the plot is a PNG" in capsys.readouterr().err
+
+
+def test_an_input_name_too_long_for_the_file_system_is_one_line(capsys):
+    # `xnav run xxx...` (300 characters) raised OSError ENAMETOOLONG from Path.exists
+    assert main(["run", "x" * 300]) == 2
+    err = capsys.readouterr().err
+    assert "SCENARIO: path of 300 characters (limit" in err and "Traceback" not in err

@@ -169,7 +169,14 @@ def input_paths(args) -> dict[str, str]:
     found = {}
     for name, flag in INPUT_FLAGS.items():
         v = getattr(args, name, None)
-        if isinstance(v, str) and (name != "scenario" or Path(v).exists()):
+        if not isinstance(v, str):
+            continue
+        # a name too long for the file system is no file: os.stat raises, Path.exists does not
+        # swallow ENAMETOOLONG
+        if len(v) > MAX_PATH_CHARS or any(len(part) > 255 for part in Path(v).parts):
+            raise FlagError(f"{flag}: path of {len(v)} characters (limit {MAX_PATH_CHARS}, "
+                            "255 per name)")
+        if name != "scenario" or Path(v).exists():
             found[flag] = v
     return found
 
