@@ -24,6 +24,7 @@ mission phase): `contents_ok` checks the decoded values before any is used.
 
 from __future__ import annotations
 
+import math
 import json
 import struct
 import zlib
@@ -182,7 +183,8 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
         return False
     if not (_is_int(sch["target"]) and -1 <= sch["target"] < n_pulsars
             and sch["mode"] in (MODE_DWELL, MODE_SLEW, MODE_IDLE)
-            and sch["rr"] < max(n_pulsars, 1) and len(sch["skip"]) == n_pulsars):
+            and sch["rr"] < max(n_pulsars, 1) and len(sch["skip"]) == n_pulsars
+            and sch["dwell_start_k"] <= k):                  # a dwell began by now, not later
         return False
     tm = d["timing"]
     for name in ("fit_s", "valid_from_s", "valid_until_s", "f0_hz", "red_noise_q"):
@@ -190,8 +192,23 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
             return False
     finite = all(np.all(np.isfinite(np.asarray(tm[name], dtype=np.float64)))
                  for name in ("fit_s", "valid_from_s", "f0_hz", "red_noise_q"))
-    return (finite and not np.any(np.isnan(np.asarray(tm["valid_until_s"], dtype=np.float64)))
-            and all(f > 0.0 for f in tm["f0_hz"]) and all(q >= 0.0 for q in tm["red_noise_q"]))
+    if not (finite and not np.any(np.isnan(np.asarray(tm["valid_until_s"], dtype=np.float64)))
+            and all(f > 0.0 for f in tm["f0_hz"]) and all(q >= 0.0 for q in tm["red_noise_q"])):
+        return False
+    # a validity window ends after it begins; suspect marks are flags; the upload sequence
+    # counts up from 0; the stored upload covariances are numbers, all finite
+    return (all(a <= b for a, b in zip(tm["valid_from_s"], tm["valid_until_s"]))
+            and isinstance(tm.get("suspect"), list) and len(tm["suspect"]) == n_pulsars
+            and all(_is_int(v) and v in (0, 1) for v in tm["suspect"])
+            and _is_int(tm.get("seq")) and 0 <= tm["seq"] <= MAX_COUNT
+            and _finite_nested(tm.get("cov"), 3))
+
+
+def _finite_nested(v, depth: int) -> bool:
+    """A list nested at most `depth` deep whose leaves are all finite real numbers."""
+    if isinstance(v, list):
+        return depth > 0 and all(_finite_nested(x, depth - 1) for x in v)
+    return _real(v) and math.isfinite(float(v))
 
 
 # ---- the parts' state <-> plain JSON values ----------------------------------------------------

@@ -99,7 +99,20 @@ REFUSED = {
     "tdb_tau_large": _top("tdb_minus_tau_s", 1e4),
     "log_total_negative": _top("log_total", -1),
     "n_bad_events_float": _top("n_bad_events", 0.5),
+    # restored before, found by the adversarial review: a window ending before it begins, a NaN
+    # upload covariance, a suspect mark that is no flag, a negative upload sequence, a dwell
+    # begun after now
+    "valid_from_after_until": lambda s: s["timing"]["valid_from_s"].__setitem__(
+        0, s["timing"]["valid_until_s"][0] + 1e20),
+    "cov_nan": lambda s: s["timing"].update(cov=_nan_like(s["timing"]["cov"])),
+    "suspect_99": _in("timing", "suspect", 99, 0),
+    "seq_negative": _in("timing", "seq", -7),
+    "dwell_start_after_now": lambda s: s["schedule"].update(dwell_start_k=s["k"] + 10**6),
 }
+
+
+def _nan_like(v):
+    return [_nan_like(x) for x in v] if isinstance(v, list) else float("nan")
 
 
 @pytest.mark.parametrize("name", sorted(REFUSED))

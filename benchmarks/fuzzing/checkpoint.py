@@ -155,7 +155,8 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int, t_window=None) -> str
             and -1 <= sch["target"] < n_pulsars and all(
                 _int(sch[k]) and 0 <= sch[k] < 2**31
                 for k in ("left", "rr", "dwell_start_k", "dwell_cycle"))
-            and sch["rr"] < max(n_pulsars, 1)):
+            and sch["rr"] < max(n_pulsars, 1)
+            and (not _int(s["k"]) or sch["dwell_start_k"] <= s["k"])):   # a dwell began by now
         return "schedule"
     tm = s["timing"]
     if not all(_num(tm[k][0]) and math.isfinite(tm[k][0])
@@ -164,6 +165,8 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int, t_window=None) -> str
     if not (tm["f0_hz"][0] > 0 and tm["red_noise_q"][0] >= 0):
         return "timing table value"
     if not (_num(tm["valid_until_s"][0]) and not math.isnan(tm["valid_until_s"][0])):
+        return "timing window"
+    if tm["valid_from_s"][0] > tm["valid_until_s"][0]:       # a window ends after it begins
         return "timing window"
     return ""
 
