@@ -17,9 +17,6 @@ and CRC32 computed here, the layout of docs/interfaces.md). Where each expectati
 
 from __future__ import annotations
 
-import binascii
-import json
-import struct
 
 import numpy as np
 import pytest
@@ -28,24 +25,10 @@ from flightnav.status import CheckpointStatus
 from sim.ground.flight_load import make_navigator
 from conftest import NoEvents  # the suite's event source that delivers nothing
 
-HEADER = struct.Struct(">4sHHIII")
+from checkpoint_edits import edited, stepped_blob
 INF = float("inf")
 
 
-def _stepped_blob(load_doc, n=3) -> bytes:
-    nav = make_navigator(load_doc)
-    for _ in range(n):
-        nav.step(NoEvents())
-    return nav.checkpoint()
-
-
-def _edited(blob: bytes, edit) -> bytes:
-    magic, version, n_f, length, p_crc, c_crc = HEADER.unpack_from(blob, 0)
-    state = json.loads(blob[HEADER.size:HEADER.size + length])
-    edit(state)
-    payload = json.dumps(state).encode()
-    body = HEADER.pack(magic, version, n_f, len(payload), p_crc, c_crc) + payload
-    return body + struct.pack(">I", binascii.crc32(body) & 0xFFFFFFFF)
 
 
 def _top(key, value):
@@ -117,7 +100,7 @@ def _nan_like(v):
 
 @pytest.mark.parametrize("name", sorted(REFUSED))
 def test_impossible_values_are_refused_by_status(short_load_doc, name):
-    blob = _edited(_stepped_blob(short_load_doc), REFUSED[name])
+    blob = edited(stepped_blob(short_load_doc), REFUSED[name])
     fresh = make_navigator(short_load_doc)
     x0 = fresh.ekf.x.copy()
     assert fresh.restore(blob) == CheckpointStatus.BAD_CONTENTS     # not raised, not OK
@@ -134,7 +117,7 @@ VALID = {
 
 @pytest.mark.parametrize("name", sorted(VALID))
 def test_valid_states_are_restored_and_step(short_load_doc, name):
-    blob = _edited(_stepped_blob(short_load_doc), VALID[name])
+    blob = edited(stepped_blob(short_load_doc), VALID[name])
     nav = make_navigator(short_load_doc)
     assert nav.restore(blob) == CheckpointStatus.OK
     rec = nav.step(NoEvents())

@@ -3,7 +3,7 @@
 A CRC says the bytes are the ones written, not that they can be flown: the review restored a
 checkpoint with cycle k = -5 and a good CRC (2.46e6 km RMS after, exit 0). Each case here takes
 a real checkpoint of a stepped navigator, changes one value of its JSON payload and reseals it
-with a fresh header length and CRC32 computed here (struct, binascii: the layout of
+with a fresh header length and CRC32 (tests/checkpoint_edits.py, struct and binascii: the layout of
 docs/interfaces.md, not our encoder); the navigator must answer CheckpointStatus.BAD_CONTENTS,
 keep its fresh state, and the host then cold-starts. Truth: what each value means (a cycle
 cannot be negative or after now, a covariance is symmetric positive definite by definition,
@@ -12,9 +12,6 @@ counters count).
 
 from __future__ import annotations
 
-import binascii
-import json
-import struct
 
 import numpy as np
 import pytest
@@ -22,25 +19,10 @@ import pytest
 from flightnav.reset_restore import restart_navigator
 from flightnav.status import CheckpointStatus
 from sim.ground.flight_load import make_navigator
-from conftest import NoEvents  # the suite's event source that delivers nothing
 
-HEADER = struct.Struct(">4sHHIII")
-
-
-def _stepped_blob(load_doc, n=3) -> bytes:
-    nav = make_navigator(load_doc)
-    for _ in range(n):
-        nav.step(NoEvents())
-    return nav.checkpoint()
+from checkpoint_edits import edited, stepped_blob
 
 
-def _edited(blob: bytes, edit) -> bytes:
-    magic, version, n_f, length, p_crc, c_crc = HEADER.unpack_from(blob, 0)
-    state = json.loads(blob[HEADER.size:HEADER.size + length])
-    edit(state)
-    payload = json.dumps(state).encode()
-    body = HEADER.pack(magic, version, n_f, len(payload), p_crc, c_crc) + payload
-    return body + struct.pack(">I", binascii.crc32(body) & 0xFFFFFFFF)
 
 
 def _set(key, value):
@@ -87,7 +69,7 @@ def _nan_x(s):
 ], ids=["k-5", "k_state_after_k", "negative_counter", "fractional_counter", "accept_future",
         "tdb_tau_inf", "x_nan", "P_asymmetric", "P_indefinite", "P_zero"])
 def test_impossible_contents_behind_a_valid_crc_are_refused(short_load_doc, edit):
-    blob = _edited(_stepped_blob(short_load_doc), edit)
+    blob = edited(stepped_blob(short_load_doc), edit)
     fresh = make_navigator(short_load_doc)
     x0, P0 = fresh.ekf.x.copy(), fresh.ekf.P.copy()
     assert fresh.restore(blob) == CheckpointStatus.BAD_CONTENTS
@@ -97,12 +79,12 @@ def test_impossible_contents_behind_a_valid_crc_are_refused(short_load_doc, edit
 
 def test_the_unedited_reseal_is_restored(short_load_doc):
     # the control: the same resealing with no change restores (so the cases above see the edit)
-    blob = _edited(_stepped_blob(short_load_doc), lambda s: None)
+    blob = edited(stepped_blob(short_load_doc), lambda s: None)
     assert make_navigator(short_load_doc).restore(blob) == CheckpointStatus.OK
 
 
 def test_a_checkpoint_from_after_now_is_refused_and_the_host_cold_starts(short_load_doc):
-    blob = _stepped_blob(short_load_doc, 6)                    # written at cycle 6
+    blob = stepped_blob(short_load_doc, 6)                    # written at cycle 6
     fresh = make_navigator(short_load_doc)
     n = fresh.n_state                                          # the uplinked (navigation) state
     ground = lambda k: (fresh.ekf.x[:n].copy(), fresh.ekf.P[:n, :n].copy(), 0.0)  # noqa: E731
