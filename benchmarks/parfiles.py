@@ -34,7 +34,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from ephemeris.par_astrometry import distance_m, equatorial_astrometry  # noqa: E402
+from ephemeris.par_astrometry import equatorial_astrometry, inverse_distance_per_m  # noqa: E402
 from ephemeris.parfile import ParFile, ParFileError  # noqa: E402
 from ephemeris.timing_model import TimingModel  # noqa: E402
 from sim.ground import par_pint  # noqa: E402
@@ -72,7 +72,7 @@ def our_refusal(path: Path):
     try:
         par = ParFile.read(path)
         equatorial_astrometry(par)
-        distance_m(par)
+        inverse_distance_per_m(par)
         TimingModel(par)
     except ParFileError as exc:
         return None if needs_ground_conversion(exc) else exc

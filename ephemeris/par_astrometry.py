@@ -7,7 +7,9 @@ obliquity named by ECL (default IERS2010, 84381.406"); proper motions are rotate
 flight barycentring applies (`Pulsar.direction_icrf`).
 
 Distance: from the parallax PX (mas) when PX > 0, DIST_KPC only when there is no positive PX,
-infinite (no parallax curvature) when neither is given; a negative PX is refused.
+infinite (no parallax curvature) when neither is given. The timing (`inverse_distance_per_m`)
+takes a negative fitted PX as it is, as PINT and TEMPO do (the parallax delay is linear in PX);
+a navigation catalogue entry (`distance_m`) refuses it: the flight needs a distance.
 """
 
 from __future__ import annotations
@@ -63,14 +65,28 @@ def equatorial_astrometry(par) -> Astrometry:
     return Astrometry(ra, dec, float(drift @ e_ra), float(drift @ e_dec))
 
 
+def inverse_distance_per_m(par) -> float:
+    """1/D (1/m) of the parallax delay ((n.r)^2 - r^2) / (2 c D): PX / kpc when PX is non-zero,
+    a negative fitted PX too (PINT and TEMPO apply the file's value; the delay is linear in
+    PX), else 1 / DIST_KPC, else 0."""
+    px_mas = par.get_float("PX", 0.0)
+    if px_mas:
+        return px_mas / KPC_M
+    if "DIST_KPC" in par:
+        return 1.0 / (par.get_float("DIST_KPC") * KPC_M)
+    return 0.0
+
+
 def distance_m(par) -> float:
-    """Distance (m): 1/PX when PX > 0, else DIST_KPC, else infinity. A negative PX (a fit
-    value below its error) is refused by name: the flight barycentring needs a distance."""
+    """Distance (m) of a navigation catalogue entry: 1/PX when PX > 0, else DIST_KPC, else
+    infinity. A negative PX (a fit value below its error), which the timing takes as it is
+    (`inverse_distance_per_m`), is refused by name here: the flight needs a distance."""
     px_mas = par.get_float("PX", 0.0)
     if px_mas < 0.0:
         raise ParFileError(par.source, par.entry("PX").line, "PX",
-                           f"negative parallax {px_mas} mas: the flight barycentring needs a "
-                           "distance (give PX 0 to use DIST_KPC, or no parallax term)")
+                           f"negative parallax {px_mas} mas: a navigation pulsar needs a "
+                           "distance (give PX 0 to use DIST_KPC, or no parallax term); the "
+                           "timing tools (xnav par, xnav toa) take it as PINT does")
     if px_mas > 0.0:
         return KPC_M / px_mas
     if "DIST_KPC" in par:

@@ -16,6 +16,8 @@ falls in exactly one class:
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import re
 
 from ephemeris.errors import InputError
@@ -37,11 +39,15 @@ class ParFileError(InputError):
 MAX_SPIN_DERIVATIVE = 12          # F0..F12
 
 # Plausibility limits of the reader: epochs MJD 15020 (1900) .. 85000 (2091), spin up to 2 kHz
-# (the fastest known pulsar spins at 716 Hz) and |F1| up to 1e-8 Hz/s (the largest known
-# spin-down rates are a few 1e-10 Hz/s)
+# (the fastest known pulsar spins at 716 Hz) and |F1| up to 1e-7 Hz/s. |F1| of the population:
+# rotation-powered pulsars (ATNF catalogue) reach 3.7e-10 Hz/s (the Crab); accreting pulsars
+# spin up faster, the ultraluminous X-ray pulsars by up to ~1e-9 Hz/s (NGC 300 ULX-1: P 31.6 s,
+# Pdot -5.6e-7 s/s, Carpano et al. 2018, F1 = 5.6e-10 Hz/s; NGC 5907 ULX-1 similar), and a fit
+# over a short X-ray observation can absorb more; 1e-7 Hz/s is ~100 times the largest. Every
+# limit can be moved by name (`overridden_limits`, `xnav ... --par-limit NAME=LOW:HIGH`).
 MJD_RANGE = (15020.0, 85000.0)
 MAX_F0_HZ = 2000.0
-MAX_ABS_F1_HZ_S = 1e-8
+MAX_ABS_F1_HZ_S = 1e-7
 
 MODELLED = frozenset("""
     PSR RAJ DECJ PMRA PMDEC ELONG ELAT PMELONG PMELAT ECL PX POSEPOCH
@@ -135,6 +141,12 @@ _REFUSED = {
     "P1": "spin period derivative given instead of F1: write it as F1",
     "PHASEJUMP": "phase jumps are not modelled",
 }
+# Refused terms that PINT writes with a zero value (`A1DOT2 0.0` in its DD-family output): zero is
+# the same as absent, so a zero line is kept verbatim and listed as ignored; any other value is
+# refused.
+ZERO_IS_ABSENT = frozenset("A1DOT2 OM2DOT XOMDOT XPBDOT LNEDOT PMRV RV".split())
+_ZERO_RE = re.compile(r"^[+-]?(0+\.?0*|\.0+)([eEdD][+-]?\d+)?$")
+
 _REFUSED_PATTERNS = (
     (re.compile(r"^ORBWAVE\w*$"), _REFUSED["ORBWAVE"]),
     (re.compile(r"^PW\w+$"), _REFUSED["PW"]),
@@ -175,6 +187,15 @@ def classify(key: str) -> tuple[str, str]:
     return "refused", "unknown key: not modelled, and refused rather than silently ignored"
 
 
+def classify_line(key: str, tokens) -> tuple[str, str]:
+    """`classify`, but a zero-valued `ZERO_IS_ABSENT` key (its line's tokens) is irrelevant."""
+    kind, why = classify(key)
+    if kind == "refused" and key in ZERO_IS_ABSENT and len(tokens) >= 2 and _ZERO_RE.match(
+            tokens[1]):
+        return "irrelevant", f"zero, the same as absent ({why} when non-zero)"
+    return kind, why
+
+
 def is_frequency_dependent(key: str) -> bool:
     return any(p.match(key) for p in FREQUENCY_DEPENDENT_PATTERNS)
 
@@ -189,7 +210,7 @@ def survey(text: str) -> list[tuple[int, str, str, str]]:
         tokens = raw.partition("#")[0].split()
         if tokens:
             key = canonical(tokens[0])
-            rows.append((lineno, key, *classify(key)))
+            rows.append((lineno, key, *classify_line(key, tokens)))
     return rows
 
 
@@ -247,25 +268,78 @@ GLITCH_LIMITS = {
 }
 
 
+# Every limit by name (what `--par-limit NAME=LOW:HIGH` moves): the PLAUSIBLE keys, the spin
+# (F0, F1), the epochs (MJD), the WAVE amplitudes (WAVE, s), the glitch terms (GLF1, GLF2, GLTD,
+# GLPH; GLF0 is |GLF0| and |GLF0D| over F0). name -> (low, high, why).
+def _default_limits() -> dict:
+    limits = {key: (low, high, why) for key, (low, high, _, why) in PLAUSIBLE.items()}
+    limits.update({name: value for name, value in GLITCH_LIMITS.items()})
+    limits.update({
+        "F0": (0.0, MAX_F0_HZ, "spin frequency (Hz): the fastest known pulsar spins at 716 Hz"),
+        "F1": (-MAX_ABS_F1_HZ_S, MAX_ABS_F1_HZ_S,
+               "spin frequency derivative (Hz/s): the Crab's -3.7e-10, accreting pulsars up to "
+               "~1e-9"),
+        "MJD": (MJD_RANGE[0], MJD_RANGE[1], "epoch (MJD): 1900 .. 2091"),
+        "WAVE": (-MAX_WAVE_AMPLITUDE_S, MAX_WAVE_AMPLITUDE_S,
+                 "WAVE amplitude (s): a timing-noise delay of a pulsar is seconds at most"),
+        "GLF0": (0.0, GLITCH_REL_F0, "|GLF0| and |GLF0D| over F0: the largest glitches have "
+                                     "dF/F ~ 1e-5"),
+    })
+    return limits
+
+
+LIMITS = _default_limits()
+_OVERRIDES: contextvars.ContextVar = contextvars.ContextVar("par_limit_overrides", default={})
+
+
+@contextlib.contextmanager
+def overridden_limits(overrides: dict):
+    """Within the block, the named limits are replaced: {name: (low, high)}, either end None to
+    keep the default. For a file whose values are real but beyond the population the limits
+    were set from (a new kind of pulsar), by name and for one command."""
+    unknown = sorted(set(overrides) - set(LIMITS))
+    if unknown:
+        raise KeyError(f"unknown limit {unknown[0]!r} (known: {', '.join(sorted(LIMITS))})")
+    token = _OVERRIDES.set({**_OVERRIDES.get(), **overrides})
+    try:
+        yield
+    finally:
+        _OVERRIDES.reset(token)
+
+
+def limit(name: str) -> tuple[float, float, str]:
+    """(low, high, why) of a named limit, with any override in force."""
+    low, high, why = LIMITS[name]
+    new = _OVERRIDES.get().get(name)
+    if new is not None:
+        low = low if new[0] is None else new[0]
+        high = high if new[1] is None else new[1]
+        why = f"{why}; limit overridden"
+    return low, high, why
+
+
+def _outside(name: str, value: float, high_open: bool = False) -> str | None:
+    low, high, why = limit(name)
+    above = value >= high if high_open else value > high
+    if value < low or above or value != value:
+        return (f"{value!r} outside [{low:g}, {high:g}{')' if high_open else ']'}: {why} "
+                f"(--par-limit {name}=LOW:HIGH if the value is real)")
+    return None
+
+
 def plausibility_violation(key: str, value: float, f0_hz: float | None = None) -> str | None:
     """Why `value` is not a value `key` can have (physics or the known population), or None."""
-    limit = PLAUSIBLE.get(key)
-    if limit is not None:
-        low, high, high_open, why = limit
-        above = value >= high if high_open else value > high
-        if value < low or above:
-            return (f"{value!r} outside [{low:g}, {high:g}{')' if high_open else ']'}: {why}")
-        if key == "NHARMS" and value != int(value):
-            return f"{value!r} is not an integer: {why}"
-        return None
+    if key in PLAUSIBLE:
+        why = _outside(key, value, PLAUSIBLE[key][2])
+        if why is None and key == "NHARMS" and value != int(value):
+            return f"{value!r} is not an integer: {PLAUSIBLE[key][3]}"
+        return why
     name, _, index = key.partition("_")
     if index and name in GLITCH_LIMITS:
-        low, high, why = GLITCH_LIMITS[name]
-        if not low <= value <= high:
-            return f"{value!r} outside [{low:g}, {high:g}]: {why}"
+        return _outside(name, value)
     if index and name in ("GLF0", "GLF0D") and f0_hz is not None:
-        bound = GLITCH_REL_F0 * f0_hz
-        if abs(value) > bound:
-            return (f"|{name}| = {abs(value):g} Hz above {GLITCH_REL_F0:g} F0 = {bound:g} Hz "
-                    "(the largest glitches have dF/F ~ 1e-5)")
+        low, high, why = limit("GLF0")
+        if abs(value) > high * f0_hz:
+            return (f"|{name}| = {abs(value):g} Hz above {high:g} F0 = {high * f0_hz:g} Hz "
+                    f"({why}; --par-limit GLF0=0:RATIO if real)")
     return None

@@ -30,9 +30,10 @@ import numpy as np
 
 from ephemeris.constants import MJD_J2000
 from ephemeris.par_astrometry import OBLIQUITY_ARCSEC, equatorial_astrometry
-from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_WAVE_AMPLITUDE_S,  # noqa: F401
+from ephemeris.par_keys import (ZERO_IS_ABSENT, MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_WAVE_AMPLITUDE_S,  # noqa: F401
                                 MJD_RANGE,
-                                ParFileError, canonical, classify, plausibility_violation)
+                                ParFileError, canonical, classify, classify_line, limit,
+                                plausibility_violation)
 from ephemeris.text_files import read_utf8_text
 from ephemeris.timescales import MissionTime
 
@@ -210,7 +211,10 @@ class ParFile:
             body, _, comment = raw.partition("#")
             tokens = body.split()
             key = canonical(tokens[0])
-            kind, why = classify(key)
+            kind, why = classify_line(key, tokens)
+            if kind == "irrelevant" and key in ZERO_IS_ABSENT:
+                extra.append(" ".join(tokens))     # a zero A1DOT2 (PINT writes it): no term
+                continue
             if kind == "refused":
                 raise ParFileError(source, lineno, key, f"not supported: {why}")
             if kind == "irrelevant" and (len(tokens) != 2 or key in entries or key in
@@ -258,8 +262,11 @@ class ParFile:
             bad(f"bad number {e.value!r}")
         if is_numeric_key(e.key) and not math.isfinite(float(_normalise_number(e.value))):
             bad(f"{e.value!r} is not a finite number")
-        if is_epoch_key(e.key) and not MJD_RANGE[0] <= float(_normalise_number(e.value)) <= MJD_RANGE[1]:
-            bad(f"epoch MJD {e.value} outside {MJD_RANGE[0]:g} .. {MJD_RANGE[1]:g} (1900 .. 2091)")
+        if is_epoch_key(e.key):
+            low, high, why = limit("MJD")
+            if not low <= float(_normalise_number(e.value)) <= high:
+                bad(f"epoch MJD {e.value} outside {low:g} .. {high:g} ({why}; --par-limit "
+                    "MJD=LOW:HIGH if real)")
         if _WAVE_PATTERN.match(e.key) and not all(_is_number(v) for v in e.value.split()):
             bad(f"bad numbers {e.value!r}")
         if e.key == "TZRFRQ" and not (_is_number(e.value) or e.value.lower() == "inf"):
@@ -377,13 +384,14 @@ class ParFile:
             why = plausibility_violation(key, self.get_float(key), f0)
             if why:
                 raise ParFileError(self.source, e.line, key, why)
+        low, high, why = limit("WAVE")
         for key, e in self.entries.items():
             if _WAVE_PATTERN.match(key):
                 for amp in (float(_normalise_number(v)) for v in e.value.split()):
-                    if not abs(amp) <= MAX_WAVE_AMPLITUDE_S:
+                    if not low <= amp <= high:
                         raise ParFileError(self.source, e.line, key,
-                                           f"amplitude {amp!r} s beyond +-{MAX_WAVE_AMPLITUDE_S:g} s "
-                                           "(a timing-noise delay of a pulsar is seconds at most)")
+                                           f"amplitude {amp!r} s outside [{low:g}, {high:g}] s "
+                                           f"({why}; --par-limit WAVE=LOW:HIGH if real)")
         if "EPS1" in self.entries and "EPS2" in self.entries:
             ecc = math.hypot(self.get_float("EPS1"), self.get_float("EPS2"))
             if not ecc < 1.0:
@@ -394,13 +402,17 @@ class ParFile:
     def _check_spin(self) -> None:
         """Spin values a rotation-powered pulsar can have (a corrupted file, not a new pulsar)."""
         f0 = self.get_float("F0")
-        if not 0.0 < f0 <= MAX_F0_HZ:
+        low, high, why = limit("F0")
+        if not (0.0 < f0 <= high and f0 >= low):
             raise ParFileError(self.source, self.entries["F0"].line, "F0",
-                               f"{f0!r} Hz outside (0, {MAX_F0_HZ:g}] Hz")
+                               f"{f0!r} Hz outside ({max(low, 0.0):g}, {high:g}] Hz ({why}; "
+                               "--par-limit F0=LOW:HIGH if real)")
         f1 = self.get_float("F1", 0.0)
-        if abs(f1) > MAX_ABS_F1_HZ_S:
+        low, high, why = limit("F1")
+        if not low <= f1 <= high:
             raise ParFileError(self.source, self.entries["F1"].line, "F1",
-                               f"|F1| = {abs(f1):g} Hz/s above {MAX_ABS_F1_HZ_S:g} Hz/s")
+                               f"F1 = {f1:g} Hz/s outside [{low:g}, {high:g}] Hz/s ({why}; "
+                               "--par-limit F1=LOW:HIGH if real)")
 
     # -- access -------------------------------------------------------------------------------
     def __contains__(self, key: str) -> bool:
@@ -513,7 +525,10 @@ class ParFile:
         return par
 
     # -- writing ------------------------------------------------------------------------------
-    def to_text(self, comments: bool = True) -> str:
+    def to_text(self, comments: bool = True, pint_readable: bool = False) -> str:
+        """The file's text. `pint_readable`: no comment after a value (PINT refuses a line
+        `KEY VALUE # comment`): each field's comment goes on a comment line of its own above
+        it (this reader then drops it: comment lines after the first field are not kept)."""
         lines = [f"# {h}" if h else "#" for h in self.header] if comments else []
         for e in self.entries.values():
             text = f"{e.key:<12} {e.value:>26}"
@@ -521,15 +536,20 @@ class ParFile:
                 text += f" {e.fit}"
             if e.uncertainty is not None:
                 text += f" {e.uncertainty:>12}" if e.fit is not None else f"   {e.uncertainty:>12}"
-            if comments and e.comment:
+            if comments and e.comment and pint_readable:
+                lines.append(f"# {e.key}: {e.comment}")
+            elif comments and e.comment:
                 text += f"  # {e.comment}"
             lines.append(text)
         for line in self.extra_lines:
-            lines.append(line if comments else line.split("#", 1)[0].rstrip())
+            body, _, comment = line.partition("#")
+            if comments and comment.strip() and pint_readable:
+                lines.append(f"# {body.split()[0]}: {comment.strip()}")
+            lines.append(line if comments and not pint_readable else body.rstrip())
         return "\n".join(lines) + "\n"
 
-    def write(self, path) -> None:
-        Path(path).write_text(self.to_text(), encoding="utf-8")
+    def write(self, path, pint_readable: bool = False) -> None:
+        Path(path).write_text(self.to_text(pint_readable=pint_readable), encoding="utf-8")
 
     def same_values(self, other: "ParFile") -> bool:
         """True when both hold the same keys with the same values, flags and uncertainties."""

@@ -1,13 +1,16 @@
 """`xnav par`: what this project makes of a .par file, and the ground-side TZR conversion.
 
-    xnav par check FILE [--against-pint] [--json]
-    xnav par convert FILE --out OUT
+    xnav par check FILE [--against-pint] [--json] [--par-limit NAME=LOW:HIGH ...]
+    xnav par convert FILE --out OUT [--par-limit NAME=LOW:HIGH ...]
 
 `check` lists every key as modelled, catalogue, ignored (irrelevant at infinite frequency) or
 refused, says whether the file loads as a timing model, and with --against-pint gives the
 largest SSB phase difference from PINT over the file's span (and the astrometric delay
 difference at the geocentre). `convert` writes the file with its TZR reference converted by
-PINT to an SSB infinite-frequency reference, which the flight-side model reads.
+PINT to an SSB infinite-frequency reference, which the flight-side model reads, in a form PINT
+reads too (no comment after a value). `--par-limit` moves one plausibility limit of the reader by
+name (`ephemeris.par_keys.LIMITS`) for a file whose values are real but beyond the population
+the limits were set from.
 """
 
 from __future__ import annotations
@@ -15,9 +18,39 @@ from __future__ import annotations
 import json
 import re
 from collections import Counter
+from dataclasses import replace
 from pathlib import Path
 
 HELP = "check a .par file (modelled / ignored / refused keys, vs PINT) or convert its TZR"
+
+
+def add_limit_argument(parser) -> None:
+    parser.add_argument("--par-limit", action="append", default=[], metavar="NAME=LOW:HIGH",
+                        help="move one .par plausibility limit (F0, F1, PB, A1, MJD, WAVE, ...; "
+                             "either end may be left empty to keep it), e.g. F1=-1e-6:1e-6")
+
+
+def limit_overrides(texts) -> dict:
+    """{name: (low, high)} from --par-limit NAME=LOW:HIGH values; FlagError naming a bad one."""
+    from ephemeris.par_keys import LIMITS
+    from sim.cli.checks import FlagError
+
+    out = {}
+    for text in texts or ():
+        name, eq, bounds = text.partition("=")
+        name = name.strip().upper()
+        low, colon, high = bounds.partition(":")
+        if not eq or not colon or name not in LIMITS:
+            raise FlagError(f"--par-limit {text}: give NAME=LOW:HIGH with NAME one of "
+                            f"{', '.join(sorted(LIMITS))}")
+        try:
+            pair = tuple(float(v) if v.strip() else None for v in (low, high))
+        except ValueError:
+            raise FlagError(f"--par-limit {text}: LOW and HIGH must be numbers") from None
+        if any(v is not None and v != v for v in pair) or (None not in pair and pair[0] > pair[1]):
+            raise FlagError(f"--par-limit {text}: LOW must not be above HIGH (and no NaN)")
+        out[name] = pair
+    return out
 
 
 def add_arguments(parser) -> None:
@@ -27,14 +60,16 @@ def add_arguments(parser) -> None:
     check.add_argument("--against-pint", action="store_true",
                        help="also compare the SSB phase with PINT over the file's span")
     check.add_argument("--json", action="store_true", help="print one JSON object")
+    add_limit_argument(check)
     conv = sub.add_parser("convert", help="convert the TZR reference to the SSB (uses PINT)")
     conv.add_argument("file", help=".par file")
     conv.add_argument("--out", required=True, help="where to write the converted .par file")
+    add_limit_argument(conv)
 
 
 def _load(path) -> dict:
     # lazy (here and below): the .par modules cost ~50 ms and `xnav --help` imports this module
-    from ephemeris.par_astrometry import distance_m, equatorial_astrometry
+    from ephemeris.par_astrometry import equatorial_astrometry, inverse_distance_per_m
     from ephemeris.parfile import ParFile, ParFileError
     from ephemeris.timing_model import TimingModel
     from sim.ground.par_pint import needs_ground_conversion
@@ -42,7 +77,7 @@ def _load(path) -> dict:
     try:
         par = ParFile.read(path)
         equatorial_astrometry(par)
-        distance_m(par)
+        inverse_distance_per_m(par)
         model = TimingModel(par)
     except ParFileError as exc:
         status = "needs_ground_tzr_conversion" if needs_ground_conversion(exc) else "refused"
@@ -105,6 +140,13 @@ def _print(res: dict) -> None:
 
 
 def run(args) -> int:
+    from ephemeris.par_keys import overridden_limits
+
+    with overridden_limits(limit_overrides(args.par_limit)):
+        return _run(args)
+
+
+def _run(args) -> int:
     if args.par_command == "convert":
         from ephemeris.errors import InputError
         from ephemeris.parfile import ParFile
@@ -116,7 +158,11 @@ def run(args) -> int:
             raise InputError(f"{args.file}: no TZRMJD: nothing to convert")
         out = convert_tzr(par)
         TimingModel(out)                     # the converted file must load on the flight side
-        out.write(args.out)
+        # the conversion's provenance as a header line, and no comment after a value anywhere:
+        # PINT refuses `TZRMJD ... # comment`, and the output is for PINT as much as for us
+        out.header = out.header + (f"TZRMJD: {out.entry('TZRMJD').comment}",)
+        out.entries["TZRMJD"] = replace(out.entry("TZRMJD"), comment="")
+        out.write(args.out, pint_readable=True)
         print(f"wrote {args.out}: TZRMJD {out['TZRMJD']} TZRSITE @ TZRFRQ inf "
               f"(from site {par['TZRSITE']})")
         return 0

@@ -8,6 +8,8 @@ import math
 
 from ephemeris.errors import InputError
 from ephemeris.offline import configure_astropy
+from ephemeris.par_keys import overridden_limits
+from sim.cli.par import add_limit_argument, limit_overrides
 
 MAX_TOA_SPANS = 10_000         # --span: TOAs per file (each one a fit over its photons)
 
@@ -33,9 +35,15 @@ def add_real_data_arguments(parser) -> None:
     g.add_argument("--pi-range", type=int, nargs=2, metavar=("LO", "HI"),
                    help="PI channel cut [LO, HI)")
     g.add_argument("--no-gti", action="store_true", help="keep photons outside the GTIs")
+    add_limit_argument(g)
 
 
 def run_real_data(args) -> int:
+    with overridden_limits(limit_overrides(args.par_limit)):
+        return _run_real_data(args)
+
+
+def _run_real_data(args) -> int:
     configure_astropy()
     # lazy: the readers and the TOA pipeline cost ~0.8 s (astropy.io.fits, scipy.interpolate)
     # and `xnav --help` imports this module
@@ -61,6 +69,14 @@ def run_real_data(args) -> int:
         if n_spans > MAX_TOA_SPANS:
             raise FlagError(f"--span {args.span:g}: {n_spans:.3g} spans over the "
                             f"{args.events} photons, above the limit {MAX_TOA_SPANS}")
+    if args.orbit and events.timeref != "LOCAL":
+        # the orbit is the observer's position, used only for times at the spacecraft; for
+        # barycentred or geocentric times it would be ignored without a word
+        where = ("already barycentred" if events.timeref == "SOLARSYSTEM"
+                 else "at the geocentre")
+        raise FlagError(f"--orbit {args.orbit}: the times of {args.events} are TIMEREF "
+                        f"{events.timeref} ({where}), so an orbit file is not used; leave "
+                        "--orbit out")
     orbit = read_orbit(args.orbit) if args.orbit else None
     phot = photon_phases(events, args.par, orbit)
     if args.template:

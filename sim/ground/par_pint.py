@@ -29,7 +29,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ephemeris.par_astrometry import direction_icrf, distance_m
+from ephemeris.par_astrometry import direction_icrf, inverse_distance_per_m
 from ephemeris.par_keys import CATALOGUE
 from ephemeris.parfile import ParFile, ParFileError, mission_to_mjd_decimal
 from ephemeris.timescales import MissionTime
@@ -211,9 +211,8 @@ def compare_astrometry(path, n: int = 50) -> dict:
     r = np.asarray(toas.table["ssb_obs_pos"].quantity.to_value("m"))
     r_sun = r + np.asarray(toas.table["obs_sun_pos"].quantity.to_value("m"))
     t = _mission_from_longdouble_array(np.asarray(toas.table["tdbld"]))
-    d = distance_m(par)
     n_hat = direction_icrf(par, t)
-    inv_d = 0.0 if math.isinf(d) else 1.0 / d
+    inv_d = inverse_distance_per_m(par)
     ours = np.array([ssb_delay_s(r[i], r_sun[i], n_hat[i], inv_d) for i in range(len(r))])
     err = np.abs(ours + pint_delay)     # ours is t_SSB - t_obs, PINT's the delay subtracted
     return {"max_delay_error_ns": float(err.max() * 1e9), "n_epochs": int(n),

@@ -25,15 +25,15 @@ import numpy as np
 from ephemeris.constants import AU_M, C_MPS, GM_M3S2
 from ephemeris.observer_time import tt_to_mission_at_observer
 from ephemeris.par_astrometry import direction_icrf
-from ephemeris.parfile import BARYCENTRE_SITES, ParFile, mission_to_mjd_decimal
+from ephemeris.parfile import ParFile, ParFileError, mission_to_mjd_decimal
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, tt_to_mission
-from ephemeris.timing_model import TimingModel
+from ephemeris.timing_model import TimingModel, tzr_reference
 from flightnav.status import ToaStatus, names
 from flightnav.toa import ToaEstimator
 from sim.formats import FormatError
 from sim.formats.ogip_events import EventList
-from sim.ground.par_pint import convert_tzr
+from sim.ground.par_pint import convert_tzr, needs_ground_conversion
 from sim.ground.weighted_toa import estimate_weighted
 
 PLANET_SHAPIRO_BODIES = ("venus", "jupiter", "saturn", "uranus", "neptune")
@@ -106,10 +106,15 @@ def ground_reference(par: ParFile) -> ParFile:
     """`par` with its TZR reference at the SSB (infinite frequency), converted here on the ground
     (with PINT for observatory sites) when the file gives it elsewhere: the phases are then the
     file's absolute phases, as PINT's are with its AbsPhase component."""
-    if "TZRMJD" not in par or str(par["TZRSITE"]).upper() in BARYCENTRE_SITES:
+    if "TZRMJD" not in par:
         return par
-
-    return convert_tzr(par)
+    try:
+        tzr_reference(par)     # a reference the flight model reads as it is: nothing to do
+    except ParFileError as exc:
+        if not needs_ground_conversion(exc):
+            raise
+        return convert_tzr(par)   # an observatory, or the SSB at a dispersed radio frequency
+    return par
 
 
 def photon_phases(events: EventList, par_path, orbit=None, ephemeris=None) -> PhotonPhases:

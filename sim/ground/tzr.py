@@ -20,7 +20,7 @@ import math
 from decimal import Decimal
 
 from ephemeris.offline import configure_astropy
-from ephemeris.par_astrometry import direction_icrf, distance_m
+from ephemeris.par_astrometry import direction_icrf, inverse_distance_per_m
 from ephemeris.parfile import ParFile, ParFileError, mission_to_mjd_decimal
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime
@@ -69,8 +69,7 @@ def geocentre_tzr_to_ssb(par: ParFile, ephemeris=None) -> ParFile:
     r_earth, v_earth = eph.posvel("earth", t)
     r_sun = eph.position("sun", t)
     n_hat = direction_icrf(par, t)
-    d = distance_m(par)
-    delay = float(ssb_delay_s(r_earth, r_sun, n_hat, 0.0 if math.isinf(d) else 1.0 / d))
+    delay = float(ssb_delay_s(r_earth, r_sun, n_hat, inverse_distance_per_m(par)))
     doppler = 1.0 - float(n_hat @ v_earth) / C_MPS
     t_ssb = t + (delay - dispersion_delay_s(par, doppler))
     return with_ssb_reference(par, t_ssb, f"SSB reference converted from geocentric TZRMJD "
