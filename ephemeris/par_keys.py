@@ -92,7 +92,7 @@ IRRELEVANT = {
     "T2CMETHOD": "terrestrial-to-celestial method of topocentric TOAs",
     "DILATEFREQ": "fit option", "NPRNT": "fit output option",
     "RM": "rotation measure (radio polarisation)",
-    "EPHVER": "TEMPO2 convention tag; the time scale is read from UNITS (TCB is refused)",
+    "EPHVER": "TEMPO2 convention tag; the time scale is read from UNITS (TCB is converted)",
     "PLANET_SHAPIRO": "barycentring option (the flight barycentring has the Sun's term only)",
     "CORRECT_TROPOSPHERE": "radio-observatory delay", "SWEPOCH": _FREQ, "FDJUMPLOG": _FREQ,
 }

@@ -34,6 +34,7 @@ from ephemeris.par_keys import (ZERO_IS_ABSENT, MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_
                                 MJD_RANGE,
                                 ParFileError, canonical, classify, classify_line, limit,
                                 plausibility_violation)
+from ephemeris.par_tcb import tcb_to_tdb
 from ephemeris.text_files import read_utf8_text
 from ephemeris.timescales import MissionTime
 
@@ -60,7 +61,7 @@ BINARY_REFUSED = {
            "position, which an SSB timing model does not have",
 }
 BINARY_KEYS = ("PB", "A1", "TASC", "T0", "FB0", "H3", "EPS1", "EPS2", "ECC", "OM")
-KNOWN_UNITS = ("TDB",)
+KNOWN_UNITS = ("TDB", "TCB")
 KINDS = ("ms", "fd")
 # Obliquity of the ecliptic (arcsec) by the ECL names TEMPO/TEMPO2/PINT use (IERS conventions).
 BARYCENTRE_SITES = ("@", "SSB", "BARY", "BAT", "BARYCENTER", "BARYCENTRE")
@@ -230,6 +231,8 @@ class ParFile:
             cls._check_entry(entry, source)
             entries[key] = entry
         par = cls(entries, source, tuple(header), tuple(extra))
+        if par.get_str("UNITS", "TDB").upper() == "TCB":
+            par = tcb_to_tdb(par)         # as PINT's get_model(allow_tcb=True) converts it
         par.validate()
         return par
 
@@ -283,8 +286,8 @@ class ParFile:
         if e.key == "ELAT" and not -90.0 <= float(_normalise_number(e.value)) <= 90.0:
             bad(f"ecliptic latitude {e.value} out of range")
         if e.key == "UNITS" and e.value.upper() not in KNOWN_UNITS:
-            bad(f"time units {e.value!r} not supported (only TDB; convert a TCB file to TDB, "
-                "e.g. with PINT's tcb2tdb)")
+            bad(f"time units {e.value!r} not supported (TDB, or TCB: converted to TDB on "
+                "reading, as PINT converts it)")
         if e.key == "ECL" and e.value.upper() not in OBLIQUITY_ARCSEC:
             bad(f"unknown ecliptic obliquity {e.value!r} (known: {', '.join(OBLIQUITY_ARCSEC)})")
         if e.key == "TYPE" and e.value not in KINDS:

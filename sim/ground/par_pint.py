@@ -59,7 +59,8 @@ def pint_model(text: str, source: str = "<par text>"):
     # lazy: PINT costs ~1.4 s at import; only this ground-side path needs it
     from pint.models import get_model
 
-    model = get_model(io.StringIO(pint_text(text)))
+    # a UNITS TCB file converted to TDB on reading, as ours is (`ephemeris.par_tcb`)
+    model = get_model(io.StringIO(pint_text(text)), allow_tcb=True)
     if "TZRSITE" in model.params and model.TZRSITE.value:
         _without_clock_files(model.TZRSITE.value, source)
     return model
