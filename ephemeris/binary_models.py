@@ -65,6 +65,8 @@ def _orbital_frequencies(par: ParFile):
 class _Orbit:
     """Shared parts: time since the orbit epoch, orbits with PBDOT, a1(t)."""
 
+    uses_observer = False     # True when the delay depends on the observer's position (DDK)
+
     def __init__(self, par: ParFile, epoch_key: str):
         self.epoch = par.get_mjd(epoch_key)
         self.fb = _orbital_frequencies(par)
@@ -203,7 +205,8 @@ class DDBinary(_Orbit):
         self.a0 = par.get_float("A0", 0.0)
         self.b0 = par.get_float("B0", 0.0)
 
-    def delay(self, t: MissionTime):
+    def delay(self, t: MissionTime, observer_ssb_m=None):
+        """Binary delay (s) at SSB time(s) t (the observer's position is used by DDK only)."""
         tt, hi, lo = self.since_epoch(t)
         norb, frac = self.orbits(hi, lo)
         mean_anom = 2.0 * np.pi * frac
@@ -216,8 +219,9 @@ class DDBinary(_Orbit):
         pb = self.pb(tt)
         k = self.omdot_rad_s * pb / (2.0 * np.pi)
         omega = self.om_rad + k * nu
-        sin_w, cos_w = np.sin(omega), np.cos(omega)
         a1 = self.a1 + self.a1dot * tt
+        a1, omega, sini = self.orientation(t, tt, a1, omega, observer_ssb_m)
+        sin_w, cos_w = np.sin(omega), np.cos(omega)
         er = e * (1.0 + self.dr)
         eth = e * (1.0 + self.dth)
         alpha = a1 * sin_w
@@ -233,12 +237,16 @@ class DDBinary(_Orbit):
         delay_s = 0.0
         if self.tm2:
             delay_s = -2.0 * self.tm2 * np.log(
-                one_m_ecos - self.sini * (sin_w * (cos_e - e) + np.sqrt(1 - e ** 2) * cos_w * sin_e))
+                one_m_ecos - sini * (sin_w * (cos_e - e) + np.sqrt(1 - e ** 2) * cos_w * sin_e))
         delay_a = 0.0
         if self.a0 or self.b0:
             delay_a = (self.a0 * (np.sin(omega + nu) + e * sin_w)
                        + self.b0 * (np.cos(omega + nu) + e * cos_w))
         return delay_i + delay_s + delay_a
+
+    def orientation(self, t, tt, a1, omega, observer_ssb_m):
+        """(a1, omega, sin i) as the delay uses them; DD's own (DDK adds Kopeikin's terms)."""
+        return a1, omega, self.sini
 
 
 class ELL1HBinary(ELL1Binary):

@@ -53,7 +53,7 @@ MODELLED = frozenset("""
     PSR RAJ DECJ PMRA PMDEC ELONG ELAT PMELONG PMELAT ECL PX POSEPOCH
     PEPOCH PHOFF UNITS
     BINARY PB PBDOT A1 A1DOT TASC EPS1 EPS2 EPS1DOT EPS2DOT T0 ECC EDOT OM OMDOT
-    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS
+    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS KIN KOM K96
     WAVE_OM WAVEEPOCH
     TZRMJD TZRSITE TZRFRQ
 """.split())
@@ -124,9 +124,6 @@ _REFUSED = {
     "IFUNC": "interpolated phase function (IFUNC*) is not modelled",
     "SIFUNC": "interpolated phase function (IFUNC*) is not modelled",
     "WX": "WaveX sinusoids (WXFREQ/WXSIN/WXCOS) are not modelled",
-    "KIN": "DDK orbit orientation is not modelled (binary model DDK is refused)",
-    "KOM": "DDK orbit orientation is not modelled (binary model DDK is refused)",
-    "K96": "DDK proper-motion terms are not modelled (binary model DDK is refused)",
     "SHAPMAX": "DDS Shapiro parameter is not modelled (binary model DDS is refused)",
     "MTOT": "DDGR total mass is not modelled (binary model DDGR is refused)",
     "A1DOT2": "second derivative of A1 is not modelled",

@@ -43,7 +43,7 @@ from ephemeris.timescales import MissionTime
 NUMERIC_KEYS = frozenset("""
     F0 F1 F2 F3 PEPOCH POSEPOCH PMRA PMDEC PX DM PHOFF ELONG ELAT PMELONG PMELAT
     PB PBDOT A1 A1DOT TASC EPS1 EPS2 EPS1DOT EPS2DOT T0 ECC EDOT OM OMDOT
-    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS WAVE_OM WAVEEPOCH TZRMJD
+    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS WAVE_OM WAVEEPOCH TZRMJD KIN KOM
     XFLUX XPULSEDFRAC XDUTY XWIDTH_MS POSERR_MAS SIGMAZ DIST_KPC
 """.split())
 _NUMERIC_PATTERN = re.compile(r"^(F\d+|FB\d+|GL(EP|PH|F0|F1|F2|F0D|TD)_\d+)$")
@@ -55,12 +55,11 @@ BINARY_REQUIRED = {
     "ELL1H": ("A1", "TASC", "EPS1", "EPS2", "H3"),
     "DD": ("A1", "T0", "ECC", "OM"),
     "BT": ("A1", "T0"),
+    "DDK": ("A1", "T0", "ECC", "OM", "KIN", "KOM"),
 }
-BINARY_REFUSED = {
-    "DDK": "its Kopeikin (1995, 1996) annual-orbital-parallax terms depend on the observer's "
-           "position, which an SSB timing model does not have",
-}
-BINARY_KEYS = ("PB", "A1", "TASC", "T0", "FB0", "H3", "EPS1", "EPS2", "ECC", "OM")
+BINARY_REFUSED: dict = {}
+BINARY_KEYS = ("PB", "A1", "TASC", "T0", "FB0", "H3", "EPS1", "EPS2", "ECC", "OM", "KIN", "KOM",
+               "K96")
 KNOWN_UNITS = ("TDB", "TCB")
 KINDS = ("ms", "fd")
 # Obliquity of the ecliptic (arcsec) by the ECL names TEMPO/TEMPO2/PINT use (IERS conventions).

@@ -147,6 +147,14 @@ def pulsar_from_files(par_path, profile_path) -> Pulsar:
         raise ParFileError(par.source, par.entry("XDUTY").line, "XDUTY",
                            f"duty cycle {duty} outside (0, 1)")
     pm_scale = MAS_RAD / JULIAN_YEAR_S
+    if par.binary_model == "DDK":
+        # the flight evaluates the timing model at the SSB: DDK's annual-orbital parallax
+        # (~0.1 us at 1 AU for J0437-4715) would be left out without a word
+        raise ParFileError(par.source, par.entry("BINARY").line, "BINARY",
+                           "binary model DDK: its annual-orbital parallax depends on the "
+                           "observer's position, which the flight's SSB timing model does not "
+                           "take; a navigation pulsar needs ELL1, ELL1H, DD or BT (xnav par and "
+                           "xnav toa time DDK files)")
     return Pulsar(
         name=par.name,
         kind=par["TYPE"],

@@ -14,7 +14,9 @@ strings into (hi, lo) pairs, and the polynomial is evaluated with error-free pro
 The result is good to ~1e-15 cycles for any epoch within centuries of PEPOCH (far below 1 ns).
 
 Binary delays: `ephemeris.binary_models` (ELL1, ELL1H, DD, BT; PB or FB0..; TEMPO's 1e-12 unit
-convention). Glitches and WAVE terms: `ephemeris.phase_terms`.
+convention) and `ephemeris.binary_ddk` (DDK, whose annual-orbital parallax depends on where the
+photons were seen: `phase(t, observer_ssb_m=...)`, the SSB when not given). Glitches and WAVE
+terms: `ephemeris.phase_terms`.
 
 Absolute phase (TZRMJD/TZRSITE/TZRFRQ): the phase is zero (less PHOFF, as in PINT) at the TZR
 reference TOA. This model reads a barycentric reference (TZRSITE '@', 'ssb', 'bat', ...) at
@@ -36,6 +38,7 @@ from decimal import Decimal, localcontext
 
 import numpy as np
 
+from ephemeris.binary_ddk import DDKBinary
 from ephemeris.binary_models import (BINARY_MODELS, T_SUN_SHAPIRO_S, DDBinary,  # noqa: F401
                                      ELL1Binary, solve_kepler)
 from ephemeris.double_double import dd_add, dd_from_decimal, dd_mul, two_sum, wrap_phase
@@ -126,7 +129,7 @@ class TimingModel:
             self._c = [dd_from_decimal(c) for c in coeffs]
             self._phoff = dd_from_decimal(-par.get_decimal("PHOFF", 0))
         model = par.binary_model
-        self.binary = BINARY_MODELS[model](par) if model else None
+        self.binary = ({**BINARY_MODELS, "DDK": DDKBinary}[model](par) if model else None)
         self.glitches = Glitches.from_par(par)
         self.waves = Waves.from_par(par)
         self._tzr = None
@@ -189,10 +192,19 @@ class TimingModel:
         self._refuse_unless_sane((ph, pl), f"MJD {mjd.min():.0f}..{mjd.max():.0f}", delay)
 
     # -- delays and times ---------------------------------------------------------------------
-    def binary_delay_s(self, t: MissionTime):
-        """Binary delay (s) at SSB time(s) t; zeros for an isolated pulsar."""
+    @property
+    def uses_observer(self) -> bool:
+        """True when the phase depends on where the photons were seen (DDK's annual-orbital
+        parallax), not on the SSB time alone."""
+        return self.binary is not None and self.binary.uses_observer
+
+    def binary_delay_s(self, t: MissionTime, observer_ssb_m=None):
+        """Binary delay (s) at SSB time(s) t; zeros for an isolated pulsar. `observer_ssb_m`:
+        the observer's SSB position(s) (ICRF, m), used by DDK only; None: at the SSB."""
         if self.binary is None:
             return np.zeros(np.shape(t.sec))
+        if self.binary.uses_observer:
+            return np.asarray(self.binary.delay(t, observer_ssb_m), dtype=np.float64)
         return np.asarray(self.binary.delay(t), dtype=np.float64)
 
     def _spin_dt(self, t: MissionTime, delay_s=None):
@@ -205,8 +217,8 @@ class TimingModel:
         return two_sum(n.astype(np.float64), f)
 
     # -- phase and frequency ------------------------------------------------------------------
-    def _phase_dd(self, t: MissionTime, with_phoff: bool = True):
-        delay = self.binary_delay_s(t)
+    def _phase_dd(self, t: MissionTime, with_phoff: bool = True, observer_ssb_m=None):
+        delay = self.binary_delay_s(t, observer_ssb_m)
         dth, dtl = self._spin_dt(t, delay)
         ch, cl = self._c[-1]
         ph, pl = dd_mul(np.full_like(dth, ch), np.full_like(dth, cl), dth, dtl)
@@ -224,9 +236,10 @@ class TimingModel:
             ph, pl = dd_add(ph, pl, extra, np.zeros_like(extra))
         return ph, pl
 
-    def phase(self, t: MissionTime):
-        """Pulse phase at SSB TDB time(s) t: (int64 cycles, float64 fraction in [-0.5, 0.5))."""
-        ph, pl = self._phase_dd(t)
+    def phase(self, t: MissionTime, observer_ssb_m=None):
+        """Pulse phase at SSB TDB time(s) t: (int64 cycles, float64 fraction in [-0.5, 0.5)).
+        `observer_ssb_m`: where the photons were seen (SSB position, ICRF m), for DDK only."""
+        ph, pl = self._phase_dd(t, observer_ssb_m=observer_ssb_m)
         if self._tzr is not None:
             ph, pl = dd_add(ph, pl, -self._tzr[0], -self._tzr[1])
         return wrap_phase(ph, pl)

@@ -18,7 +18,8 @@ bench = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(bench)
 
 FAST_PROBES = ("glitches.par", "wave.par", "ell1h_stigma.par", "bt.par", "tempo_units.par",
-               "tzr_observatory.par", "refused_ddk.par")
+               "tzr_observatory.par", "refused_ddk_no_px.par", "ddk.par",
+               "tcb_units.par")
 FAST_CORPUS = ("waves.par", "J1614-2230_NANOGrav_12yv3.wb.gls.par")
 
 

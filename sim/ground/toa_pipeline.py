@@ -79,10 +79,12 @@ def ssb_delay_s(par: ParFile, t_obs: MissionTime, r_obs_m, eph) -> np.ndarray:
     return delay
 
 
-def barycentre(events: EventList, par: ParFile, orbit=None, ephemeris=None) -> MissionTime:
-    """SSB TDB of each photon (steps 1-2)."""
+def barycentre(events: EventList, par: ParFile, orbit=None, ephemeris=None,
+               with_observer: bool = False):
+    """SSB TDB of each photon (steps 1-2); with_observer: (times, the observer's SSB positions
+    in m, None for barycentred events) for a model that needs them (DDK)."""
     if events.timeref == "SOLARSYSTEM":
-        return events.times
+        return (events.times, None) if with_observer else events.times
     eph = ephemeris if ephemeris is not None else default_de421()
     jd1, jd2 = events.times.to_jd()
     if events.timeref == "LOCAL":
@@ -99,7 +101,8 @@ def barycentre(events: EventList, par: ParFile, orbit=None, ephemeris=None) -> M
         r_geo = np.zeros(events.times.shape + (3,))
         t_obs = tt_to_mission(jd1, jd2) if events.timesys == "TT" else events.times
     r_obs = eph.position("earth", t_obs) + r_geo
-    return t_obs + ssb_delay_s(par, t_obs, r_obs, eph)
+    t_ssb = t_obs + ssb_delay_s(par, t_obs, r_obs, eph)
+    return (t_ssb, r_obs) if with_observer else t_ssb
 
 
 def ground_reference(par: ParFile) -> ParFile:
@@ -120,8 +123,8 @@ def ground_reference(par: ParFile) -> ParFile:
 def photon_phases(events: EventList, par_path, orbit=None, ephemeris=None) -> PhotonPhases:
     par = ground_reference(ParFile.read(par_path))
     model = TimingModel(par)
-    t = barycentre(events, par, orbit, ephemeris)
-    k, f = model.phase(t)
+    t, r_obs = barycentre(events, par, orbit, ephemeris, with_observer=True)
+    k, f = model.phase(t, observer_ssb_m=r_obs)     # the observer matters to DDK only
     return PhotonPhases(events, t, k, f, model)
 
 

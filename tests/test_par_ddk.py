@@ -1,0 +1,113 @@
+"""DDK (Kopeikin 1995, 1996 orientation terms) against PINT's DDKmodel, the independent truth.
+
+At geocentric TOAs (PINT: clock chain off, DE421) PINT's binary delay includes the annual-orbital
+parallax seen from the Earth; ours is given the same barycentric times and observer positions
+(PINT's `get_barycentric_toas` and `ssb_obs_pos`), so the comparison isolates the binary model.
+Tolerance 1 ns (the project's PINT comparisons reach ~0.01-0.1 ns); the annual-orbital parallax
+itself is ~100 ns for this J0437-4715-like orbit, so an oracle that left it out would fail, and
+the test shows so. At the SSB the full phase is compared (tests/test_par_corpus.py, probe
+ddk.par). Ecliptic astrometry (KOM measured in the ecliptic frame) and K96 0 are checked too."""
+
+import io
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ephemeris.parfile import ParFile, ParFileError
+from ephemeris.pulsars import pulsar_from_files
+from ephemeris.timescales import MissionTime
+from ephemeris.timing_model import TimingModel
+
+pytest.importorskip("pint")
+
+from sim.ground.par_pint import pint_text, setup_pint_offline  # noqa: E402
+
+PROBE = Path(__file__).resolve().parent / "data" / "par_probes" / "ddk.par"
+TOL_NS = 1.0
+
+
+def _pint_geocentric(text, n=60, seed=3):
+    from astropy.time import Time
+    from pint.models import get_model
+    from pint.toa import get_TOAs_array
+
+    setup_pint_offline()
+    model = get_model(io.StringIO(pint_text(text)))
+    rng = np.random.default_rng(seed)
+    days = np.sort(rng.uniform(54100.0, 56900.0, n))
+    toas = get_TOAs_array(Time(np.floor(days), days - np.floor(days), format="mjd", scale="utc"),
+                          obs="geocenter", scale="utc", ephem="de421", include_bipm=False,
+                          planets=False)
+    comp = model.components["BinaryDDK"]
+    pint_delay = np.asarray(comp.binarymodel_delay(toas, None).to_value("s"), dtype=np.float64)
+    bary = np.asarray(model.get_barycentric_toas(toas).value, dtype=np.longdouble)
+    whole = np.floor(bary)
+    t = MissionTime.from_mjd(whole.astype(np.int64), (bary - whole).astype(np.float64))
+    observer = np.asarray(toas.table["ssb_obs_pos"].quantity.to_value("m"))
+    return t, observer, pint_delay
+
+
+def _ours(text):
+    return TimingModel(ParFile.parse(text, source="ddk.par"))
+
+
+def test_ddk_binary_delay_seen_from_the_earth_agrees_with_pint():
+    text = PROBE.read_text()
+    t, observer, pint_delay = _pint_geocentric(text)
+    ours = _ours(text)
+    err_ns = np.abs(ours.binary_delay_s(t, observer) - pint_delay) * 1e9
+    assert err_ns.max() < TOL_NS, err_ns.max()
+    # the annual-orbital parallax is what the observer adds: without it, PINT sees the difference
+    without_ns = np.abs(ours.binary_delay_s(t) - pint_delay) * 1e9
+    assert without_ns.max() > 30.0, without_ns.max()
+
+
+def test_ddk_ecliptic_and_without_k96_agree_with_pint():
+    from ephemeris.par_astrometry import equatorial_astrometry
+
+    base = ParFile.parse(PROBE.read_text())
+    astro = equatorial_astrometry(base)
+    # the same pulsar in ecliptic coordinates (PINT reads ELONG/ELAT/PMELONG/PMELAT), K96 off
+    from astropy.coordinates import SkyCoord
+    import astropy.units as u
+    from pint.pulsar_ecliptic import PulsarEcliptic
+
+    setup_pint_offline()
+    c = SkyCoord(ra=astro.ra_rad * u.rad, dec=astro.dec_rad * u.rad,
+                 pm_ra_cosdec=astro.pmra_cosdec_mas_yr * u.mas / u.yr,
+                 pm_dec=astro.pmdec_mas_yr * u.mas / u.yr, frame="icrs")
+    e = c.transform_to(PulsarEcliptic(ecl="IERS2010"))
+    lines = [ln for ln in PROBE.read_text().splitlines()
+             if ln.split() and ln.split()[0] not in ("RAJ", "DECJ", "PMRA", "PMDEC")]
+    text = "\n".join(lines) + (f"\nELONG {float(e.lon.deg)!r}\nELAT {float(e.lat.deg)!r}\n"
+                               f"PMELONG {float(e.pm_lon_coslat.to_value('mas/yr'))!r}\n"
+                               f"PMELAT {float(e.pm_lat.to_value('mas/yr'))!r}\nECL IERS2010\n")
+    for k96 in ("1", "0"):
+        variant = text + f"K96 {k96}\n"
+        t, observer, pint_delay = _pint_geocentric(variant, n=30, seed=5)
+        err_ns = np.abs(_ours(variant).binary_delay_s(t, observer) - pint_delay) * 1e9
+        assert err_ns.max() < TOL_NS, (k96, err_ns.max())
+
+
+@pytest.mark.parametrize("edit, key", [
+    (lambda s: s.replace("PX             6.396\n", ""), "PX"),
+    (lambda s: s.replace("PMRA           121.4385\n", ""), "PMRA"),
+    (lambda s: s + "SINI 0.67\n", "SINI"),
+    (lambda s: s.replace("KIN            137.56\n", ""), "KIN"),
+])
+def test_ddk_without_what_pint_requires_is_refused_by_name(edit, key):
+    with pytest.raises(ParFileError) as err:
+        _ours(edit(PROBE.read_text()))
+    assert err.value.key == key
+
+
+def test_ddk_is_refused_for_navigation_by_name(tmp_path):
+    """The flight evaluates its timing model at the SSB: a DDK navigation pulsar would lose the
+    annual-orbital parallax without a word, so the catalogue entry is refused."""
+    text = PROBE.read_text() + ("TYPE ms\nXFLUX 1e-3\nXPULSEDFRAC 0.3\nXDUTY 0.4\nXWIDTH_MS 2\n"
+                                "POSERR_MAS 0.05\nSIGMAZ 1e-14\n")
+    (tmp_path / "J0437.par").write_text(text)
+    profile = Path(__file__).resolve().parents[1] / "ephemeris" / "data" / "profiles"
+    with pytest.raises(ParFileError, match="binary model DDK"):
+        pulsar_from_files(tmp_path / "J0437.par", profile / "J0437-4715.prof")
