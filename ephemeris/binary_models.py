@@ -62,6 +62,66 @@ def _orbital_frequencies(par: ParFile):
     return [par.get_float(f"FB{k}") for k in found]
 
 
+class _OrbitalWaves:
+    """PINT's ORBWAVE terms: the orbital phase (orbits) plus
+    sum_n C_n cos((n + 1) om tw) + S_n sin((n + 1) om tw), tw = t - ORBWAVE_EPOCH (om rad/s)."""
+
+    def __init__(self, om_rad_s, shift_s, cos_terms, sin_terms):
+        self.om = om_rad_s
+        self.shift_s = shift_s           # ORBWAVE_EPOCH - the orbit epoch (s)
+        self.c = np.asarray(cos_terms, dtype=np.float64)
+        self.s = np.asarray(sin_terms, dtype=np.float64)
+
+    def _angles(self, tt0):
+        tw = np.asarray(tt0, dtype=np.float64) - self.shift_s
+        n = np.arange(1, self.c.size + 1).reshape((-1,) + (1,) * np.ndim(tw))
+        return n, n * self.om * tw
+
+    def phase_orbits(self, tt0):
+        _, x = self._angles(tt0)
+        return np.sum(self.c.reshape(x.shape[:1] + (1,) * (x.ndim - 1)) * np.cos(x)
+                      + self.s.reshape(x.shape[:1] + (1,) * (x.ndim - 1)) * np.sin(x), axis=0)
+
+    def rate_orbits_per_s(self, tt0):
+        n, x = self._angles(tt0)
+        shape = x.shape[:1] + (1,) * (x.ndim - 1)
+        return np.sum(n * self.om * (-self.c.reshape(shape) * np.sin(x)
+                                     + self.s.reshape(shape) * np.cos(x)), axis=0)
+
+
+def _orbital_waves(par: ParFile, epoch_key: str, fb):
+    """The ORBWAVE terms of `par` (None without them), with PINT's rules: ELL1 orbits only,
+    C and S pairs numbered 0..n without gaps, PB without PBDOT or FB0 (and FB1) only."""
+    keys = [k for k in par.keys() if k.startswith("ORBWAVE")]
+    if not keys:
+        return None
+    first = par.entry(keys[0])
+    if epoch_key != "TASC":
+        raise ParFileError(par.source, first.line, first.key,
+                           f"ORBWAVE terms with binary model {par.binary_model}: PINT models "
+                           "them for the ELL1 family only")
+    idx = {c: sorted(int(k[8:]) for k in keys if k.startswith(f"ORBWAVE{c}") and k[8:].isdigit())
+           for c in "CS"}
+    if idx["C"] != list(range(len(idx["C"]))) or idx["C"] != idx["S"] or not idx["C"]:
+        raise ParFileError(par.source, first.line, first.key,
+                           f"ORBWAVE pairs must be ORBWAVEC0/ORBWAVES0 .. n without gaps, got "
+                           f"C {idx['C']} and S {idx['S']}")
+    for key in ("ORBWAVE_OM", "ORBWAVE_EPOCH"):
+        if key not in par:
+            raise ParFileError(par.source, first.line, key, "missing, required by ORBWAVE terms")
+    if fb is None and "PBDOT" in par:
+        raise ParFileError(par.source, par.entry("PBDOT").line, "PBDOT",
+                           "not used with ORBWAVE terms (PINT ignores it): the waves are the "
+                           "orbital phase's wander; give FB0/FB1 for a secular change")
+    if fb is not None and len(fb) > 2:
+        raise ParFileError(par.source, None, f"FB{len(fb) - 1}",
+                           "ORBWAVE terms take FB0 and FB1 only (as PINT)")
+    n, f = par.get_mjd("ORBWAVE_EPOCH").diff_parts(par.get_mjd(epoch_key))
+    return _OrbitalWaves(par.get_float("ORBWAVE_OM"), float(n) + float(f),
+                         [par.get_float(f"ORBWAVEC{k}") for k in idx["C"]],
+                         [par.get_float(f"ORBWAVES{k}") for k in idx["S"]])
+
+
 class _Orbit:
     """Shared parts: time since the orbit epoch, orbits with PBDOT, a1(t)."""
 
@@ -76,6 +136,7 @@ class _Orbit:
         self.a1dot = tempo_float(par, "A1DOT")
         self.tm2 = par.get_float("M2", 0.0) * T_SUN_SHAPIRO_S
         self.sini = par.get_float("SINI", 0.0)
+        self.orbwave = _orbital_waves(par, epoch_key, self.fb)
 
     def since_epoch(self, t: MissionTime):
         """Time since the orbit epoch: float seconds, and the same as a double-double."""
@@ -95,6 +156,8 @@ class _Orbit:
         rem = (hi - p_hi) + (lo - p_lo)
         x = (hi + lo) / self.pb_s
         frac = rem / self.pb_s - 0.5 * self.pbdot * x * x
+        if self.orbwave is not None:
+            frac = frac + self.orbwave.phase_orbits(hi + lo)
         carry = np.floor(frac)
         return m + carry, frac - carry
 
@@ -108,11 +171,17 @@ class _Orbit:
         rest = e + self.fb[0] * lo + higher * x
         m = np.floor(p)
         frac = (p - m) + rest
+        if self.orbwave is not None:
+            frac = frac + self.orbwave.phase_orbits(x)
         carry = np.floor(frac)
         return m + carry, frac - carry
 
     def pb(self, tt0):
         """Orbital period (s) at tt0 after the epoch (PINT's pbprime)."""
+        if self.orbwave is not None:      # PINT's OrbitWaves / OrbitWavesFBX pbprime
+            base = 1.0 / self.pb_s if self.fb is None else self.fb[0] + (
+                self.fb[1] * tt0 if len(self.fb) > 1 else 0.0)
+            return 1.0 / (base + self.orbwave.rate_orbits_per_s(tt0))
         if self.fb is not None:
             freq = self.fb[-1]
             for k in range(len(self.fb) - 2, -1, -1):

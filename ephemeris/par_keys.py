@@ -53,7 +53,7 @@ MODELLED = frozenset("""
     PSR RAJ DECJ PMRA PMDEC ELONG ELAT PMELONG PMELAT ECL PX POSEPOCH
     PEPOCH PHOFF UNITS
     BINARY PB PBDOT A1 A1DOT TASC EPS1 EPS2 EPS1DOT EPS2DOT T0 ECC EDOT OM OMDOT
-    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS KIN KOM K96
+    GAMMA M2 SINI DR DTH A0 B0 H3 H4 STIGMA NHARMS KIN KOM K96 ORBWAVE_OM ORBWAVE_EPOCH
     WAVE_OM WAVEEPOCH
     TZRMJD TZRSITE TZRFRQ
 """.split())
@@ -62,13 +62,14 @@ CATALOGUE = frozenset("XFLUX XPULSEDFRAC XDUTY XWIDTH_MS POSERR_MAS TYPE SIGMAZ 
 # Aliases (TEMPO/TEMPO2/PINT spellings) -> the name used here.
 ALIASES = {"E": "ECC", "XDOT": "A1DOT", "PSRJ": "PSR", "PSRB": "PSR", "LAMBDA": "ELONG",
            "BETA": "ELAT", "PMLAMBDA": "PMELONG", "PMBETA": "PMELAT", "STIG": "STIGMA",
-           "VARSIGMA": "STIGMA"}
+           "VARSIGMA": "STIGMA", "ORBWAVEC": "ORBWAVEC0", "ORBWAVES": "ORBWAVES0"}
 
 MODELLED_PATTERNS = (
     (re.compile(r"^F(\d+)$"), "spin frequency derivative"),
     (re.compile(r"^FB(\d+)$"), "orbital frequency derivative"),
     (re.compile(r"^GL(EP|PH|F0|F1|F2|F0D|TD)_(\d+)$"), "glitch term"),
     (re.compile(r"^WAVE(\d+)$"), "harmonic (WAVE) whitening term"),
+    (re.compile(r"^ORBWAVE[CS](\d+)$"), "orbital-phase Fourier (ORBWAVE) term"),
 )
 
 _FREQ = "frequency-dependent delay, zero at infinite frequency"
@@ -119,7 +120,7 @@ FREQUENCY_DEPENDENT_PATTERNS = (
 )
 
 _REFUSED = {
-    "ORBWAVE": "orbital WAVE terms (ORBWAVE*) are not modelled",
+    "ORBWAVE": "not an ORBWAVE term (ORBWAVE_OM, ORBWAVE_EPOCH, ORBWAVECn, ORBWAVESn)",
     "PW": "piecewise spin-down (PW*) is not modelled",
     "IFUNC": "interpolated phase function (IFUNC*) is not modelled",
     "SIFUNC": "interpolated phase function (IFUNC*) is not modelled",
@@ -247,6 +248,11 @@ PLAUSIBLE = {
     "B0": (-1.0, 1.0, False, "aberration delay (s): measured values are microseconds"),
     "DR": (-1.0, 1.0, False, "relativistic deformation (dimensionless, ~1e-6 measured)"),
     "DTH": (-1.0, 1.0, False, "relativistic deformation (dimensionless, ~1e-6 measured)"),
+    # ORBWAVE (PINT): Fourier terms of the orbital phase wander of a black widow or redback,
+    # fitted over months to years; a base frequency above 1e-3 rad/s (a 100 min period) or an
+    # amplitude of a whole orbit is no such fit.
+    "ORBWAVE_OM": (0.0, 1e-3, False, "ORBWAVE base angular frequency (rad/s): wander over "
+                                     "months to years"),
     # Largest measured periastron advance: 25 deg/yr (PSR J1757-1854, 16.9 for J0737-3039A).
     "OMDOT": (-1e3, 1e3, False, "periastron advance (deg/yr): largest measured 25 deg/yr"),
 }
@@ -281,6 +287,8 @@ def _default_limits() -> dict:
                  "WAVE amplitude (s): a timing-noise delay of a pulsar is seconds at most"),
         "GLF0": (0.0, GLITCH_REL_F0, "|GLF0| and |GLF0D| over F0: the largest glitches have "
                                      "dF/F ~ 1e-5"),
+        "ORBWAVE": (-1.0, 1.0, "ORBWAVE amplitude (orbits): an orbital-phase wander of a "
+                               "fraction of an orbit"),
     })
     return limits
 
@@ -331,6 +339,8 @@ def plausibility_violation(key: str, value: float, f0_hz: float | None = None) -
         if why is None and key == "NHARMS" and value != int(value):
             return f"{value!r} is not an integer: {PLAUSIBLE[key][3]}"
         return why
+    if key.startswith("ORBWAVE") and key[8:].isdigit():
+        return _outside("ORBWAVE", value)
     name, _, index = key.partition("_")
     if index and name in GLITCH_LIMITS:
         return _outside(name, value)

@@ -81,7 +81,7 @@ def test_binary_model_missing_parameter():
 @pytest.mark.parametrize("line, reason", [
     ("RAJ 25:00:00", "right ascension"),
     ("DECJ +10:61:00", "minutes and seconds"),
-    ("UNITS TCB", "only TDB"),
+    ("UNITS TAI", "not supported"),
     ("TYPE xx", "'ms' or 'fd'"),
     ("F2", "no value given"),
     ("PX 0.1 1 0.01 extra", "unexpected extra tokens"),

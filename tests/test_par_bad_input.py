@@ -1,8 +1,8 @@
 """Bad .par input: a clear ParFileError naming file, line and key (never a traceback), and the
 valid-but-unusual forms (Fortran D exponents, fit flags and uncertainties) accepted.
 
-Truth values are TEMPO's documented conventions (D exponents are numbers; UNITS TCB is a
-different time scale); `xnav par check` is run in-process and must give one line on stderr."""
+Truth values are TEMPO's documented conventions (D exponents are numbers; UNITS takes TDB or
+TCB); `xnav par check` is run in-process and must give one line on stderr."""
 
 from decimal import Decimal
 
@@ -37,9 +37,9 @@ def _error(text):
     ("WAVE_OM 0.1\nWAVE1 1e-4 abc\n", "WAVE1", 7, "bad numbers"),
     ("F1 -1e-15 1 big\n", "F1", 6, "uncertainty 'big' is not a number"),
     ("BINARY T2\nPB 1\nA1 1\nT0 58000\n", "BINARY", 6, "unknown binary model 'T2'"),
-    ("BINARY DDK\nPB 1\nA1 1\nT0 58000\nECC 0.1\nOM 1\n", "BINARY", 6,
-     "binary model DDK not supported"),
-    ("UNITS TCB\n", "UNITS", 6, "time units 'TCB' not supported"),
+    ("BINARY DDK\nPB 1\nA1 1\nT0 58000\nECC 0.1\nOM 1\n", "KIN", 6,
+     "missing, required by binary model DDK"),
+    ("UNITS TAI\n", "UNITS", 6, "time units 'TAI' not supported"),
     ("TZRMJD 58000.1\nTZRSITE @\nTZRFRQ fast\n", "TZRFRQ", 8, "bad frequency"),
     ("ECL IERS2099\n", "ECL", 6, "unknown ecliptic obliquity"),
     ("PMELONG 3.0\n", "PMELONG", 6, "ecliptic and equatorial astrometry mixed"),
@@ -81,7 +81,7 @@ def test_fit_flags_and_uncertainties_on_new_keys_parse():
 
 
 @pytest.mark.parametrize("body, fragment", [
-    ("UNITS TCB\n", "line 6: field UNITS: time units 'TCB' not supported"),
+    ("UNITS TAI\n", "line 6: field UNITS: time units 'TAI' not supported"),
     ("F0 1.0\n", "line 6: field F0: given twice"),
     ("BINARY BTX\nPB 1\nA1 1\nT0 58000\n", "line 6: field BINARY: unknown binary model"),
 ])
