@@ -18,6 +18,9 @@ each built so that ignoring its feature would move the phase by >= 1 us). For ea
 Status: agree (both errors <= 1 ns), refused (ParFileError naming a key; for a probe, the key
 it expects), silently_wrong (loaded, error > 1 ns), unverified (loaded but PINT could not
 evaluate it), probe_failed (a probe that did not do what its header says, or too weak).
+For each refused file, whether PINT reads it (`pint_reads`; `refused_but_pint_reads` counts
+them, with what PINT does with the refused key: PINT drops a key it does not know with a
+warning, which this reader refuses rather than drop silently).
 
     python benchmarks/parfiles.py [--json] [--n-epochs N] [--no-effects]
 """
@@ -79,12 +82,22 @@ def our_refusal(path: Path):
     return None
 
 
+def pint_reads(path: Path) -> bool:
+    """Whether PINT builds a timing model from the file (its warnings aside)."""
+    try:
+        par_pint.pint_model(path.read_text(encoding="utf-8"), str(path))
+    except Exception:  # PINT's refusal: its own error classes, ValueError, ...
+        return False
+    return True
+
+
 def evaluate_file(path: Path, n_epochs: int = 200, effects: bool = True) -> dict:
     expect, expect_key = expectation(path)
     rec = {"file": path.name, "kind": "probe" if expect else "corpus"}
     refusal = our_refusal(path)
     if refusal is not None:
-        rec.update(status="refused", key=refusal.key, message=str(refusal))
+        rec.update(status="refused", key=refusal.key, message=str(refusal),
+                   pint_reads=pint_reads(path))
         if expect == "agree" or (expect == "refused" and refusal.key != expect_key):
             rec["status"] = "probe_failed"
         return rec
@@ -123,6 +136,10 @@ def summarise(records: list[dict]) -> dict:
         "agree": count("agree"),
         "refused": count("refused"),
         "silently_wrong": count("silently_wrong"),
+        "refused_but_pint_reads": sum(r["status"] == "refused" and r["pint_reads"]
+                                      for r in records),
+        "refused_but_pint_reads_files": [f"{r['file']} ({r['key']})" for r in records
+                                         if r["status"] == "refused" and r["pint_reads"]],
         "max_phase_error_ns": max((r["max_phase_error_ns"] for r in agreeing), default=None),
         "max_astrometry_error_ns": max((r["max_astrometry_error_ns"] for r in agreeing),
                                        default=None),

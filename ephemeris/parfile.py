@@ -5,11 +5,13 @@ comments. Values are kept as the strings read, so high-precision numbers (F0, ep
 round trip exactly; typed accessors turn them into floats, Decimals, angles or epochs.
 
 Every key is classified by `ephemeris.par_keys`: modelled (spin F0..F12, glitches, WAVE terms,
-astrometry in equatorial or ecliptic coordinates, the ELL1/ELL1H/DD/BT orbits with PB or FB0..,
-the TZR reference), the project's X-ray/navigation fields (XFLUX, XPULSEDFRAC, XDUTY, XWIDTH_MS,
-POSERR_MAS, TYPE, SIGMAZ, DIST_KPC), irrelevant at infinite frequency (DM*, DMX*, FD*, JUMP,
-noise and fit-control keys: kept, verbatim where their layout is not KEY VALUE), or refused: a
-key that would move the phase but is not modelled, or that nobody listed, raises `ParFileError`.
+astrometry in equatorial or ecliptic coordinates, the ELL1/ELL1H/DD/DDK/BT orbits with PB or
+FB0.., ORBWAVE terms, the TZR reference), the project's X-ray/navigation fields (XFLUX,
+XPULSEDFRAC, XDUTY, XWIDTH_MS, POSERR_MAS, TYPE, SIGMAZ, DIST_KPC), irrelevant at infinite
+frequency (DM*, DMX*, FD*, JUMP, noise and fit-control keys: kept, verbatim where their layout is
+not KEY VALUE; a zero-valued A1DOT2, OM2DOT, ... as PINT writes them), or refused: a key that
+would move the phase but is not modelled, or that nobody listed, raises `ParFileError`.
+A UNITS TCB file is converted to TDB on reading, as PINT converts it (`ephemeris.par_tcb`).
 Comment lines before the first field are kept as the header, later ones are dropped.
 Units follow TEMPO: epochs are MJD (TDB), PB in days, A1 in light-seconds, OM in degrees,
 OMDOT in deg/yr, PMRA (mu_alpha cos delta) and PMDEC in mas/yr, PX in mas; the 1e-12 scaling of
