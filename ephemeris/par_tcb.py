@@ -25,7 +25,7 @@ import re
 from dataclasses import replace
 from decimal import Decimal, localcontext
 
-from ephemeris.par_keys import ParFileError, canonical
+from ephemeris.par_keys import ParFileError, canonical, classify
 
 IFTE_KM1 = Decimal("1.55051979176e-8")
 IFTE_MJD0 = Decimal("43144.0003725")
@@ -51,8 +51,9 @@ _SCALE_PATTERNS = (
 )
 _EPOCHS = re.compile(r"^(PEPOCH|POSEPOCH|T0|TASC|DMEPOCH|GLEP_\d+)$")
 # numeric keys PINT leaves in TCB (see the module docstring), and this project's catalogue
-_UNCONVERTED = re.compile(r"^(TZRMJD|TZRFRQ|START|FINISH|WAVE_OM|WAVEEPOCH|WAVE\d+|XFLUX|"
-                          r"XPULSEDFRAC|XDUTY|XWIDTH_MS|POSERR_MAS|SIGMAZ|DIST_KPC)$")
+_UNCONVERTED = re.compile(r"^(PSR|K96|TZRMJD|TZRFRQ|START|FINISH|WAVE_OM|WAVEEPOCH|WAVE\d+|"
+                          r"XFLUX|XPULSEDFRAC|XDUTY|XWIDTH_MS|POSERR_MAS|SIGMAZ|DIST_KPC)$")
+_NUMBER = re.compile(r"^[+-]?(\d+\.?\d*|\.\d+)([eEdD][+-]?\d+)?$")
 
 
 def scale_power(key: str):
@@ -86,15 +87,14 @@ def _convert_uncertainty(text, power):
 
 def tcb_to_tdb(par):
     """A copy of a UNITS TCB `ParFile` in TDB (see module); the file's own values otherwise."""
-    from ephemeris.parfile import is_numeric_key   # lazy: parfile imports this module
-
     out = par.copy()
     with localcontext() as ctx:
         ctx.prec = 40
         for key, e in par.entries.items():
             power = scale_power(key)
             if power is None:
-                if is_numeric_key(key) and not _UNCONVERTED.match(key):
+                if (classify(key)[0] == "modelled" and _NUMBER.match(e.value)
+                        and not _UNCONVERTED.match(key)):
                     raise ParFileError(par.source, e.line, key, "UNITS TCB: no TCB-to-TDB rule "
                                        "for this field (convert the file to TDB first)")
                 continue
