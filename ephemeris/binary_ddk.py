@@ -53,7 +53,8 @@ class DDKBinary(DDBinary):
         self.par = par
         px_mas = par.get_float("PX", 0.0)
         if not px_mas > 0.0:
-            raise ParFileError(par.source, par.entry("PX").line if "PX" in par else None, "PX",
+            line = par.entry("PX" if "PX" in par else "BINARY").line
+            raise ParFileError(par.source, line, "PX",
                                "binary model DDK needs a positive parallax PX (as PINT): its "
                                "annual-orbital parallax terms scale with 1/distance")
         ecliptic = "ELONG" in par

@@ -13,8 +13,10 @@ by term so that the two agree to well under a nanosecond:
 - BT (Blandford & Teukolsky 1976): Roemer + Einstein with the (1 - 2 pi num / (den PB)) factor,
   omega = OM + OMDOT t (no Shapiro delay).
 
-The orbit is given by PB (+PBDOT) or by orbital frequencies FB0, FB1, ... (orbits =
-sum FBk t^(k+1)/(k+1)!). TEMPO unit conventions: PBDOT, A1DOT (XDOT) and EDOT with
+DDK (DD with Kopeikin's orientation terms) is `ephemeris.binary_ddk`. The orbit is given by PB
+(+PBDOT) or by orbital frequencies FB0, FB1, ... (orbits = sum FBk t^(k+1)/(k+1)!), plus on
+ELL1 orbits PINT's ORBWAVE Fourier terms of the orbital phase (PB, or FB0/FB1; the period is
+PINT's pbprime with the waves' rate). TEMPO unit conventions: PBDOT, A1DOT (XDOT) and EDOT with
 |value| > 1e-7 are in units of 1e-12; EPS1DOT and EPS2DOT are always in 1e-12 /s (as PINT).
 """
 

@@ -415,8 +415,9 @@ class ParFile:
         f1 = self.get_float("F1", 0.0)
         low, high, why = limit("F1")
         if not low <= f1 <= high:
+            bound = high if f1 > high else -low
             raise ParFileError(self.source, self.entries["F1"].line, "F1",
-                               f"F1 = {f1:g} Hz/s outside [{low:g}, {high:g}] Hz/s ({why}; "
+                               f"|F1| = {abs(f1):g} Hz/s above {bound:g} Hz/s ({why}; "
                                "--par-limit F1=LOW:HIGH if real)")
 
     # -- access -------------------------------------------------------------------------------

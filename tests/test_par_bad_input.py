@@ -104,7 +104,7 @@ def test_cli_missing_file_is_one_line(tmp_path, capsys):
     ("F0 100.0 1 1e-12", "F0", "is not a finite number"),      # F0 1e400 overflows to inf
     ("PEPOCH 58000", "PEPOCH", "outside 15020 .. 85000"),      # an epoch no clock could give
     ("F0 100.0 1 1e-12", "F0", "outside (0, 2000] Hz"),
-    ("F0 100.0 1 1e-12", "F1", "outside [-1e-07, 1e-07] Hz/s"),
+    ("F0 100.0 1 1e-12", "F1", "above 1e-07 Hz/s"),
 ])
 def test_unphysical_values_are_refused_by_name(replace, key, reason):
     """Corrupted values (found by benchmarks/fuzz.py) are refused, not turned into inf or a
@@ -113,7 +113,7 @@ def test_unphysical_values_are_refused_by_name(replace, key, reason):
     new = {("F0", "is not a finite number"): "F0 1e400",
            ("PEPOCH", "outside 15020 .. 85000"): "PEPOCH 1e30",
            ("F0", "outside (0, 2000] Hz"): "F0 5000.0",
-           ("F1", "outside [-1e-07, 1e-07] Hz/s"): "F0 100.0\nF1 1e10"}[(key, reason)]
+           ("F1", "above 1e-07 Hz/s"): "F0 100.0\nF1 1e10"}[(key, reason)]
     err = _error(BASE.replace(replace, new))
     assert err.key == key and reason in err.reason
 
