@@ -111,3 +111,43 @@ def test_ddk_is_refused_for_navigation_by_name(tmp_path):
     profile = Path(__file__).resolve().parents[1] / "ephemeris" / "data" / "profiles"
     with pytest.raises(ParFileError, match="binary model DDK"):
         pulsar_from_files(tmp_path / "J0437.par", profile / "J0437-4715.prof")
+
+
+@pytest.mark.slow
+def test_ddk_photon_phases_from_the_spacecraft_agree_with_pint(tmp_path):
+    """`xnav toa`'s pipeline gives DDK the observer (Fermi, spacecraft-local times and its FT2
+    orbit): every photon's absolute phase equals PINT's (photons at Fermi, TZR at GBT) to
+    1 ns. The J0030+0451 timing model with a DDK orbit added (PX 3 mas, a nearby-MSP orbit), so
+    the annual-orbital parallax is ~30 ns; the orbit makes no claim about the real pulsar."""
+    from pint.fermi_toas import get_Fermi_TOAs
+    from pint.models import get_model
+    from pint.observatory.satellite_obs import get_satellite_observatory
+
+    from sim.formats.ogip_events import read_events
+    from sim.formats.orbit import read_orbit
+    from sim.ground.toa_pipeline import photon_phases
+
+    real = Path(__file__).resolve().parent / "data" / "real"
+    text = (real / "J0030+0451_post.par").read_text().replace(
+        "PX                                    0.0", "PX 3.0")
+    text += ("BINARY DDK\nPB 5.741046\nA1 3.36669157\nT0 54999.6239\nECC 1.9186e-5\nOM 1.35\n"
+             "M2 0.224\nKIN 137.56\nKOM 207.0\n")
+    par = tmp_path / "J0030_ddk.par"
+    par.write_text(text)
+    setup_pint_offline()
+    events_path = real / "J0030+0451_w323_ft1weights.fits"
+    ft2 = real / "lat_spacecraft_weekly_w323_p202_v001.fits"
+    events = read_events(events_path, weight_column="PSRJ0030+0451", apply_gti=False)
+    ours = photon_phases(events, par, read_orbit(ft2))
+    get_satellite_observatory("Fermi", str(ft2), overwrite=True, apply_gps2utc=False)
+    toas = get_Fermi_TOAs(str(events_path), weightcolumn="PSRJ0030+0451", fermiobs="Fermi",
+                          ephem="DE421", planets=False)
+    model = get_model(io.StringIO(text))
+    ph = model.phase(toas, abs_phase=True)
+    d = (ours.phase_int - np.asarray(ph.int.value, float)) + (
+        ours.phase_frac - np.asarray(ph.frac.value, float))
+    assert np.max(np.abs(d)) / model.F0.value * 1e9 < TOL_NS
+    # the observer matters: the same photons at the SSB-only model differ from PINT by more
+    k0, f0 = ours.model.phase(ours.ssb_tdb)
+    d0 = (k0 - np.asarray(ph.int.value, float)) + (f0 - np.asarray(ph.frac.value, float))
+    assert np.max(np.abs(d0)) / model.F0.value * 1e9 > 5.0
