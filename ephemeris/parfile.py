@@ -32,8 +32,8 @@ import numpy as np
 
 from ephemeris.constants import MJD_J2000
 from ephemeris.par_astrometry import OBLIQUITY_ARCSEC, equatorial_astrometry
-from ephemeris.par_keys import (ZERO_IS_ABSENT, MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_WAVE_AMPLITUDE_S,  # noqa: F401
-                                MJD_RANGE,
+from ephemeris.par_keys import (MAX_ABS_F1_HZ_S, MAX_F0_HZ, MAX_WAVE_AMPLITUDE_S,  # noqa: F401
+                                MJD_RANGE, ZERO_IS_ABSENT,
                                 ParFileError, canonical, classify, classify_line, limit,
                                 plausibility_violation)
 from ephemeris.par_tcb import tcb_to_tdb

@@ -32,6 +32,7 @@ def add_limit_argument(parser) -> None:
 
 def limit_overrides(texts) -> dict:
     """{name: (low, high)} from --par-limit NAME=LOW:HIGH values; FlagError naming a bad one."""
+    # lazy: as in _load, `xnav --help` imports this module
     from ephemeris.par_keys import LIMITS
     from sim.cli.checks import FlagError
 
@@ -140,7 +141,7 @@ def _print(res: dict) -> None:
 
 
 def run(args) -> int:
-    from ephemeris.par_keys import overridden_limits
+    from ephemeris.par_keys import overridden_limits  # lazy: as in _load
 
     with overridden_limits(limit_overrides(args.par_limit)):
         return _run(args)

@@ -72,8 +72,8 @@ def _run_real_data(args) -> int:
     if args.orbit and events.timeref != "LOCAL":
         # the orbit is the observer's position, used only for times at the spacecraft; for
         # barycentred or geocentric times it would be ignored without a word
-        where = ("already barycentred" if events.timeref == "SOLARSYSTEM"
-                 else "at the geocentre")
+        where = {"SOLARSYSTEM": "already barycentred",
+                 "GEOCENTRIC": "at the geocentre"}.get(events.timeref, "not at the spacecraft")
         raise FlagError(f"--orbit {args.orbit}: the times of {args.events} are TIMEREF "
                         f"{events.timeref} ({where}), so an orbit file is not used; leave "
                         "--orbit out")

@@ -22,7 +22,6 @@ offsets are typically below a few microseconds) and says so in its TZRMJD commen
 from __future__ import annotations
 
 import io
-import math
 import warnings
 from decimal import Decimal
 from pathlib import Path
