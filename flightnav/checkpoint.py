@@ -32,7 +32,7 @@ import zlib
 import numpy as np
 
 from flightnav.scheduler import MODE_DWELL, MODE_IDLE, MODE_SLEW
-from flightnav.status import CheckpointStatus
+from flightnav.status import CheckpointStatus, SuspectReason
 
 MAGIC = b"XNCK"
 VERSION = 2      # 2: timing-model entries carry the upload covariance and red-noise level
@@ -122,19 +122,51 @@ def _reals(seq) -> bool:
     return isinstance(seq, list) and all(_real(v) for v in seq)
 
 
-def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) -> bool:
+# 1-sigma limits of the states a filter can hold, sqrt(P_ii) (first index, last + 1, lowest,
+# highest). Not the a priori: a coast grows P past it legitimately (0.01 m/s over 200 days is
+# 170 km against a 10 km start). Highest: an uncertainty wider than the whole region the state
+# may occupy (|r| <= R_MAX_M, |v| < V_MAX_MPS, a clock off by more than TDB_TAU_MAX_S, a
+# fractional frequency error of 1e-3 where flight oscillators are ~1e-6) carries no estimate, and
+# 1e300 overflows H P H^T. Lowest: a millimetre in range (and c x clock bias, measured with it)
+# is 3000 x finer than c x 10 ns = 3 m, the best dwell TOA of any X-ray pulsar, and the process
+# noise adds more every cycle; 1 nm/s in speed is below what a 1 mm position over a year of arc
+# gives; 1e-300 underflows. Every limit sits orders of magnitude outside what a run reaches.
+C_MPS = 299_792_458.0
+SIGMA_LIMITS = ((0, 3, 1e-3, R_MAX_M),                  # position, m
+                (3, 6, 1e-9, V_MAX_MPS),                # velocity, m/s
+                (6, 7, 1e-3, C_MPS * TDB_TAU_MAX_S),    # c x clock bias, m
+                (7, 8, 1e-9, C_MPS * 1e-3))             # c x clock drift, m/s
+# the rest, the SRP scale (order 1) and the direction angles (rad, catalogue errors ~1e-10):
+# a sigma of 100 says nothing of either; 1e-50 is far below any and far above underflow
+OTHER_SIGMA = (1e-50, 100.0)
+_SUSPECT_MARKS = frozenset(int(v) for v in SuspectReason)
+
+
+def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None,
+                capacity=None) -> bool:
     """Whether a decoded state can be flown: cycle k in 0 .. MAX_CYCLE and not after cycle
     `not_after` (now), 0 <= k_state <= k, the per-cycle counters (`_NAV_INTS`, int32 in the
     navigation record, at most one a cycle) and the schedule's cycle counts integers in
-    0 .. MAX_CYCLE, the event and log counters integers in 0 .. MAX_COUNT, x and P
-    lists of numbers (no booleans), x finite with |r| in R_MIN_M .. R_MAX_M and |v| below
-    V_MAX_MPS, P finite, symmetric (each pair to SYMMETRY_RTOL of sqrt(P_ii P_jj)) and positive
-    definite (Cholesky), nis NaN or finite >= 0, TDB - tau finite and below TDB_TAU_MAX_S, the
-    last accepted epoch finite, between the grid's start and the state epoch, the schedule's
-    mode one of DWELL/SLEW/IDLE, its pulsar indices inside the table and its dwell counters
-    non-negative integers, and the timing table's epochs finite (valid_until_s may be +-inf, not
-    NaN), f0 > 0 and the red-noise level >= 0. `grid_s(k)`: the epoch of cycle k.
-    Every value's type is checked before it is converted: this never raises on a dict."""
+    0 .. MAX_CYCLE, the event and log counters integers in 0 .. MAX_COUNT, `last_fault` a text,
+    x and P lists of numbers (no booleans), x finite with |r| in R_MIN_M .. R_MAX_M and |v|
+    below V_MAX_MPS, P finite, symmetric (each pair to SYMMETRY_RTOL of sqrt(P_ii P_jj)),
+    positive definite (Cholesky) and each sigma inside SIGMA_LIMITS / OTHER_SIGMA, nis NaN or
+    finite >= 0, TDB - tau finite and below TDB_TAU_MAX_S, the last accepted epoch finite,
+    between the grid's start and the state epoch, the schedule's mode one of DWELL/SLEW/IDLE,
+    its pulsar indices inside the table and its dwell counters non-negative integers, the
+    fault monitor's and the timing table's lists exactly the table's shape (one entry a pulsar,
+    `capacity` pending slots each: a shorter list would broadcast or leave a pulsar without an
+    entry), a model text exactly where a model is marked, the table's epochs finite
+    (valid_until_s may be +-inf, not NaN), f0 > 0 and the red-noise level >= 0. `grid_s(k)`:
+    the epoch of cycle k. Every value's type is checked before it is converted: this never
+    raises on a dict."""
+    return (_counters_ok(d, not_after) and _estimate_ok(d["x"], d["P"], n_filter)
+            and _scalars_ok(d, grid_s) and _schedule_ok(d["schedule"], n_pulsars, d["k"])
+            and _monitor_ok(d["monitor"], n_pulsars)
+            and _timing_ok(d["timing"], n_pulsars, capacity))
+
+
+def _counters_ok(d: dict, not_after) -> bool:
     if not all(_count_ok(d.get(name)) for name in _NAV_INTS):       # int32 in the record
         return False
     if not all(_count_ok(d.get(name), MAX_COUNT) for name in _NAV_COUNTERS):
@@ -142,15 +174,18 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
     k, k_state = d["k"], d["k_state"]
     if k_state > k or (not_after is not None and k > int(not_after)):
         return False
-    if not (isinstance(d["fault_counts"], dict) and isinstance(d["log_by_code"], list)):
+    if not (isinstance(d["fault_counts"], dict) and isinstance(d["log_by_code"], list)
+            and isinstance(d.get("last_fault"), str)):              # "Type: message"
         return False
-    if not all(_count_ok(v, MAX_COUNT)
-               for v in list(d["fault_counts"].values()) + list(d["log_by_code"])):
+    return all(_count_ok(v, MAX_COUNT)
+               for v in list(d["fault_counts"].values()) + list(d["log_by_code"]))
+
+
+def _estimate_ok(x, P, n_filter: int) -> bool:
+    if not (_reals(x) and _reals(P)):
         return False
-    if not (_reals(d["x"]) and _reals(d["P"])):
-        return False
-    x = np.asarray(d["x"], dtype=np.float64)
-    P = np.asarray(d["P"], dtype=np.float64)
+    x = np.asarray(x, dtype=np.float64)
+    P = np.asarray(P, dtype=np.float64)
     if x.shape != (n_filter,) or P.shape != (n_filter * n_filter,):
         return False
     P = P.reshape(n_filter, n_filter)
@@ -159,8 +194,11 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
     r, v = float(np.linalg.norm(x[0:3])), float(np.linalg.norm(x[3:6]))
     if not (R_MIN_M <= r <= R_MAX_M and v < V_MAX_MPS):
         return False
-    diag = np.abs(np.diag(P))
-    if not np.all(diag > 0.0):
+    diag = np.diag(P)
+    lo, hi = np.full(n_filter, OTHER_SIGMA[0]), np.full(n_filter, OTHER_SIGMA[1])
+    for i0, i1, s_lo, s_hi in SIGMA_LIMITS:
+        lo[i0:i1], hi[i0:i1] = s_lo, s_hi
+    if not np.all((diag >= lo * lo) & (diag <= hi * hi)):          # also P_ii > 0
         return False
     if np.any(np.abs(P - P.T) > SYMMETRY_RTOL * np.sqrt(np.outer(diag, diag))):
         return False
@@ -168,47 +206,96 @@ def contents_ok(d: dict, n_filter: int, n_pulsars: int, grid_s, not_after=None) 
         np.linalg.cholesky(0.5 * (P + P.T))     # numpy reads one triangle: test the whole
     except np.linalg.LinAlgError:
         return False
+    return True
+
+
+def _scalars_ok(d: dict, grid_s) -> bool:
     nis, t_accept, tdb_tau = d["nis"], d["t_last_accept_s"], d["tdb_minus_tau_s"]
     if not (_real(nis) and _real(t_accept) and _real(tdb_tau)):
         return False
     nis, t_accept, tdb_tau = float(nis), float(t_accept), float(tdb_tau)
-    if not (np.isnan(nis) or (np.isfinite(nis) and nis >= 0.0)):
+    if not (np.isnan(nis) or (np.isfinite(nis) and nis >= 0.0)):   # NaN: no measurement yet
         return False
     if not (np.isfinite(tdb_tau) and abs(tdb_tau) < TDB_TAU_MAX_S):
         return False
-    if not (np.isfinite(t_accept) and grid_s(0) - 1e-6 <= t_accept <= grid_s(k_state) + 1e-6):
-        return False
-    sch = d["schedule"]
+    return bool(np.isfinite(t_accept)
+                and grid_s(0) - 1e-6 <= t_accept <= grid_s(d["k_state"]) + 1e-6)
+
+
+def _schedule_ok(sch: dict, n_pulsars: int, k: int) -> bool:
     if not all(_count_ok(sch.get(name)) for name in _SCHEDULE_INTS if name != "target"):
         return False
-    if not (_is_int(sch["target"]) and -1 <= sch["target"] < n_pulsars
+    return (_is_int(sch["target"]) and -1 <= sch["target"] < n_pulsars
             and sch["mode"] in (MODE_DWELL, MODE_SLEW, MODE_IDLE)
-            and sch["rr"] < max(n_pulsars, 1) and len(sch["skip"]) == n_pulsars
-            and sch["dwell_start_k"] <= k):                  # a dwell began by now, not later
+            and sch["rr"] < max(n_pulsars, 1) and _shaped(sch["skip"], (n_pulsars,), _is_bool)
+            and isinstance(sch.get("suspended"), bool)
+            and sch["dwell_start_k"] <= k)                   # a dwell began by now, not later
+
+
+def _monitor_ok(mon: dict, n_pulsars: int) -> bool:
+    return (_count_ok(mon.get("run")) and _count_ok(mon.get("n_faults"))
+            and _shaped(mon.get("in_run"), (n_pulsars,), _is_bool)
+            and _real(mon.get("last_fault_s")) and not math.isinf(float(mon["last_fault_s"])))
+
+
+def _timing_ok(tm: dict, n: int, capacity) -> bool:
+    used = tm.get("p_used")
+    if capacity is None:                # the table's pending slots: the first row's length
+        capacity = len(used[0]) if isinstance(used, list) and used and \
+            isinstance(used[0], list) else 0
+    cap = int(capacity)
+    shapes = {"has_model": ((n,), _is_bool), "model": ((n,), _text_or_none),
+              "fit_s": ((n,), _real), "valid_from_s": ((n,), _real),
+              "valid_until_s": ((n,), _real), "suspect": ((n,), _is_int),
+              "consecutive_rejections": ((n,), _count_ok), "last_glitch_s": ((n,), _real),
+              "n_applied": ((n,), _count_ok), "has_cov": ((n,), _is_bool),
+              "cov": ((n, 3, 3), _finite_real), "red_noise_q": ((n,), _real),
+              "f0_hz": ((n,), _real), "p_used": ((n, cap), _is_bool),
+              "p_model": ((n, cap), _text_or_none), "p_fit_s": ((n, cap), _finite_real),
+              "p_from_s": ((n, cap), _finite_real), "p_until_s": ((n, cap), _finite_real),
+              "p_seq": ((n, cap), _count_ok), "p_has_cov": ((n, cap), _is_bool),
+              "p_cov": ((n, cap, 3, 3), _finite_real), "p_q": ((n, cap), _finite_real)}
+    if not all(_shaped(tm.get(name), shape, leaf) for name, (shape, leaf) in shapes.items()):
         return False
-    tm = d["timing"]
-    for name in ("fit_s", "valid_from_s", "valid_until_s", "f0_hz", "red_noise_q"):
-        if not (_reals(tm[name]) and len(tm[name]) == n_pulsars):
-            return False
-    finite = all(np.all(np.isfinite(np.asarray(tm[name], dtype=np.float64)))
-                 for name in ("fit_s", "valid_from_s", "f0_hz", "red_noise_q"))
-    if not (finite and not np.any(np.isnan(np.asarray(tm["valid_until_s"], dtype=np.float64)))
-            and all(f > 0.0 for f in tm["f0_hz"]) and all(q >= 0.0 for q in tm["red_noise_q"])):
+    # a model text exactly where the table marks a model (current and pending)
+    if any(h != (m is not None) for h, m in zip(tm["has_model"], tm["model"])):
         return False
-    # a validity window ends after it begins; suspect marks are flags; the upload sequence
-    # counts up from 0; the stored upload covariances are numbers, all finite
+    if any(u and m is None for row_u, row_m in zip(used, tm["p_model"])
+           for u, m in zip(row_u, row_m)):
+        return False
+    finite = all(math.isfinite(float(v)) for name in ("fit_s", "valid_from_s", "f0_hz",
+                                                       "red_noise_q") for v in tm[name])
+    if not (finite and not any(math.isnan(float(v)) for v in tm["valid_until_s"])
+            and not any(math.isnan(float(v)) for v in tm["last_glitch_s"])
+            and all(f > 0.0 for f in tm["f0_hz"]) and all(q >= 0.0 for q in tm["red_noise_q"])
+            and all(q >= 0.0 for row in tm["p_q"] for q in row)):
+        return False
+    # a validity window ends after it begins; a suspect mark is a SuspectReason (NONE, GLITCH or
+    # REJECTIONS: 2 is a run of gate rejections, a state the flight writes); the upload
+    # sequence counts up from 0
     return (all(a <= b for a, b in zip(tm["valid_from_s"], tm["valid_until_s"]))
-            and isinstance(tm.get("suspect"), list) and len(tm["suspect"]) == n_pulsars
-            and all(_is_int(v) and v in (0, 1) for v in tm["suspect"])
-            and _is_int(tm.get("seq")) and 0 <= tm["seq"] <= MAX_COUNT
-            and _finite_nested(tm.get("cov"), 3))
+            and all(v in _SUSPECT_MARKS for v in tm["suspect"])
+            and _is_int(tm.get("seq")) and 0 <= tm["seq"] <= MAX_COUNT)
 
 
-def _finite_nested(v, depth: int) -> bool:
-    """A list nested at most `depth` deep whose leaves are all finite real numbers."""
-    if isinstance(v, list):
-        return depth > 0 and all(_finite_nested(x, depth - 1) for x in v)
+def _is_bool(v) -> bool:
+    return isinstance(v, bool)
+
+
+def _text_or_none(v) -> bool:
+    return v is None or isinstance(v, str)
+
+
+def _finite_real(v) -> bool:
     return _real(v) and math.isfinite(float(v))
+
+
+def _shaped(v, shape, leaf) -> bool:
+    """`v` a list nested exactly `shape` (lengths, outermost first) with every leaf `leaf`."""
+    if not shape:
+        return leaf(v)
+    return (isinstance(v, list) and len(v) == shape[0]
+            and all(_shaped(x, shape[1:], leaf) for x in v))
 
 
 # ---- the parts' state <-> plain JSON values ----------------------------------------------------
@@ -237,15 +324,32 @@ def timing_state(tm, to_text) -> dict:
     }
 
 
-def set_timing_state(tm, d: dict, from_text) -> None:
-    n = len(tm.names)
-    tm.model = [from_text(t) if t is not None else None for t in d["model"]][:n]
+def parse_models(d: dict, from_text):
+    """The timing table's model texts parsed, (current, pending), or None when a text does not
+    parse (TimingModel refuses it) or its F0 is not the table's stated F0 (f0_hz is the model's
+    own F0 wherever the upload carried a covariance): impossible contents, found before anything
+    is written into the navigator."""
+    try:
+        models = [from_text(t) if t is not None else None for t in d["model"]]
+        pending = [[from_text(t) if t is not None else None for t in row] for row in d["p_model"]]
+    except (ValueError, TypeError, KeyError, OverflowError, ZeroDivisionError):
+        return None
+    for m, stated, f0 in zip(models, d["has_cov"], d["f0_hz"]):
+        if stated and m is not None and float(m.f0_hz) != float(f0):
+            return None
+    return models, pending
+
+
+def set_timing_state(tm, d: dict, parsed) -> None:
+    """Write the table; `parsed`: `parse_models(d, ...)`, checked by `contents_ok` to be the
+    table's shape."""
+    tm.model = list(parsed[0])
     tm.has_model[:] = d["has_model"]
     for name in ("fit_s", "valid_from_s", "valid_until_s", "suspect", "consecutive_rejections",
                  "last_glitch_s", "n_applied", "has_cov", "cov", "red_noise_q", "f0_hz"):
         getattr(tm, name)[:] = d[name]
     tm._p_used[:] = d["p_used"]
-    tm._p_model = [[from_text(t) if t is not None else None for t in row] for row in d["p_model"]]
+    tm._p_model = [list(row) for row in parsed[1]]
     tm._p_fit_s[:] = d["p_fit_s"]
     tm._p_from_s[:] = d["p_from_s"]
     tm._p_until_s[:] = d["p_until_s"]
@@ -301,8 +405,9 @@ def navigator_state(nav, to_text) -> dict:
     return d
 
 
-def set_navigator_state(nav, d: dict, from_text) -> None:
-    """Write a decoded state into a freshly built navigator (same load document)."""
+def set_navigator_state(nav, d: dict, parsed) -> None:
+    """Write a decoded state into a freshly built navigator (same load document); `parsed`:
+    `parse_models(d["timing"], ...)`."""
     n = nav.n_filter
     x = np.array(d["x"], dtype=np.float64)
     P = np.array(d["P"], dtype=np.float64).reshape(n, n)
@@ -319,7 +424,7 @@ def set_navigator_state(nav, d: dict, from_text) -> None:
     nav.log.by_code[:] = d["log_by_code"]
     nav.frame.n_unexpected_events = int(d["n_unexpected_events"])
     nav.frame.n_bad_events = int(d["n_bad_events"])
-    set_timing_state(nav.timing, d["timing"], from_text)
+    set_timing_state(nav.timing, d["timing"], parsed)
     set_schedule_state(nav.schedule, d["schedule"], MODE_DWELL, MODE_IDLE)
     nav.nav_monitor.set_state(d["monitor"])
 

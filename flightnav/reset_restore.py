@@ -74,16 +74,19 @@ class ResetRestoreMixin:
         (or `k_now`), or with impossible contents behind a good CRC, is BAD_CONTENTS."""
         status, state = ck.decode(blob, self.n_filter, self.pulsar_names, self.config)
         limit = not_after if not_after is not None else k_now
+        parsed = None
         if status == CheckpointStatus.OK:
             try:
-                if not ck.contents_ok(state, self.n_filter, len(self.pulsar_names),
-                                      self._grid_s, limit):
+                if ck.contents_ok(state, self.n_filter, len(self.pulsar_names), self._grid_s,
+                                  limit, self.timing.pending_capacity):
+                    parsed = ck.parse_models(state["timing"], from_text or model_from_text)
+                if parsed is None:
                     status = CheckpointStatus.BAD_CONTENTS
             except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError):
                 status = CheckpointStatus.BAD_PAYLOAD
         if status == CheckpointStatus.OK:
             try:
-                ck.set_navigator_state(self, state, from_text or model_from_text)
+                ck.set_navigator_state(self, state, parsed)
             except (KeyError, TypeError, ValueError, IndexError, AttributeError, OverflowError):
                 status = CheckpointStatus.BAD_PAYLOAD
         self.last_restore_status = int(status)

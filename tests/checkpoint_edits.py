@@ -26,3 +26,24 @@ def edited(blob: bytes, edit) -> bytes:
     payload = json.dumps(state).encode()
     body = HEADER.pack(magic, version, n_f, len(payload), p_crc, c_crc) + payload
     return body + struct.pack(">I", binascii.crc32(body) & 0xFFFFFFFF)
+
+
+def blob_with_model(load_doc, n=3) -> bytes:
+    """The checkpoint of a navigator holding a current timing model (the catalogue's .par of
+    its first pulsar, uplinked at cycle 0 through the model codec) and stepped `n` cycles."""
+    from pathlib import Path
+
+    from ephemeris.constants import DAY_S
+    from flightnav import interfaces as itf
+    from flightnav.model_codec import model_from_text
+
+    nav = make_navigator(load_doc)
+    name = nav.pulsar_names[0]
+    par = Path(__file__).parents[1] / "ephemeris" / "data" / "pulsars" / f"{name}.par"
+    t0 = nav.grid_epoch(0)
+    up = itf.TimingModelUpload(pulsar=name, model=model_from_text(par.read_text()),
+                               fit_epoch=t0, valid_from=t0, valid_until=t0 + 90 * DAY_S)
+    assert nav.uplink(up) == 0
+    for _ in range(n):
+        nav.step(NoEvents())
+    return nav.checkpoint()

@@ -165,6 +165,13 @@ def test_checkpoint_oracle_states():
     not_pd = list(state["P"])
     not_pd[0] = -1.0
     assert checkpoint.invalid_reason(dict(state, P=not_pd), n, m) != ""
+    # the review's contents (a sigma no filter holds, a fault that is no text, a short table)
+    for f in (1e300, 1e-300):
+        assert checkpoint.invalid_reason(dict(state, P=[f * v for v in state["P"]]), n, m) != ""
+    assert checkpoint.invalid_reason(dict(state, last_fault={"a": 1}), n, m) != ""
+    short = dict(state, timing=dict(state["timing"], model=[]))
+    assert checkpoint.invalid_reason(short, n, m) != ""
+    assert checkpoint.invalid_reason(dict(state, nis=float("nan")), n, m) == ""
     # the resealed blob is what the navigator accepts when the contents are unchanged
     assert nav.restore(checkpoint.reseal(blob, state)) == ck.CheckpointStatus.OK
 

@@ -171,7 +171,7 @@ def test_checkpoint_keeps_the_covariance():
     tm = _manager_with(item)
     state = json.loads(json.dumps(ck.timing_state(tm, model_to_text)))
     back = TimingModelManager([NAME], ["ms"], TimingConfig(), lambda i, a: 1.0)
-    ck.set_timing_state(back, state, model_from_text)
+    ck.set_timing_state(back, state, ck.parse_models(state, model_from_text))
     assert back.has_cov[0] and np.array_equal(back.cov[0], up.covariance)
     assert back.model_error_at(0, 30 * DAY_S) == tm.model_error_at(0, 30 * DAY_S)
 

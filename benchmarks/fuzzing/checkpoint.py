@@ -13,7 +13,13 @@ blob's meaning, not from the restore code:
   counters (int64 in flight: 10^30 cannot have been counted);
 - x finite, |r| between 1e6 m and 1000 AU from the SSB, |v| below 618 km/s (the solar escape
   speed at the Sun's surface); P finite, symmetric (each pair to 1e-9 of sqrt(P_ii P_jj)) and
-  positive definite (numpy's Cholesky of its symmetric part);
+  positive definite (numpy's Cholesky of its symmetric part), each 1-sigma (sqrt P_ii) a state a
+  filter can hold: position 1 mm .. 1000 AU and c x clock bias 1 mm .. c x 1000 s (the best dwell
+  TOA of any X-ray pulsar, 10 ns, is 3 m of range; wider than the region a state may occupy is
+  no estimate), velocity and c x clock drift 1 nm/s .. 618 km/s and .. c x 1e-3 (a fractional
+  frequency error of 1e-3), the SRP scale and direction angles 1e-50 .. 100 (order 1, and rad);
+- last_fault a text ("Type: message"); the timing table one model entry per pulsar, a text
+  exactly where has_model marks one; a suspect mark 0, 1 or 2 (none, glitch, rejections);
 - nis NaN (no measurement yet) or finite >= 0; TDB - tau finite and below 1e3 s in size (its
   rate is ~1.6e-8: 5 s over a ten-year mission); t_last_accept_s finite and a grid epoch
   between the grid's start and the state epoch (it is only ever set to such an epoch: an
@@ -81,7 +87,7 @@ def reseal(blob: bytes, state: dict) -> bytes:
 
 def mutate(state: dict, rng) -> tuple[dict, str]:
     s = copy.deepcopy(state)
-    op = int(rng.integers(5))
+    op = int(rng.integers(6))
     small = rng.random() < 0.25                  # a small change that keeps the state valid
     if op == 0:
         key = SCALARS[int(rng.integers(len(SCALARS)))]
@@ -102,10 +108,51 @@ def mutate(state: dict, rng) -> tuple[dict, str]:
         old = s["schedule"][key]
         s["schedule"][key] = VALUES[int(rng.integers(len(VALUES)))]
         return s, f"schedule.{key}: {old!r} -> {s['schedule'][key]!r}"
+    if op == 4:
+        return _mutate_whole(s, rng)
     key = ("fit_s", "valid_from_s", "valid_until_s", "f0_hz", "red_noise_q")[int(rng.integers(5))]
     old = s["timing"][key][0]
     s["timing"][key][0] = VALUES[int(rng.integers(len(VALUES)))]
     return s, f"timing.{key}[0]: {old!r} -> {s['timing'][key][0]!r}"
+
+
+P_FACTORS = [1e300, 1e-300, 1e4, 1e-4, 1e-12, 1e12]
+
+
+def _mutate_whole(s: dict, rng) -> tuple[dict, str]:
+    """A whole part replaced: P by a multiple of its own or of I, the model list shortened or
+    emptied, last_fault by another JSON value, a suspect mark by 0..3."""
+    what = int(rng.integers(5))
+    f = P_FACTORS[int(rng.integers(len(P_FACTORS)))]
+    if what == 0:
+        s["P"] = [f * v for v in s["P"]]
+        return s, f"P *= {f:g}"
+    if what == 1:
+        n = int(round(len(s["P"]) ** 0.5))
+        s["P"] = (np.eye(n) * f).reshape(-1).tolist()
+        return s, f"P = {f:g} I"
+    if what == 2:
+        s["timing"]["model"] = s["timing"]["model"][:int(rng.integers(len(s["timing"]["model"])))]
+        return s, f"timing.model shortened to {len(s['timing']['model'])}"
+    if what == 3:
+        s["last_fault"] = VALUES[int(rng.integers(len(VALUES)))]
+        return s, f"last_fault -> {s['last_fault']!r}"
+    s["timing"]["suspect"][0] = int(rng.integers(4))
+    return s, f"timing.suspect[0] -> {s['timing']['suspect'][0]}"
+
+
+# 1-sigma bounds per state (first index, last + 1, lowest, highest), the module's statement
+C_MPS = 299_792_458.0
+SIGMA_BOUNDS = ((0, 3, 1e-3, 1000 * AU_M), (3, 6, 1e-9, 618e3), (6, 7, 1e-3, C_MPS * 1e3),
+                (7, 8, 1e-9, C_MPS * 1e-3))
+
+
+def _sigmas_ok(P) -> bool:
+    sig = np.sqrt(np.abs(np.diag(P)))
+    lo, hi = np.full(sig.size, 1e-50), np.full(sig.size, 100.0)
+    for i0, i1, a, b in SIGMA_BOUNDS:
+        lo[i0:i1], hi[i0:i1] = a, b
+    return bool(np.all(np.diag(P) > 0) and np.all((sig >= lo) & (sig <= hi)))
 
 
 def _int(v) -> bool:
@@ -139,6 +186,10 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int, t_window=None) -> str
         np.linalg.cholesky(0.5 * (P + P.T))     # numpy reads one triangle: test the whole
     except np.linalg.LinAlgError:
         return "P not positive definite"
+    if not _sigmas_ok(P):
+        return "a sigma no filter holds"
+    if not isinstance(s["last_fault"], str):
+        return "last_fault not a text"
     nis = s["nis"]
     if not (_num(nis) and (math.isnan(nis) or (math.isfinite(nis) and nis >= 0))):
         return "nis"
@@ -159,6 +210,11 @@ def invalid_reason(s: dict, n_filter: int, n_pulsars: int, t_window=None) -> str
             and (not _int(s["k"]) or sch["dwell_start_k"] <= s["k"])):   # a dwell began by now
         return "schedule"
     tm = s["timing"]
+    if not (len(tm["model"]) == n_pulsars
+            and all((m is not None) == h for m, h in zip(tm["model"], tm["has_model"]))):
+        return "timing table shape"
+    if tm["suspect"][0] not in (0, 1, 2):
+        return "suspect mark"
     if not all(_num(tm[k][0]) and math.isfinite(tm[k][0])
                for k in ("fit_s", "valid_from_s", "f0_hz", "red_noise_q")):
         return "timing table value"
