@@ -80,3 +80,39 @@ def test_template_directory_is_refused_as_such(tmp_path, capsys):
     err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
                                    "--template", str(tmp_path)])
     assert "not a regular file" in err
+
+
+# trials x --tobs: each flag within its own limit (1e6 trials, 1e8 s), the product days of work
+# (the review: the Crab at --tobs 1e8 costs ~20 ms a trial in binned mode, measured, so 1e6
+# trials are ~5.4 h; `budget` simulates every pulsar). Truth: the cost is per trial of simulated
+# dwell, and the commands' own meaning says which trials simulate dwells.
+@pytest.mark.parametrize("argv, flag", [
+    (["toa", "--pulsar", "B0531+21", "--tobs", "1e8", "--trials", "1000000"], "--trials 1000000"),
+    (["budget", "--pulsars", "B1937+21,B1821-24,J0437-4715", "--tobs", "1e8", "--toa-trials",
+      "1000000", "--position-au", "1,0,0"], "--toa-trials 1000000"),
+])
+def test_trials_times_tobs_is_bounded_before_the_work(capsys, argv, flag):
+    import time
+
+    t0 = time.perf_counter()
+    err = _one_line_error(capsys, argv)
+    assert time.perf_counter() - t0 < 10.0                  # refused before any trial
+    assert f"{flag} x --tobs 1e+08 s = 1e+14 s of simulated dwells" in err
+    assert "above the limit 1e+08 s" in err
+
+
+def test_trials_times_tobs_bounds_only_what_simulates_dwells():
+    from sim.cli import build_parser
+    from sim.cli.checks import FlagError, check_args
+
+    def check(argv):
+        check_args(build_parser().parse_args(argv))
+
+    check(["toa", "--pulsar", "B1937+21", "--tobs", "1e4", "--trials", "10000"])   # = the limit
+    with pytest.raises(FlagError, match="--trials 10001 x --tobs"):
+        check(["toa", "--pulsar", "B1937+21", "--tobs", "1e4", "--trials", "10001"])
+    # budget's --trials draws Equation 2 (no dwells): its default 20000 at --tobs 5e4 is fine,
+    # and --toa-trials is unused unless the instrument is simulated
+    check(["budget", "--pulsars", "B1937+21", "--tobs", "5e4", "--position-au", "1,0,0"])
+    check(["budget", "--pulsars", "B1937+21", "--tobs", "1e8", "--toa-trials", "1000000",
+           "--instrument", "analytic", "--position-au", "1,0,0"])

@@ -58,6 +58,9 @@ FIXED = [
     "ensemble --seeds 1-1000000000", "ensemble --seeds 1000000", "ensemble --processes 0",
     "paper --trials 1", "paper --trials 1000000000000", "toa --pulsar B1937+21 --tobs -5",
     "toa --pulsar B1937+21 --tobs 1e4 --trials 0", "hil --cycle-timeout nan",
+    # trials x --tobs: each within its own limit, days of work together
+    "toa --pulsar B0531+21 --tobs 1e8 --trials 1000000",
+    "budget --pulsars B1937+21 --tobs 1e8 --toa-trials 1000000 --position-au 1,0,0",
     "hil --fault-seed -1", "hil --faults stall_s=nan", "hil --faults garbage_max=1e12",
     "hil --faults stall_s=1e9", "hil --faults drop=2", "hil --pace inf",
     "run {fifo}", "replay {fifo}", "run {trunc}", "run {deep}", "hil --watchdog nan",

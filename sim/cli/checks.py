@@ -22,6 +22,11 @@ MAX_PROCESSES = 64
 MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
 MAX_HARMONICS = 64             # profile from the data: 64 harmonics resolve 1/128 of a turn
+# simulated dwells: trials x --tobs, the simulated observing time (3.2 years). Measured on this
+# machine, a trial costs ~20 ms in binned mode and up to ~0.1 s with 1e5 photons in events
+# mode (the Crab at 1e4 s), so the bound keeps `xnav toa` and the simulated `xnav budget` under
+# about an hour and a half; each bound alone (MAX_TRIALS, --tobs <= 1e8 s) allowed 1e14 s, days
+MAX_TRIALS_X_TOBS_S = 1e8
 
 
 class FlagError(InputError):
@@ -115,6 +120,7 @@ def check_args(args) -> None:
     _float_in("--pace", get("pace"), 0.0, MAX_TIMEOUT_S, lo_open=False)
     _float_in("--tobs", get("tobs"), 0.0, 1e8)
     _int_in("--harmonics", get("harmonics"), 1, MAX_HARMONICS)
+    _check_simulated_time(args)
     _float_in("--min-weight", get("min_weight"), 0.0, 1.0, lo_open=False)
     _float_in("--span", get("span"), 0.0, 1e10)
     if isinstance(get("seeds"), str) and _seed_count(get("seeds")) > MAX_SEEDS:
@@ -143,6 +149,27 @@ def check_args(args) -> None:
         check_out_file("--records", records if records.endswith(".npy") else records + ".npy")
     check_outputs_apart(_outputs(args), input_paths(args))
     check_outputs_distinct(_outputs(args))
+
+
+def _check_simulated_time(args) -> None:
+    """trials x --tobs of the commands that simulate dwells: `xnav toa` (--trials, without
+    --events) and `xnav budget --instrument simulated` (--toa-trials; its --trials draws
+    Equation 2, whose cost does not grow with --tobs)."""
+    tobs = getattr(args, "tobs", None)
+    if tobs is None or not math.isfinite(tobs) or tobs <= 0:
+        return                                      # --tobs's own check names it
+    if getattr(args, "toa_trials", None) is not None:
+        if getattr(args, "instrument", "simulated") != "simulated":
+            return
+        flag, trials = "--toa-trials", args.toa_trials
+    elif getattr(args, "trials", None) is not None and not getattr(args, "events", None):
+        flag, trials = "--trials", args.trials
+    else:
+        return
+    if trials * tobs > MAX_TRIALS_X_TOBS_S:
+        raise FlagError(f"{flag} {trials} x --tobs {tobs:g} s = {trials * tobs:.3g} s of "
+                        f"simulated dwells, above the limit {MAX_TRIALS_X_TOBS_S:g} s (about an "
+                        f"hour and a half here): fewer trials or a shorter --tobs")
 
 
 def check_outputs_distinct(outputs: dict[str, str]) -> None:
