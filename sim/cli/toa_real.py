@@ -21,8 +21,10 @@ def add_real_data_arguments(parser) -> None:
                    "for TIMEREF LOCAL events")
     g.add_argument("--template", metavar="FILE", help="Gaussian template (PINT/pygaussfit "
                    "format); default: a profile from the data itself")
-    g.add_argument("--harmonics", type=int, default=8, help="harmonics of the profile from the "
-                   "data (without --template)")
+    g.add_argument("--harmonics", type=int, default=8, help="at most this many harmonics of the "
+                   "profile from the data (without --template): as many as the photons support "
+                   "by the H-test's best m, since every harmonic of noise shrinks the stated "
+                   "sigma; that profile is folded from the same photons it times")
     g.add_argument("--span", type=float, metavar="SECONDS", help="one TOA per span of this "
                    "length (default: one TOA for the whole file)")
     g.add_argument("--tim", metavar="OUT", help="write the usable TOAs as a Tempo2 .tim file")
@@ -85,6 +87,12 @@ def run_real_data(args) -> int:
         return 0
     print(f"{events.telescope} {events.timesys}/{events.timeref}: {len(events)} photons "
           f"of {events.n_rows} ({args.events})")
+    if not args.template:
+        d = template.describe()
+        print(f"  template: {d['n_harmonics']} harmonics (the H-test's best m, "
+              f"{d['n_harmonics_asked']} allowed) folded from these same photons: the TOAs are "
+              "not independent of it (one span's offset is zero by construction); give "
+              "--template FILE for TOAs against an independent profile")
     for i, rec in enumerate(toas):
         line = f"  span {i}: {rec['n_events']} photons, H = {rec['h_test']:.1f}, {rec['status']}"
         if "toa_mjd_tdb" in rec:

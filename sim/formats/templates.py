@@ -131,9 +131,10 @@ def read_gauss_template(path) -> GaussianTemplate:
 class FourierTemplate:
     """1 + 2 Re sum_k c_k exp(2 pi i k phase), kept positive (a profile from the data)."""
 
-    def __init__(self, coeffs, source="<data>"):
+    def __init__(self, coeffs, source="<data>", notes=None):
         self.coeffs = np.asarray(coeffs, np.complex128)
         self.source = source
+        self.notes = dict(notes or {})        # how it was built (profile_from_phases)
         grid = np.arange(4096) / 4096
         self._floor = 0.0
         low = float(np.min(self._raw(grid)))
@@ -154,22 +155,55 @@ class FourierTemplate:
 
     def describe(self) -> dict:
         return {"kind": "fourier_from_data", "source": self.source,
-                "n_harmonics": len(self.coeffs)}
+                "n_harmonics": len(self.coeffs), **self.notes}
+
+
+def htest_harmonics(sums, weight_sq_sum: float) -> tuple[int, float]:
+    """(best m, H) of the H-test over the harmonics given: Z^2_m = 2 / sum(w^2) sum_{k<=m}
+    |sum_j w_j exp(-2 pi i k phi_j)|^2 (Kerr 2011, ApJ 732, 38, eq. 9 with weights; de Jager,
+    Raubenheimer & Swanepoel 1989, A&A 221, 180, unweighted), H = max_m Z^2_m - 4m + 4 (de
+    Jager & Buesching 2010, A&A 517, L9), and the best m the one at the maximum: the number of
+    harmonics the photons support. Noise adds 2 to Z^2 per harmonic on average, so the penalty
+    of 4 keeps a harmonic only when the data carry it. The H-test stops at m = 20; past 20 (a
+    bright source, --harmonics up to 64) the same penalty decides."""
+    z2 = 2.0 / weight_sq_sum * np.cumsum(np.abs(np.asarray(sums)) ** 2)
+    m = np.arange(1, z2.size + 1)
+    h = z2 - 4.0 * m + 4.0
+    best = int(np.argmax(h))
+    return best + 1, float(h[best])
 
 
 def profile_from_phases(phases, weights=None, n_harmonics: int = 8,
-                        source="<data>") -> FourierTemplate:
+                        source="<data>", select: bool = True) -> FourierTemplate:
     """Template from folded phases: empirical trigonometric moments of the pulsed part.
 
     c_k = sum w exp(-2 pi i k phi) / sum w, scaled by 1/(pulsed share) is not identifiable, so
     the template is the profile of all photons (pulsed + background, mean 1); the estimator's
-    pulsed fraction absorbs the background. Harmonics are tapered by a Hann-like window."""
+    pulsed fraction absorbs the background. Harmonics are tapered by a Hann-like window.
+
+    `select` (default): at most `n_harmonics`, as many as the photons support by the H-test's
+    best m (`htest_harmonics`). Every harmonic more is noise that sharpens the template, and the
+    Fisher sigma of a TOA against it shrinks with it: on the real NICER file of J0218+4232 (3361
+    photons) --harmonics 64 stated 2.29 us where 8 harmonics state 21.7 us."""
     p = np.asarray(phases, np.float64)
     w = np.ones_like(p) if weights is None else np.asarray(weights, np.float64)
-    if p.size < 2 * n_harmonics:
+    if p.size < 2 * n_harmonics and not select:
         raise InputError(f"profile from data: {p.size} photons are too few for "
                          f"{n_harmonics} harmonics")
     k = np.arange(1, n_harmonics + 1)
-    c = (w @ np.exp(-2j * np.pi * p[:, None] * k)) / np.sum(w)
+    sums = np.zeros(n_harmonics, np.complex128)
+    for i in range(0, p.size, 65536):              # bounded memory: a chunk of photons at a time
+        sums += w[i:i + 65536] @ np.exp(-2j * np.pi * p[i:i + 65536, None] * k)
+    asked = int(n_harmonics)
+    h_value = None
+    if select:
+        n_harmonics, h_value = htest_harmonics(sums, float(np.sum(w * w)))
+        k = k[:n_harmonics]
+    c = sums[:n_harmonics] / np.sum(w)
     taper = 0.5 * (1.0 + np.cos(np.pi * k / (n_harmonics + 1)))
-    return FourierTemplate(c * taper, source=source)
+    notes = {"n_harmonics_asked": asked, "from_same_photons": True, "n_photons": int(p.size),
+             "harmonic_rule": ("the H-test's best m (de Jager et al. 1989), at most the asked"
+                               if select else "as asked")}
+    if h_value is not None:
+        notes["h_test"] = h_value
+    return FourierTemplate(c * taper, source=source, notes=notes)
