@@ -116,7 +116,7 @@ def test_truncated_fits_names_the_file_and_the_table(tmp_path, capsys):
     path = tmp_path / "cut.evt"
     path.write_bytes(data[: len(data) // 2])
     err = _one_line_error(capsys, _toa(path))
-    assert str(path) in err and "[EVENTS]" in err and "truncated or damaged" in err
+    assert str(path) in err and "[EVENTS]" in err and "truncated inside this table" in err
 
 
 @pytest.mark.parametrize("flag", ["--events", "--par", "--tim", "check", "--orbit"])

@@ -126,6 +126,8 @@ def check_args(args) -> None:
     if isinstance(get("seeds"), str) and _seed_count(get("seeds")) > MAX_SEEDS:
         raise FlagError(f"--seeds {get('seeds')}: {_seed_count(get('seeds'))} seeds, above the "
                         f"limit {MAX_SEEDS}")
+    if isinstance(get("scheduler"), str):
+        check_scheduler_address(get("scheduler"))
     if get("position_au") is not None:
         _vector_norm("--position-au", get("position_au"), MAX_DISTANCE_AU, "AU")
     if get("velocity_kms") is not None:
@@ -170,6 +172,41 @@ def _check_simulated_time(args) -> None:
         raise FlagError(f"{flag} {trials} x --tobs {tobs:g} s = {trials * tobs:.3g} s of "
                         f"simulated dwells, above the limit {MAX_TRIALS_X_TOBS_S:g} s (about an "
                         f"hour and a half here): fewer trials or a shorter --tobs")
+
+
+# the address schemes dask.distributed connects a client over (distributed.comm: tcp the default
+# when none is given; inproc is in-process only, no use from a command line)
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+def check_scheduler_address(text: str) -> None:
+    """--scheduler: [SCHEME://]HOST:PORT, HOST a name, an IPv4 address or [IPv6], PORT 1..65535.
+    A text that is no address was reported as "not reachable within 10 s" after a connection
+    attempt; it is refused here, before any, saying what is wrong with it."""
+    def bad(why):
+        raise FlagError(f"--scheduler {text!r}: not a dask scheduler address ({why}; the form "
+                        f"is SCHEME://HOST:PORT, scheme {'/'.join(DASK_SCHEMES)}, e.g. "
+                        "tcp://10.0.0.5:8786)")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in DASK_SCHEMES:
+        bad(f"unknown scheme {scheme!r}")
+    if rest.startswith("["):
+        host, close, tail = rest[1:].partition("]")
+        if not close or not host or not tail.startswith(":"):
+            bad("an IPv6 host is written [ADDR]:PORT")
+        port = tail[1:]
+    else:
+        host, colon, port = rest.rpartition(":")
+        if not colon:
+            bad("no port")
+        if ":" in host:
+            bad("an IPv6 host needs brackets, [ADDR]:PORT")
+    if not host or any(c.isspace() or c in "/?#@[]" for c in host):
+        bad(f"host {host!r}")
+    if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
+        bad(f"port {port!r} is not an integer in 1 .. 65535")
 
 
 def check_outputs_distinct(outputs: dict[str, str]) -> None:

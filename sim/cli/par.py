@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import re
+import sys
 from collections import Counter
 from pathlib import Path
 
@@ -22,7 +23,13 @@ HELP = "check a .par file (modelled / ignored / refused keys, vs PINT) or conver
 
 def add_arguments(parser) -> None:
     sub = parser.add_subparsers(dest="par_command", metavar="ACTION", required=True)
-    check = sub.add_parser("check", help="classify every key and try to load the model")
+    check = sub.add_parser(
+        "check", help="classify every key and try to load the model",
+        description="Classify every key of a .par file and try to load it as a timing model.",
+        epilog="Exit status: 0 the file loads; 1 the check ran and refuses the file (the report "
+               "on stdout, one line 'refused' naming the file and the field on stderr); 2 the "
+               "check could not run (no such file, not a regular file, a bad flag: one line "
+               "on stderr).")
     check.add_argument("file", help=".par file")
     check.add_argument("--against-pint", action="store_true",
                        help="also compare the SSB phase with PINT over the file's span")
@@ -125,4 +132,7 @@ def run(args) -> int:
         print(json.dumps(res))
     else:
         _print(res)
-    return 0 if res["status"] != "refused" else 1
+    if res["status"] == "refused":      # the verdict, on stderr too: not only in the report
+        print(f"xnav par check: refused: {res.get('error', res['file'])}", file=sys.stderr)
+        return 1
+    return 0

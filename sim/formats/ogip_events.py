@@ -357,9 +357,10 @@ def open_fits(path: str, what: str):
                 fits.VerifyError) as exc:         # astropy on a damaged primary header
             first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
             raise FormatError(f"{path}: not a readable FITS file ({first})") from None
-        hdu = None
+        hdu, stage = None, "header"
         try:
             for hdu in hdul:          # every table read now: a truncated file fails here, named
+                stage = "data"
                 _ = hdu.data
                 _ = hdu.name              # EXTNAME parsed now (readers pick tables by name)
                 for card in hdu.header.cards:     # every card's value parsed now: a damaged
@@ -367,10 +368,10 @@ def open_fits(path: str, what: str):
                 if isinstance(hdu, (fits.BinTableHDU, fits.TableHDU)):
                     # the column cards (TTYPEn, TFORMn, TUNITn) parsed now, not at first use
                     _ = [(c.name, c.format, c.unit) for c in hdu.columns]
+                stage = "header"          # the iteration reads the next extension's header
         except (ValueError, OSError, TypeError, IndexError) as exc:
             hdul.close()
-            raise FormatError(f"{what} {path} [{hdu.name}]: truncated or damaged FITS file "
-                              f"(the table is shorter than its header says: {exc})") from None
+            raise FormatError(_cut_message(what, path, hdu, stage, exc)) from None
         except (fits.VerifyError, KeyError, AttributeError, UnicodeError) as exc:   # a damaged card
             try:
                 name = hdu.name if hdu is not None else "?"
@@ -388,6 +389,29 @@ def open_fits(path: str, what: str):
                           f"whole number of {FITS_BLOCK_BYTES}-byte FITS blocks: the last "
                           "extension is cut)")
     return hdul
+
+
+def _cut_message(what: str, path: str, hdu, stage: str, exc) -> str:
+    """Where a FITS file is cut, in the file's own terms (rows its header declares, bytes the
+    file has), not astropy's ("cannot reshape array of size 480 into shape (3361,)")."""
+    size = Path(path).stat().st_size
+    try:
+        name = hdu.name if hdu is not None else "PRIMARY"
+        h = hdu.header
+        start = int(hdu.fileinfo()["datLoc"])
+        n_rows, row_bytes = int(h.get("NAXIS2", 0)), int(h.get("NAXIS1", 0))
+    except Exception:                     # noqa: BLE001 -- a header too damaged to say more
+        name, start, n_rows, row_bytes = "?", -1, 0, 0
+    if stage == "data" and row_bytes > 0 and 0 <= start:
+        whole = max(size - start, 0) // row_bytes
+        return (f"{what} {path} [{name}]: truncated inside this table: its header declares "
+                f"{n_rows} rows of {row_bytes} bytes from byte {start}, the file ends at byte "
+                f"{size} ({min(whole, n_rows)} whole rows)")
+    if stage == "data":
+        return f"{what} {path} [{name}]: truncated or damaged FITS data ({exc})"
+    first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    return (f"{what} {path}: truncated or damaged after [{name}]: the next extension's header "
+            f"is cut at byte {size} ({first})")
 
 
 # ---- the reader ----------------------------------------------------------------------------------

@@ -73,7 +73,9 @@ def check_recording(rec, path: str) -> None:
         fail(f"CONFIG: n_cycles = {n} does not match days = {days} at cycle_s = {cycle_s} s "
              f"({expected:.0f} cycles)")
     if len(rec.event_cycles) and (rec.event_cycles.min() < 0 or rec.event_cycles.max() >= n):
-        fail(f"EVENTS: CYCLE {int(rec.event_cycles.max())} outside 0 .. {n - 1}")
+        i = int(((rec.event_cycles < 0) | (rec.event_cycles >= n)).argmax())   # the first bad row
+        fail(f"EVENTS row {i}: CYCLE {int(rec.event_cycles[i])} outside 0 .. {n - 1} (the "
+             f"cycles of this recording's run, n_cycles = {n})")
     for i, (cycle, item) in enumerate(rec.uplinks):
         where = f"UPLINKS row {i}"
         if not 0 <= cycle < n:

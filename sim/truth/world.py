@@ -176,6 +176,9 @@ def oem_path(spec: TruthSpec) -> Path:
     src = Path(spec.source)
     if not p.is_absolute() and src.is_file():
         p = src.parent / p
+    if p.exists() and not p.is_file():      # /dev/zero, a FIFO, a folder: it exists
+        raise TruthInputError(f"{spec.source}: trajectory.oem_file: {p} is not a regular file "
+                              "(a directory, FIFO or device); an OEM is a text file")
     if not p.is_file():
         raise TruthInputError(f"{spec.source}: trajectory.oem_file: no such file: {p}")
     return p
