@@ -83,3 +83,61 @@ def test_static_start_at_the_ssb_falls_into_the_sun_and_is_refused_early(tmp_pat
     assert main(["run", str(path), "--out", str(tmp_path / "o"), "--quiet", "--no-plots"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "enters the sun" in err and "radius 695700 km" in err
+
+
+# A manoeuvre inside one segment (an OEM from another tool with a burn between two states). The
+# file is made here by integrating two arcs with scipy's solve_ivp (DOP853) under the Sun,
+# Earth and Jupiter of DE421 around an impulsive dv at 12 h + 1234 s (inside the hourly step
+# 12-13). Before: 10 m/s was flown without a word (the positions' test misses it by 1.6 m/s),
+# 100 m/s was "velocity or position in the wrong unit, or not one trajectory".
+def _burn_oem(path, dv_mps) -> Path:
+    from scipy.integrate import solve_ivp
+
+    from ephemeris.constants import GM_M3S2
+    from ephemeris.planets import default_de421
+
+    eph = default_de421()
+
+    def rhs(t, y):
+        a = np.zeros(3)
+        for body in ("sun", "earth", "jupiter"):
+            d = y[:3] - eph.posvel(body, np.array([T0_S + t]))[0][0]
+            a -= GM_M3S2[body] * d / np.linalg.norm(d) ** 3
+        return np.concatenate([y[3:], a])
+
+    r_sun, v_sun = eph.posvel("sun", np.array([T0_S]))
+    y0 = np.concatenate([r_sun[0] + [1.5 * AU_M, 0, 0],
+                         v_sun[0] + [0, np.sqrt(GM_SUN_M3S2 / (1.5 * AU_M)), 0]])
+    t = np.arange(48) * 3600.0
+    t_burn = 12 * 3600.0 + 1234.0
+    kw = dict(method="DOP853", rtol=1e-12, atol=1e-6, dense_output=True)
+    before = solve_ivp(rhs, (0.0, t_burn), y0, **kw)
+    y_b = before.y[:, -1].copy()
+    y_b[3:] += dv_mps
+    after = solve_ivp(rhs, (t_burn, t[-1]), y_b, **kw)
+    xv = np.array([before.sol(x) if x <= t_burn else after.sol(x) for x in t])
+    write_oem_states(path, MissionTime.from_seconds(T0_S + t), xv)
+    return path
+
+
+def test_the_two_arcs_without_a_burn_are_one_trajectory(tmp_path):
+    traj = load_oem_trajectory(_burn_oem(tmp_path / "none.oem", np.zeros(3)))
+    assert traj.t_end_s - traj.t_start_s == 47 * 3600.0
+
+
+@pytest.mark.parametrize("dv_size", [10.0, 100.0])
+def test_a_burn_inside_the_segment_is_named_as_a_manoeuvre(tmp_path, dv_size):
+    import re
+
+    dv = np.array([0.6, -0.8, 0.0]) * dv_size
+    path = _burn_oem(tmp_path / "burn.oem", dv)
+    with pytest.raises(FormatError) as info:
+        load_oem_trajectory(path)
+    msg = str(info.value)
+    assert "burn.oem: states 12-13: a manoeuvre inside the segment" in msg
+    assert "the states before and after agree with gravity" in msg
+    got = re.search(r"impulsive burn of ([0-9.e+-]+) m/s about ([0-9]+) s after state 12", msg)
+    assert got, msg
+    assert float(got.group(1)) == pytest.approx(dv_size, rel=1e-3)   # the dv integrated in
+    assert abs(float(got.group(2)) - 1234.0) < 20.0                    # and when
+    assert "wrong unit" not in msg

@@ -6,7 +6,7 @@ garbage (`junk_server`).
 Oracle per case:
 - hang: past the timeout; traceback: 'Traceback' on stderr, or an exit status other than 0/2;
 - clear_error: exit status 2 and the last stderr line an 'error:' line (or `par check`'s
-  documented exit 1 with its JSON verdict 'refused');
+  documented exit 1 with its JSON verdict 'refused' and the line 'refused: ...' on stderr);
 - an accepted run (exit 0) is ran_ok only if the files it was given are unchanged (SHA-256
   before and after: a command never overwrites its inputs), its `--json` output parses, and,
   for `par convert`, the converted file's phase (our `TimingModel`) equals PINT's absolute
@@ -204,8 +204,9 @@ def run_case(argv, inputs, workdir: Path, timeout_s: float):
     err = p.stderr.strip().splitlines()
     last = err[-1] if err else ""
     if argv[:2] == ["par", "check"] and p.returncode == 1 and "Traceback" not in p.stderr:
-        try:                                   # exit 1: the documented verdict 'refused'
-            if json.loads(p.stdout).get("status") == "refused":
+        try:                                   # exit 1: the documented verdict 'refused',
+            if (json.loads(p.stdout).get("status") == "refused"      # said on stderr too
+                    and last.startswith("xnav par check: refused: ")):
                 return "clear_error", ""
         except ValueError:
             pass

@@ -8,6 +8,10 @@ Oracles for an accepted file (physical bounds for a craft in the solar system):
 - velocities agree with finite differences of positions: |dr/dt - (v_i + v_i+1)/2| <= 1e-3 |v|
   + 1 m/s per interval (for a 1 AU orbit sampled hourly the chord-velocity difference is 0.02
   m/s; an inconsistent row is a wrong file);
+- velocity changes agree with the Sun's gravity (the Sun taken at the SSB: < 1e-4 m/s^2 off at
+  1 AU): |v_i+1 - v_i - a dt| <= 2e-3 dt + 1 m/s per interval, twice the thrust a segment may
+  carry (CCSDS 502.0-B-3: an impulsive burn ends a segment, and xnav reads one), so a burn of
+  tens of m/s inside the segment (a mutation here) is a wrong file;
 - the trajectory flown from it: at each interval's midpoint the state is finite, the position
   within |v| dt of the chord's midpoint, the speed below the bound, TDB - tau finite.
 A refusal is a FormatError (InputError) with one line naming the file.
@@ -22,7 +26,7 @@ import numpy as np
 
 from benchmarks.fuzzing.outcomes import Tally
 from benchmarks.fuzzing.textmut import extreme, mutate_lines, what_changed
-from ephemeris.constants import AU_M
+from ephemeris.constants import AU_M, GM_SUN_M3S2
 from ephemeris.errors import InputError
 from ephemeris.timescales import MissionTime
 from sim.formats.oem import read_oem, write_oem_states
@@ -52,7 +56,9 @@ def base_text(workdir: Path) -> str:
 
 def mutate(text: str, rng) -> str:
     lines = text.splitlines()
-    op = int(rng.integers(4))
+    op = int(rng.integers(5))
+    if op == 4:
+        return _burn_inside(text, rng)
     data = [i for i, ln in enumerate(lines) if ln[:1].isdigit() and "T" in ln.split()[0]]
     if op == 0 and data:                          # one number of a state row
         i = data[int(rng.integers(len(data)))]
@@ -76,6 +82,26 @@ def mutate(text: str, rng) -> str:
     return mutate_lines(text, rng)
 
 
+def _burn_inside(text: str, rng) -> str:
+    """An impulsive burn of 1..100 m/s between two states (in the middle of their step): the
+    velocities after it moved by dv, the positions by dv (t - t_burn) (the burn's effect on
+    gravity over a day, ~1e-6 m/s^2, is far below every tolerance)."""
+    lines = text.splitlines()
+    data = [i for i, ln in enumerate(lines) if ln[:1].isdigit() and "T" in ln.split()[0]]
+    k = int(rng.integers(1, len(data)))
+    dv_mps = rng.normal(size=3)
+    dv_mps *= float(rng.uniform(1.0, 100.0)) / np.linalg.norm(dv_mps)
+    for j, i in enumerate(data[k:]):
+        parts = lines[i].split()
+        late_s = (j + 0.5) * STEP_S
+        vals = [float(x) for x in parts[1:7]]
+        for c in range(3):
+            vals[c] += dv_mps[c] * late_s / 1e3             # km
+            vals[3 + c] += dv_mps[c] / 1e3                  # km/s
+        lines[i] = " ".join([parts[0]] + [f"{x:.14e}" for x in vals] + parts[7:])
+    return "\n".join(lines) + "\n"
+
+
 def states_wrong(times, xv) -> str:
     t = times - times[0]
     if not np.all(np.isfinite(xv)):
@@ -93,6 +119,12 @@ def states_wrong(times, xv) -> str:
     bad = np.linalg.norm(fd - mean_v, axis=1) > 1e-3 * np.linalg.norm(mean_v, axis=1) + 1.0
     if np.any(bad):
         return f"velocity disagrees with the positions' finite difference at interval {np.argmax(bad)}"
+    rr = np.linalg.norm(xv[:, :3], axis=1)[:, None]
+    accel = -GM_SUN_M3S2 * xv[:, :3] / rr**3
+    dv_off = np.diff(xv[:, 3:], axis=0) - 0.5 * (accel[1:] + accel[:-1]) * dt
+    jump = np.linalg.norm(dv_off, axis=1) > 2e-3 * dt[:, 0] + 1.0
+    if np.any(jump):
+        return f"velocity change unlike gravity's at interval {np.argmax(jump)} (a burn?)"
     return ""
 
 

@@ -213,7 +213,10 @@ def check_trajectory(path, times: MissionTime, xv) -> None:
     off anywhere in the step) adds at most MAX_THRUST_MPS2 dt. Tolerance twice the sum, plus
     the file's 14-digit rounding of the positions. A velocity scaled or replaced, velocities in
     m/s labelled km/s, positions in the wrong unit, or states made up miss it by orders of
-    magnitude."""
+    magnitude. The velocity change over a step is held to gravity's the same way (trapezoid
+    error at most jerk dt^2 / 4). A single step that fails while every other agrees with
+    gravity, and whose two states an impulsive burn somewhere in the step joins, is refused as
+    what it is: a manoeuvre inside the segment, with its dv and epoch."""
     xv = np.asarray(xv, np.float64)
     _check_records(path, times, xv)
     dt = np.diff(times - times[0])
@@ -221,6 +224,7 @@ def check_trajectory(path, times: MissionTime, xv) -> None:
     eph = default_de421()
     t_s = times.to_seconds()
     jerk = np.zeros(len(r))
+    accel = np.zeros_like(r)                  # point-mass gravity of DE421's bodies, m/s^2
     for body, radius_km in BODY_RADII_KM.items():
         r_b, v_b = eph.posvel(body, t_s)
         d = np.linalg.norm(r - r_b, axis=1)
@@ -238,18 +242,58 @@ def check_trajectory(path, times: MissionTime, xv) -> None:
             raise FormatError(f"{path}: state {k} is inside the {body} ({d[k] / KM:.0f} km from "
                               f"its centre, radius {radius_km:g} km)")
         jerk += 2.0 * GM_M3S2[body] * np.linalg.norm(v - v_b, axis=1) / d**3
+        accel -= GM_M3S2[body] * (r - r_b) / d[:, None] ** 3
     v_from_r = np.diff(r, axis=0) / dt[:, None]
     mismatch = np.linalg.norm(v_from_r - 0.5 * (v[1:] + v[:-1]), axis=1)
     j_step = 2.0 * np.maximum(jerk[1:], jerk[:-1])
     rounding = 2e-13 * np.linalg.norm(r[1:], axis=1) / dt
     tol = 2.0 * (j_step * dt**2 / 12.0 + MAX_THRUST_MPS2 * dt) + rounding
-    if np.any(mismatch > tol):
-        k = int(np.argmax(mismatch / tol))
+    # the velocity change against gravity's: the trapezoid rule on a (|a'| <= jerk) errs by at
+    # most jerk dt^2 / 4; thrust adds MAX_THRUST_MPS2 dt. An impulsive burn inside the segment
+    # breaks this one first (10 m/s in an hour's step passes the positions' test, 1.6 m/s off)
+    dv_gravity = 0.5 * (accel[1:] + accel[:-1]) * dt[:, None]
+    dv_off = np.linalg.norm(np.diff(v, axis=0) - dv_gravity, axis=1)
+    tol_dv = 2.0 * (j_step * dt**2 / 4.0 + MAX_THRUST_MPS2 * dt) + \
+        2e-13 * np.linalg.norm(v[1:], axis=1)
+    bad = (mismatch > tol) | (dv_off > tol_dv)
+    if not np.any(bad):
+        return
+    k = int(np.argmax(np.maximum(mismatch / tol, dv_off / tol_dv)))
+    burn = _impulse_in_step(r, v, accel, dt, k, tol[k])
+    if burn is not None and np.count_nonzero(bad) == 1:
+        tau, dv = burn
+        raise FormatError(
+            f"{path}: states {k}-{k + 1}: a manoeuvre inside the segment: the states before and "
+            f"after agree with gravity, and these two with an impulsive burn of "
+            f"{np.linalg.norm(dv):.4g} m/s about {tau:.0f} s after state {k} (UTC "
+            f"{mission_to_utc_iso(times[k] + tau)}); an impulsive manoeuvre ends a "
+            "segment (CCSDS 502.0-B-3: interpolation does not cross it) and xnav flies one "
+            "segment: give the arc before or after the burn")
+    if mismatch[k] > tol[k]:
         raise FormatError(f"{path}: states {k}-{k + 1}: the velocities differ from the "
                           f"positions' difference by {mismatch[k] / KM:.6g} km/s over "
                           f"{dt[k]:g} s (at most {tol[k] / KM:.3g} km/s under gravity and "
                           f"{MAX_THRUST_MPS2:g} m/s^2 of thrust): velocity or position in the "
                           "wrong unit, or not one trajectory")
+    raise FormatError(f"{path}: states {k}-{k + 1}: the velocity changes by {dv_off[k]:.4g} m/s "
+                      f"more than gravity's over {dt[k]:g} s (at most {tol_dv[k]:.3g} m/s with "
+                      f"{MAX_THRUST_MPS2:g} m/s^2 of thrust): not one trajectory")
+
+
+def _impulse_in_step(r, v, accel, dt, k: int, tol_v: float):
+    """(tau s, dv m/s) of an impulsive burn at k + tau that joins states k and k + 1 (each
+    moving under the mean gravity a of the step: r1 - r0 = v0 tau + a tau^2 / 2 + v1 (dt - tau)
+    - a (dt - tau)^2 / 2), or None when no tau in [0, dt] fits the positions to tol_v dt."""
+    h = float(dt[k])
+    a = 0.5 * (accel[k] + accel[k + 1])
+    tau = np.linspace(0.0, h, 4001)[:, None]
+    rest = h - tau
+    pred = v[k] * tau + 0.5 * a * tau**2 + v[k + 1] * rest - 0.5 * a * rest**2
+    miss = np.linalg.norm(pred - (r[k + 1] - r[k]), axis=1)
+    i = int(np.argmin(miss))
+    if miss[i] > tol_v * h:
+        return None
+    return float(tau[i, 0]), v[k + 1] - v[k] - a * h
 
 
 def _frame_bias() -> np.ndarray:
