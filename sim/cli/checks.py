@@ -23,9 +23,10 @@ MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
 MAX_HARMONICS = 64             # profile from the data: 64 harmonics resolve 1/128 of a turn
 # simulated dwells: trials x --tobs, the simulated observing time (3.2 years). Measured on this
-# machine, a trial costs ~20 ms in binned mode and up to ~0.1 s with 1e5 photons in events
-# mode (the Crab at 1e4 s), so the bound keeps `xnav toa` and the simulated `xnav budget` under
-# about an hour and a half; each bound alone (MAX_TRIALS, --tobs <= 1e8 s) allowed 1e14 s, days
+# machine (xnav toa, 2026-12-22): ~4 ms a trial for B1937+21 at 1e3 s (events), ~0.1 s for the
+# Crab at 1e4 s (8e4 photons), ~20 ms in binned mode (the Crab at 1e8 s), so the bound keeps a
+# run to about 75 min at worst (1e6 trials of 100 s; 18 min for the Crab at 1e4 s), per pulsar
+# of `xnav budget`; each bound alone (MAX_TRIALS, --tobs <= 1e8 s) allowed 1e14 s: days
 MAX_TRIALS_X_TOBS_S = 1e8
 
 
@@ -170,8 +171,8 @@ def _check_simulated_time(args) -> None:
         return
     if trials * tobs > MAX_TRIALS_X_TOBS_S:
         raise FlagError(f"{flag} {trials} x --tobs {tobs:g} s = {trials * tobs:.3g} s of "
-                        f"simulated dwells, above the limit {MAX_TRIALS_X_TOBS_S:g} s (about an "
-                        f"hour and a half here): fewer trials or a shorter --tobs")
+                        f"simulated dwells, above the limit {MAX_TRIALS_X_TOBS_S:g} s (over an hour "
+                        f"of work): fewer trials or a shorter --tobs")
 
 
 # the address schemes dask.distributed connects a client over (distributed.comm: tcp the default
