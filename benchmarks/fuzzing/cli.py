@@ -6,7 +6,7 @@ garbage (`junk_server`).
 Oracle per case:
 - hang: past the timeout; traceback: 'Traceback' on stderr, or an exit status other than 0/2;
 - clear_error: exit status 2 and the last stderr line an 'error:' line (or `par check`'s
-  documented exit 1 with its JSON verdict 'refused');
+  documented exit 1 with its JSON verdict 'refused' and the line 'refused: ...' on stderr);
 - an accepted run (exit 0) is ran_ok only if the files it was given are unchanged (SHA-256
   before and after: a command never overwrites its inputs), its `--json` output parses, and,
   for `par convert`, the converted file's phase (our `TimingModel`) equals PINT's absolute
@@ -58,6 +58,9 @@ FIXED = [
     "ensemble --seeds 1-1000000000", "ensemble --seeds 1000000", "ensemble --processes 0",
     "paper --trials 1", "paper --trials 1000000000000", "toa --pulsar B1937+21 --tobs -5",
     "toa --pulsar B1937+21 --tobs 1e4 --trials 0", "hil --cycle-timeout nan",
+    # trials x --tobs: each within its own limit, days of work together
+    "toa --pulsar B0531+21 --tobs 1e8 --trials 1000000",
+    "budget --pulsars B1937+21 --tobs 1e8 --toa-trials 1000000 --position-au 1,0,0",
     "hil --fault-seed -1", "hil --faults stall_s=nan", "hil --faults garbage_max=1e12",
     "hil --faults stall_s=1e9", "hil --faults drop=2", "hil --pace inf",
     "run {fifo}", "replay {fifo}", "run {trunc}", "run {deep}", "hil --watchdog nan",
@@ -201,8 +204,9 @@ def run_case(argv, inputs, workdir: Path, timeout_s: float):
     err = p.stderr.strip().splitlines()
     last = err[-1] if err else ""
     if argv[:2] == ["par", "check"] and p.returncode == 1 and "Traceback" not in p.stderr:
-        try:                                   # exit 1: the documented verdict 'refused'
-            if json.loads(p.stdout).get("status") == "refused":
+        try:                                   # exit 1: the documented verdict 'refused',
+            if (json.loads(p.stdout).get("status") == "refused"      # said on stderr too
+                    and last.startswith("xnav par check: refused: ")):
                 return "clear_error", ""
         except ValueError:
             pass

@@ -22,6 +22,12 @@ MAX_PROCESSES = 64
 MAX_TIMEOUT_S = 3600.0
 MAX_PATH_CHARS = 4096
 MAX_HARMONICS = 64             # profile from the data: 64 harmonics resolve 1/128 of a turn
+# simulated dwells: trials x --tobs, the simulated observing time (3.2 years). Measured on this
+# machine (xnav toa, 2026-12-22): ~4 ms a trial for B1937+21 at 1e3 s (events), ~0.1 s for the
+# Crab at 1e4 s (8e4 photons), ~20 ms in binned mode (the Crab at 1e8 s), so the bound keeps a
+# run to about 75 min at worst (1e6 trials of 100 s; 18 min for the Crab at 1e4 s), per pulsar
+# of `xnav budget`; each bound alone (MAX_TRIALS, --tobs <= 1e8 s) allowed 1e14 s: days
+MAX_TRIALS_X_TOBS_S = 1e8
 
 
 class FlagError(InputError):
@@ -115,11 +121,14 @@ def check_args(args) -> None:
     _float_in("--pace", get("pace"), 0.0, MAX_TIMEOUT_S, lo_open=False)
     _float_in("--tobs", get("tobs"), 0.0, 1e8)
     _int_in("--harmonics", get("harmonics"), 1, MAX_HARMONICS)
+    _check_simulated_time(args)
     _float_in("--min-weight", get("min_weight"), 0.0, 1.0, lo_open=False)
     _float_in("--span", get("span"), 0.0, 1e10)
     if isinstance(get("seeds"), str) and _seed_count(get("seeds")) > MAX_SEEDS:
         raise FlagError(f"--seeds {get('seeds')}: {_seed_count(get('seeds'))} seeds, above the "
                         f"limit {MAX_SEEDS}")
+    if isinstance(get("scheduler"), str):
+        check_scheduler_address(get("scheduler"))
     if get("position_au") is not None:
         _vector_norm("--position-au", get("position_au"), MAX_DISTANCE_AU, "AU")
     if get("velocity_kms") is not None:
@@ -143,6 +152,62 @@ def check_args(args) -> None:
         check_out_file("--records", records if records.endswith(".npy") else records + ".npy")
     check_outputs_apart(_outputs(args), input_paths(args))
     check_outputs_distinct(_outputs(args))
+
+
+def _check_simulated_time(args) -> None:
+    """trials x --tobs of the commands that simulate dwells: `xnav toa` (--trials, without
+    --events) and `xnav budget --instrument simulated` (--toa-trials; its --trials draws
+    Equation 2, whose cost does not grow with --tobs)."""
+    tobs = getattr(args, "tobs", None)
+    if tobs is None or not math.isfinite(tobs) or tobs <= 0:
+        return                                      # --tobs's own check names it
+    if getattr(args, "toa_trials", None) is not None:
+        if getattr(args, "instrument", "simulated") != "simulated":
+            return
+        flag, trials = "--toa-trials", args.toa_trials
+    elif getattr(args, "trials", None) is not None and not getattr(args, "events", None):
+        flag, trials = "--trials", args.trials
+    else:
+        return
+    if trials * tobs > MAX_TRIALS_X_TOBS_S:
+        raise FlagError(f"{flag} {trials} x --tobs {tobs:g} s = {trials * tobs:.3g} s of "
+                        f"simulated dwells, above the limit {MAX_TRIALS_X_TOBS_S:g} s (over an hour "
+                        f"of work): fewer trials or a shorter --tobs")
+
+
+# the address schemes dask.distributed connects a client over (distributed.comm: tcp the default
+# when none is given; inproc is in-process only, no use from a command line)
+DASK_SCHEMES = ("tcp", "tls", "ws", "wss", "ucx")
+
+
+def check_scheduler_address(text: str) -> None:
+    """--scheduler: [SCHEME://]HOST:PORT, HOST a name, an IPv4 address or [IPv6], PORT 1..65535.
+    A text that is no address was reported as "not reachable within 10 s" after a connection
+    attempt; it is refused here, before any, saying what is wrong with it."""
+    def bad(why):
+        raise FlagError(f"--scheduler {text!r}: not a dask scheduler address ({why}; the form "
+                        f"is SCHEME://HOST:PORT, scheme {'/'.join(DASK_SCHEMES)}, e.g. "
+                        "tcp://10.0.0.5:8786)")
+    scheme, sep, rest = text.partition("://")
+    if not sep:
+        scheme, rest = "tcp", text
+    if scheme not in DASK_SCHEMES:
+        bad(f"unknown scheme {scheme!r}")
+    if rest.startswith("["):
+        host, close, tail = rest[1:].partition("]")
+        if not close or not host or not tail.startswith(":"):
+            bad("an IPv6 host is written [ADDR]:PORT")
+        port = tail[1:]
+    else:
+        host, colon, port = rest.rpartition(":")
+        if not colon:
+            bad("no port")
+        if ":" in host:
+            bad("an IPv6 host needs brackets, [ADDR]:PORT")
+    if not host or any(c.isspace() or c in "/?#@[]" for c in host):
+        bad(f"host {host!r}")
+    if not (port.isascii() and port.isdigit() and 1 <= int(port) <= 65535):
+        bad(f"port {port!r} is not an integer in 1 .. 65535")
 
 
 def check_outputs_distinct(outputs: dict[str, str]) -> None:
