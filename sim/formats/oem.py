@@ -84,7 +84,7 @@ def write_oem_states(path, times: MissionTime, states, covariances=None,
     epochs.precision = 6
     iso = np.array([str(s) for s in epochs.isot])
     created = creation_date or _now_utc_iso()
-    head = [f"CCSDS_OEM_VERS = 2.0", f"CREATION_DATE = {created}", f"ORIGINATOR = {originator}",
+    head = ["CCSDS_OEM_VERS = 2.0", f"CREATION_DATE = {created}", f"ORIGINATOR = {originator}",
             "", "META_START", f"OBJECT_NAME = {object_name}", f"OBJECT_ID = {object_id}",
             f"CENTER_NAME = {CENTER}", f"REF_FRAME = {FRAME}", f"TIME_SYSTEM = {TIME_SYSTEM}",
             f"START_TIME = {iso[0]}", f"STOP_TIME = {iso[-1]}", "INTERPOLATION = LAGRANGE",
