@@ -96,6 +96,20 @@ def test_no_measurement_position_is_p0_mapped_by_finite_difference_stm(no_meas):
 class _Ctx:
     def __init__(self, n):
         self.n = n
+        self.eye = np.eye(n)
+
+
+def _update(dw_P, phi, H, R_f, R_v, h_c, P_now, S_now):
+    """`_Context._update` on (4, n, n) covariances (it works on them side by side, in place):
+    the covariances and S after the update."""
+    n, m = P_now.shape[1], S_now.shape[1]
+    dw = L._Dwell(n, m)
+    dw.X[:] = dw_P.transpose(1, 0, 2)
+    dw.phi = phi
+    X = np.ascontiguousarray(P_now.transpose(1, 0, 2))
+    S = S_now.copy()
+    L._Context._update(_Ctx(n), L.DwellRow(0, 0, 1), dw, H, R_f, R_v, h_c, X, S)
+    return X.transpose(1, 0, 2), S
 
 
 def _random_spd(rng, n, scale=1.0):
@@ -111,14 +125,12 @@ def test_single_update_is_the_closed_form_and_the_delayed_update_equals_update_t
     R = 0.7
     Phi = np.eye(n) + 0.1 * rng.standard_normal((n, n))
     Q = _random_spd(rng, n, 0.01)
-    dw = L._Dwell(n, m)
-    dw.P[0] = dw.P[1 + L.PART_INITIAL] = P_mid        # filter; true: all of it initial error
-    dw.phi[:] = Phi
-    P_now = Phi @ dw.P @ Phi.T
+    P_at_mid = np.zeros((4, n, n))
+    P_at_mid[0] = P_at_mid[1 + L.PART_INITIAL] = P_mid   # filter; true: all of it initial error
+    P_now = Phi @ P_at_mid @ Phi.T
     P_now[0] += Q
     P_now[1 + L.PART_PROCESS] += Q
-    row = L.DwellRow(0, 0, 1)
-    P_new, _ = L._Context._update(_Ctx(n), row, dw, H, R, R, np.zeros(m), P_now, np.zeros((n, m)))
+    P_new, _ = _update(P_at_mid, Phi, H, R, R, np.zeros(m), P_now, np.zeros((n, m)))
     S = H @ P_mid @ H + R
     P_mid_post = P_mid - np.outer(P_mid @ H, H @ P_mid) / S          # textbook closed form
     np.testing.assert_allclose(P_new[0], Phi @ P_mid_post @ Phi.T + Q, rtol=1e-10, atol=1e-10)
@@ -137,12 +149,11 @@ def test_consider_update_matches_a_sample_monte_carlo_of_the_same_linear_system(
     H = np.array([1.0, -0.5, 0.3])
     h_c = np.array([0.8, -1.1])
     R_f, R_v = 0.4, 0.9
-    dw = L._Dwell(n, m)
-    dw.P[:] = 0.0
-    dw.P[0] = P0
-    dw.P[1 + L.PART_INITIAL] = P0
-    P_new, S_new = L._Context._update(_Ctx(n), L.DwellRow(0, 0, 1), dw, H, R_f, R_v, h_c,
-                                      dw.P.copy(), np.zeros((n, m)))
+    P_at_mid = np.zeros((4, n, n))
+    P_at_mid[0] = P0
+    P_at_mid[1 + L.PART_INITIAL] = P0
+    P_new, S_new = _update(P_at_mid, np.eye(n), H, R_f, R_v, h_c, P_at_mid.copy(),
+                           np.zeros((n, m)))
     P_true = P_new[1:].sum(axis=0) + S_new @ C @ S_new.T
     e = rng.multivariate_normal(np.zeros(n), P0, size=N)
     c = rng.multivariate_normal(np.zeros(m), C, size=N)
@@ -282,7 +293,9 @@ def test_batched_products_equal_their_plain_forms():
     rng = np.random.default_rng(5)
     M = rng.standard_normal((6, 6))
     P = np.stack([_random_spd(rng, 6) for _ in range(4)])
-    np.testing.assert_allclose(L._congruence(M, P), M @ P @ M.T, rtol=1e-12, atol=1e-12)
+    X = np.ascontiguousarray(P.transpose(1, 0, 2))          # side by side, X[:, i] = P[i]
+    np.testing.assert_allclose(L._congruence(M, X).transpose(1, 0, 2), M @ P @ M.T, rtol=1e-12,
+                               atol=1e-12)
     res = L.run_lincov(build_inputs(_short(6.0)))
     S, C = res.S_nav, res.consider_cov
     ref = np.einsum("kim,mn,kjn->kij", S, C, S)

@@ -55,7 +55,9 @@ from flightnav.scheduler import Scheduler
 from flightnav.state_model import StateModel
 from flightnav.status import MeasCode
 from flightnav.upload_covariance import model_error_sigma_s
+from sim.analysis.lincov_propagation import Propagation
 from sim.analysis.lincov_reference import reference_stms
+from sim.analysis.lincov_schedule import EVENT_END, EVENT_MID, SunOnly, schedule_events
 from sim.analysis.lincov_toa import ExpectedToa
 
 # parts of the random share of the true covariance
@@ -97,11 +99,14 @@ class LincovResult:
     dwells: list = field(default_factory=list)
     burns: list = field(default_factory=list)
     pulsar_names: tuple = ()
+    # (K + 1, 9, 9) S C S^T as `run_lincov` propagates it (set at each update from S, carried
+    # with the covariances between); None: `consider_part` computes it from S_nav
+    P_consider: np.ndarray | None = None
 
     @functools.cached_property
     def P_true(self) -> np.ndarray:
         """(K + 1, 9, 9) true error covariance of the navigation states (computed once)."""
-        P = self.consider_part()
+        P = self.consider_part() if self.P_consider is None else self.P_consider.copy()
         P += self.P_random.sum(axis=0)
         return P
 
@@ -160,25 +165,22 @@ class _Rows:
 
 
 class _Dwell:
-    """The running dwell's snapshot at mid (filter and true parts, sensitivity)."""
+    """The running dwell's snapshot at mid (filter and true parts side by side, X[:, i] the
+    covariance i; sensitivity), the STM from mid to its end and its first cycle."""
 
     def __init__(self, n, m):
-        self.P = np.zeros((4, n, n))
+        self.X = np.zeros((n, 4, n))
         self.S = np.zeros((n, m))
         self.phi = np.eye(n)
-        self.phi_next = np.empty((n, n))
-        self.eye = np.eye(n)
         self.start_k = 0
-        self.have_mid = False
 
 
-def _congruence(M, P):
-    """(k, n, n): M P_i M^T for each of the k matrices P_i, as two plain matrix products (the
-    layout of the cycle loop in `run_lincov`)."""
-    k, n, _ = P.shape
-    X = np.ascontiguousarray(P.transpose(1, 0, 2)).reshape(n, k * n)
-    Z = (M @ X).reshape(k * n, n) @ M.T
-    return Z.reshape(n, k, n).transpose(1, 0, 2)
+def _congruence(M, X):
+    """(n, k, n): M X[:, i] M^T for each of the k matrices X[:, i] side by side, as two plain
+    matrix products, (M X) then, read as (k n, n), times M^T (the rows of M X[:, i] are row a of
+    block i of M X)."""
+    n, k, _ = X.shape
+    return ((M @ X.reshape(n, k * n)).reshape(k * n, n) @ M.T).reshape(n, k, n)
 
 
 def _true_process_noise(inp, Qf, cycle_s):
@@ -192,8 +194,28 @@ def _true_process_noise(inp, Qf, cycle_s):
     return Qt
 
 
-def run_lincov(inp) -> LincovResult:
-    """The covariance analysis of `inp` (`sim.analysis.lincov_inputs.build_inputs`)."""
+@dataclass
+class _Setup:
+    """What the covariance run starts from: the filter's pieces on the reference, the initial
+    covariances, the process noise, the schedule's scheduler and the TCM epochs."""
+
+    ns: int                            # navigation states (8, or 9 with the SRP scale)
+    n: int                             # filter states
+    con: _Consider
+    sched: Scheduler                   # after its first `begin_next` at cycle 0
+    ctx: "_Context"
+    t_s: np.ndarray                    # (K + 1,) cycle epochs
+    xs: np.ndarray                     # (K + 1, n) reference states
+    F: np.ndarray                      # (K, n, n) STM of each cycle
+    P_init: np.ndarray                 # (4, n, n) filter's and random parts' at t0
+    Qs: np.ndarray                     # (4, n, n) process noise per cycle of each
+    tcm_s: list                        # TCM epochs
+    names: tuple
+
+
+def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
+    """The run's starting point; the scheduler reads the Sun through `ephemeris_for_schedule`
+    (default `SunOnly` of the inputs' ephemeris)."""
     cfg = inp.config
     cycle_s = float(cfg.cycle_s)
     ns = 9 if cfg.filter.estimate_srp_scale else 8
@@ -203,13 +225,13 @@ def run_lincov(inp) -> LincovResult:
     # the STMs come from `reference_stms`: the model's own per-dwell segment is not needed
     model = StateModel(dataclasses.replace(cfg, dynamics=dataclasses.replace(
         cfg.dynamics, propagate_per_dwell=False)), inp.ephemeris, n)
-    sched = Scheduler(cfg.schedule, cycle_s, dirs.n_hat, inp.ephemeris)
+    sched = Scheduler(cfg.schedule, cycle_s, dirs.n_hat,
+                      ephemeris_for_schedule or SunOnly(inp.ephemeris))
     n_dwell = sched.n_dwell
     names = tuple(p.name for p in inp.pulsars)
     toa = ExpectedToa(inp.templates, inp.rate_src_hz, inp.rate_bkg_hz,
                       [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s)
     con = _Consider(inp, names)
-    m = con.m
     K_tot = inp.n_cycles
     x0 = np.zeros(n)
     x0[:ns] = inp.x_ref0[:ns]
@@ -221,80 +243,79 @@ def run_lincov(inp) -> LincovResult:
     P_init[1 + PART_INITIAL] = P_init[0]
     if inp.true.srp_scale_error_rms is not None and ns == 9:
         P_init[1 + PART_INITIAL, 8, 8] = inp.true.srp_scale_error_rms ** 2
-    S = np.zeros((n, m))
     Qs = np.zeros((4, n, n))
     Qs[0] = model.process_noise(cycle_s)
     Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s)
-
     t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
-    # The four covariances side by side, X[a, i, b] = P[i][a, b]: one cycle's F P_i F^T for all
-    # four is two plain matrix products, (F X) then, read as (4 n, n), times F^T (the rows of
-    # F P_i are row a of block i of F X). P is a (4, n, n) view of X for the dwell's algebra.
-    X = np.zeros((n, 4, n))
-    P = X.transpose(1, 0, 2)
-    P[...] = P_init
-    X2, X4 = X.reshape(n, 4 * n), X.reshape(4 * n, n)
-    Y2 = np.empty((n, 4 * n))
-    Y4 = Y2.reshape(4 * n, n)
-    Q2 = np.ascontiguousarray(Qs.transpose(1, 0, 2)).reshape(n, 4 * n)
-    out_X = np.zeros((K_tot + 1, ns, 4, ns))       # one contiguous block per cycle: cheap stores
-    out_S = np.zeros((K_tot + 1, 9, m))
-    out_X[0] = X[:ns, :, :ns]
     ctx = _Context(inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s)
     ctx.sun_m = np.asarray(inp.ephemeris.position("sun", t_s), dtype=float).reshape(-1, 3)
+    tcm = [float(t) for t in cfg.guidance.tcm_epochs_s] if inp.guidance else []
+    sched.begin_next(0, t_s[0], xs[0, 0:3])
+    return _Setup(ns, n, con, sched, ctx, t_s, xs, F, P_init, Qs, tcm, names)
+
+
+def tcm_execution_covariance(cfg) -> np.ndarray:
+    """(3, 3) velocity covariance a TCM adds (`flightnav.guidance.execution_covariance` of the
+    guidance configuration, at a zero burn)."""
+    g = cfg.guidance
+    return execution_covariance(np.zeros(3), g.sigma_mag_frac, g.sigma_point_rad,
+                                g.sigma_fixed_mps)
+
+
+def run_lincov(inp) -> LincovResult:
+    """The covariance analysis of `inp` (`sim.analysis.lincov_inputs.build_inputs`)."""
+    su = _setup(inp)
+    ns, n, con, ctx, t_s, xs = su.ns, su.n, su.con, su.ctx, su.t_s, su.xs
+    m, K_tot = con.m, len(t_s) - 1
+    events = schedule_events(su.sched, t_s, xs, su.tcm_s)
+    # the covariance is changed only at the events' epochs; between two of them it is propagated
+    # as one batch (`sim.analysis.lincov_propagation`)
+    cuts = sorted({e.epoch for e in events} | {K_tot})
+    prop = Propagation(su.F, su.Qs, [0] + cuts[:-1], np.diff([0] + cuts), ns)
+    # W: the four covariances and the consider part side by side, W[a, i n + b] = P[i][a, b],
+    # then S (the layout of `Propagation.run`); X (n, 5, n), P (4, n, n), PC and S are views
+    W = np.zeros((n, 5 * n + m))
+    X = W[:, :5 * n].reshape(n, 5, n)
+    P = X[:, :4].transpose(1, 0, 2)
+    PC = X[:, 4]
+    S = W[:, 5 * n:]
+    P[...] = su.P_init
+    out_P = np.zeros((4, K_tot + 1, 9, 9))
+    out_C = np.zeros((K_tot + 1, 9, 9))
+    out_S = np.zeros((K_tot + 1, 9, m))
+    out_P[:, 0, :ns, :ns] = su.P_init[:, :ns, :ns]
     dw = _Dwell(n, m)
     dwells, burns = [], []
     res_rows = _Rows(dwells)
-    tcm = sorted(float(t) for t in cfg.guidance.tcm_epochs_s) if inp.guidance else []
-    next_tcm = tcm[0] if tcm else math.inf
-    sched.begin_next(0, t_s[0], xs[0, 0:3])
-    FT = F.transpose(0, 2, 1)
-    S_next = np.empty_like(S)
-    half = n_dwell // 2
-    for k in range(K_tot):
-        observing = sched.observing
-        if observing and sched.dwell_cycle == 0:
-            dw.start_k, dw.have_mid = k, False
-        phi = F[k]
-        np.matmul(phi, X2, out=Y2)
-        np.matmul(Y4, FT[k], out=X4)
-        X2 += Q2
-        np.matmul(phi, S, out=S_next)
-        S, S_next = S_next, S
-        if observing:
-            if k + 1 == dw.start_k + half:
-                dw.P[:], dw.S[:] = P, S
-                dw.phi[:] = dw.eye
-                dw.have_mid = True
-            elif dw.have_mid:
-                np.matmul(phi, dw.phi, out=dw.phi_next)
-                dw.phi, dw.phi_next = dw.phi_next, dw.phi
-            sched.dwell_cycle += 1
-            if sched.dwell_cycle >= n_dwell:
-                P_new, S_new = ctx.end_dwell(res_rows, k, sched.target, t_s, xs, dw, P, S)
-                if P_new is not P:
-                    P[...] = P_new
-                if S_new is not S:
-                    S[...] = S_new
-        while next_tcm <= t_s[k + 1]:
-            tcm.pop(0)
-            next_tcm = tcm[0] if tcm else math.inf
-            g = cfg.guidance
-            q_exec = execution_covariance(np.zeros(3), g.sigma_mag_frac, g.sigma_point_rad,
-                                          g.sigma_fixed_mps)
-            P[0, 3:6, 3:6] += q_exec
-            P[1 + PART_PROCESS, 3:6, 3:6] += q_exec
-            sched.abort_dwell()
-            burns.append(BurnRow(k + 1, float(t_s[k + 1]), xs[k + 1].copy(), P[0].copy(),
-                                 P[1:].sum(axis=0) + S @ con.cov @ S.T))
-        out_X[k + 1] = X[:ns, :, :ns]
-        out_S[k + 1, :ns] = S[:ns]
-        sched.advance(k + 1, t_s[k + 1], xs[k + 1, 0:3])
-    out_P = np.zeros((4, K_tot + 1, 9, 9))
-    out_P[:, :, :ns, :ns] = out_X.transpose(2, 0, 1, 3)
-    res = LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
-                       dwells=dwells, burns=burns, pulsar_names=names)
-    return res
+    a, i_ev, mid_epoch = 0, 0, -1
+    for b in cuts:
+        if b > a:
+            prop.run(a, b, W, out_P, out_C, out_S)
+        while i_ev < len(events) and events[i_ev].epoch == b:
+            ev = events[i_ev]
+            i_ev += 1
+            if ev.kind == EVENT_MID:
+                dw.X[:], dw.S[:] = X[:, :4], S
+                mid_epoch = b
+            elif ev.kind == EVENT_END:
+                # the STM from mid to now: the dwell's mid starts the interval that ends here
+                if a != mid_epoch:
+                    raise RuntimeError(f"dwell ending at cycle {b}: no mid snapshot before it")
+                dw.start_k, dw.phi = ev.start_k, prop.phi_full(b)
+                if ctx.end_dwell(res_rows, b - 1, ev.target, t_s, xs, dw, X, S):
+                    PC[...] = S @ con.cov @ S.T
+            else:
+                q_exec = tcm_execution_covariance(inp.config)
+                P[0, 3:6, 3:6] += q_exec
+                P[1 + PART_PROCESS, 3:6, 3:6] += q_exec
+                burns.append(BurnRow(b, float(t_s[b]), xs[b].copy(), P[0].copy(),
+                                     P[1:].sum(axis=0) + S @ con.cov @ S.T))
+        out_P[:, b, :ns, :ns] = P[:, :ns, :ns]
+        out_C[b, :ns, :ns] = PC[:ns, :ns]
+        out_S[b, :ns] = S[:ns]
+        a = b
+    return LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
+                        dwells=dwells, burns=burns, pulsar_names=su.names, P_consider=out_C)
 
 
 class _Context:
@@ -310,6 +331,7 @@ class _Context:
         self.sun_m = None              # the Sun at every cycle epoch (set by the caller)
         self.H = np.zeros(n)
         self.guard = np.zeros(n)
+        self.eye = np.eye(n)
         # mean photon epoch - mid-dwell grid epoch (a dwell of an odd number of cycles)
         self.dt_epoch_s = (0.5 * n_dwell - n_dwell // 2) * cycle_s
 
@@ -332,7 +354,9 @@ class _Context:
             sig = self.inp.catalogue_model_error[i](age)
         return j, age, sig
 
-    def end_dwell(self, res, k, i, t_s, xs, dw, P, S):
+    def end_dwell(self, res, k, i, t_s, xs, dw, X, S) -> bool:
+        """The dwell ending at cycle k on pulsar i: its row into res.dwells; X (n, 4, n) and S
+        updated in place when it is accepted (True)."""
         mid_k = dw.start_k + self.n_dwell // 2
         t_mid = float(t_s[mid_k])
         row = DwellRow(k + 1, int(i), MeasCode.ACCEPTED)
@@ -340,7 +364,7 @@ class _Context:
         up = self._upload(i, float(t_s[k]), t_mid)
         if up[0] is None:
             row.code = up[1]
-            return P, S
+            return False
         j_up, age, sigma_model = up
         dirs, H = self.dirs, self.H
         dirs.at_epoch(i, t_mid)
@@ -349,15 +373,15 @@ class _Context:
         r_mid = x_mid[0:3]
         meas.guard_row(n_dir, self.ns, self.guard)
         dirs.fill_row(i, r_mid, self.guard)
-        if not meas.ambiguity_ratio(dw.P[0], self.guard, self.period_s[i],
+        if not meas.ambiguity_ratio(dw.X[:, 0], self.guard, self.period_s[i],
                                     self.cfg.filter.ambiguity_n_sigma) < 1.0:
             row.code = MeasCode.CYCLE_AMBIGUITY
-            return P, S
+            return False
         w = float(self.toa.p_detect[i]) * float(self.cfg.filter.gate_probability)
         row.weight, row.sigma_toa_s, row.sigma_model_s = w, float(self.toa.sigma_s[i]), sigma_model
         if not w > 0.0:
             row.code = MeasCode.TOA_FAILED
-            return P, S
+            return False
         partials = delay_partials_s_per_m(r_mid, self.sun_m[mid_k], n_dir, self.inv_d[i])
         h_cb = C_MPS * (1.0 + float(n_dir @ x_mid[3:6]) / C_MPS)
         meas.assemble(-C_MPS * partials, h_cb, self.dt_epoch_s, self.ns, H)
@@ -386,23 +410,26 @@ class _Context:
         if jd >= 0:
             nr = float(n_dir @ r_mid)
             h_c[jd] = 0.5 * (nr * nr - float(r_mid @ r_mid))
-        return self._update(row, dw, H, R_f / w, R_v / w, h_c, P, S)
+        self._update(row, dw, H, R_f / w, R_v / w, h_c, X, S)
+        return True
 
-    def _update(self, row, dw, H, R_f, R_v, h_c, P, S):
-        """The filter's update at mid and the true parts', carried to now through the STM."""
-        P_m = dw.P
-        ph = P_m[0] @ H
+    def _update(self, row, dw, H, R_f, R_v, h_c, X, S):
+        """The filter's update at mid and the true parts', carried to now through the STM:
+        X (n, 4, n; X[:, i] the covariance i) and S changed in place."""
+        X_m = dw.X                                  # (n, 4, n) at mid
+        P_m0 = X_m[:, 0]
+        ph = P_m0 @ H
         K = ph / (float(H @ ph) + R_f)
-        A = np.eye(self.n) - np.outer(K, H)
-        P_mid = _congruence(A, P_m)                 # Joseph form, the filter's gain on all parts
-        KK = np.outer(K, K)
-        P_mid[0] += KK * R_f
-        P_mid[1 + PART_TOA] += KK * R_v
-        P_mid[0] = 0.5 * (P_mid[0] + P_mid[0].T)
-        row.pos_var_reduction_m2 = float(np.trace(P_m[0, :3, :3]) - np.trace(P_mid[0, :3, :3]))
-        S_mid = A @ dw.S - np.outer(K, h_c)
+        A = self.eye - K[:, None] * H[None, :]
+        X_mid = _congruence(A, X_m)                 # Joseph form, the filter's gain on all parts
+        KK = K[:, None] * K[None, :]
+        X_mid[:, 0] += KK * R_f
+        X_mid[:, 1 + PART_TOA] += KK * R_v
+        X_mid[:, 0] = 0.5 * (X_mid[:, 0] + X_mid[:, 0].T)
+        row.pos_var_reduction_m2 = float((P_m0[0, 0] + P_m0[1, 1] + P_m0[2, 2])
+                                         - (X_mid[0, 0, 0] + X_mid[1, 0, 1] + X_mid[2, 0, 2]))
+        S_mid = A @ dw.S - K[:, None] * h_c[None, :]
         phi = dw.phi
-        P = P + _congruence(phi, P_mid - P_m)
-        S = S + phi @ (S_mid - dw.S)
-        P[0] = 0.5 * (P[0] + P[0].T)
-        return P, S
+        X[:, :4] += _congruence(phi, X_mid - X_m)
+        S += phi @ (S_mid - dw.S)
+        X[:, 0] = 0.5 * (X[:, 0] + X[:, 0].T)
