@@ -12,7 +12,13 @@ filter's over the runs: does it reproduce the flight's covariance); with TCMs, t
 covariance of truth - aim). Timing: one closed-loop run of the default cruise
 (`sim.loop.closed_loop.simulate`, seed 1: what `xnav run` does before its files and figures)
 and the covariance analysis of the same scenario (inputs, run, summary), in this process, each
-twice interleaved after a garbage collection (the better of each), and their ratio.
+twice interleaved after a garbage collection (the better of each), and their ratio; wall
+clock, with each side's CPU time beside it (the process's: this machine is shared, and the CPU
+ratio moves less with the others' load) and the load average when the timing ended. Warm for
+both sides after the first call: the imports, the pulsar catalogue (read once per process, as
+one `xnav` command reads it once) and the cruise design's disk cache. Nothing of the
+covariance analysis itself is kept between calls (no cache of its own, in memory or on disk):
+each timed call builds its inputs, reference, schedule and covariances anew.
 
 The statistical bound that goes with a 30-run RMS: the mean of 30 squared 3-D errors has a
 relative standard deviation of about sqrt(2 / (3 * 30)) = 0.15, i.e. 7.5 % on the RMS, so 15 %
@@ -24,6 +30,7 @@ from __future__ import annotations
 import argparse
 import gc
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -102,18 +109,23 @@ def timing() -> dict:
 
     scn = schema.load_default()
     _lincov(scn)                       # imports and caches warm on both sides before timing
-    t_run, t_cov = [], []
+    t_run, t_cov, c_run, c_cov = [], [], [], []
     for _ in range(2):
         gc.collect()                   # each side starts without the other's garbage
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         simulate(scn)
         t_run.append(time.perf_counter() - t)
+        c_run.append(time.process_time() - c)
         gc.collect()
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         _lincov(scn)
         t_cov.append(time.perf_counter() - t)
+        c_cov.append(time.process_time() - c)
     return {"xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
-            "speed_ratio": min(t_run) / min(t_cov), "runs_s": t_run, "covariance_runs_s": t_cov}
+            "speed_ratio": min(t_run) / min(t_cov), "runs_s": t_run, "covariance_runs_s": t_cov,
+            "cpu_xnav_run_simulate_s": min(c_run), "cpu_covariance_s": min(c_cov),
+            "cpu_speed_ratio": min(c_run) / min(c_cov), "covariance_cached_between_calls": False,
+            "load_average_1_5_15_min": list(os.getloadavg())}
 
 
 def main(argv=None) -> int:
