@@ -129,7 +129,8 @@ def test_batched_propagation_equals_the_plain_recursion(constant_states):
     X[:, :4] = P0.transpose(1, 0, 2)
     X[:, 4] = P0[0]                               # a fifth covariance, no process noise
     W[:, 5 * n:] = S0
-    out_P, out_C, out_S = np.zeros((4, K + 1, 9, 9)), np.zeros((K + 1, 9, 9)), np.zeros((K + 1, 9, m))
+    out_P, out_C = np.zeros((4, K + 1, 9, 9)), np.zeros((K + 1, 9, 9))
+    out_S = np.zeros((K + 1, 9, m))
     P, S, Pc = P0, S0, P0[0].copy()
     for a, L_ in zip(starts, lengths):
         prop.run(a, a + L_, W, out_P, out_C, out_S)

@@ -14,7 +14,10 @@ refuse, or the gate reject, enters with its information times its chance of bein
 expected information: a stated approximation of the random acceptance). The update is the
 flight's delayed one (`flightnav.ekf`): applied with the mid-dwell covariance and carried to the
 dwell's end through the accumulated STM, which for the linear system is exactly "update at mid
-and re-propagate".
+and re-propagate". The run finds the schedule first (`sim.analysis.lincov_schedule`: with no
+photons it never depends on the covariance), then propagates the covariances between its events
+(a dwell's mid, its end, a TCM) in batches (`sim.analysis.lincov_propagation`) and changes them
+at each event.
 
 The true error e = x - x_hat obeys, with the filter's gain K (Maybeck 1979, ch. 6; the
 "consider" analysis of Bierman 1977, ch. VIII):
