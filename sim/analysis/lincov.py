@@ -294,6 +294,7 @@ def run_lincov(inp) -> LincovResult:
     for b in cuts:
         if b > a:
             prop.run(a, b, W, out_P, out_C, out_S)
+        changed = False                # the run wrote epoch b; rewritten if an event changes it
         while i_ev < len(events) and events[i_ev].epoch == b:
             ev = events[i_ev]
             i_ev += 1
@@ -307,15 +308,18 @@ def run_lincov(inp) -> LincovResult:
                 dw.start_k, dw.phi = ev.start_k, prop.phi_full(b)
                 if ctx.end_dwell(res_rows, b - 1, ev.target, t_s, xs, dw, X, S):
                     PC[...] = S @ con.cov @ S.T
+                    changed = True
             else:
+                changed = True
                 q_exec = tcm_execution_covariance(inp.config)
                 P[0, 3:6, 3:6] += q_exec
                 P[1 + PART_PROCESS, 3:6, 3:6] += q_exec
                 burns.append(BurnRow(b, float(t_s[b]), xs[b].copy(), P[0].copy(),
                                      P[1:].sum(axis=0) + S @ con.cov @ S.T))
-        out_P[:, b, :ns, :ns] = P[:, :ns, :ns]
-        out_C[b, :ns, :ns] = PC[:ns, :ns]
-        out_S[b, :ns] = S[:ns]
+        if changed:
+            out_P[:, b, :ns, :ns] = P[:, :ns, :ns]
+            out_C[b, :ns, :ns] = PC[:ns, :ns]
+            out_S[b, :ns] = S[:ns]
         a = b
     return LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
                         dwells=dwells, burns=burns, pulsar_names=su.names, P_consider=out_C)

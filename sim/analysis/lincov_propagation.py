@@ -63,6 +63,7 @@ class Propagation:
             raise ValueError("process noise only on the filter's part and the world's")
         d = self.n_move = moving_states(F, Qs, n_nav)
         self.n, self.n_nav = n, n_nav
+        self._phi_full = np.eye(n)
         starts = np.asarray(starts, dtype=np.int64)
         lengths = np.asarray(lengths, dtype=np.int64)
         keep = lengths > 0
@@ -88,11 +89,11 @@ class Propagation:
             self.q[e] = FQF.reshape(B, d, 2, d) + q_step
 
     def phi_full(self, e):
-        """(n, n) Phi of the interval ending at epoch e, the constant states' identity included."""
+        """(n, n) Phi of the interval ending at epoch e, the constant states' identity included
+        (a work array, valid until the next call)."""
         d = self.n_move
-        out = np.eye(self.n)
-        out[:d, :d] = self.phi[e]
-        return out
+        self._phi_full[:d, :d] = self.phi[e]
+        return self._phi_full
 
     def run(self, a, b, W, out_P, out_C, out_S):
         """Carry W from epoch a to b in place, writing epochs a + 1 .. b of out_P
