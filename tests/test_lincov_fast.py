@@ -65,7 +65,7 @@ def _scheduler_state(s):
 
 @pytest.mark.parametrize("changes, tcm_days", [
     ({}, ()),
-    ({"schedule": {"sun_exclusion_deg": 90.0}}, ()),           # turns passed, idle cycles
+    ({"schedule": {"sun_exclusion_deg": 90.0}}, ()),           # turns passed for the Sun
     ({"schedule": {"slew_s": 0.0}}, ()),
     # mid-dwell, on one cycle twice, before t0, after the end
     ({}, (3.3, 7.0, 7.0 + 1e-7, -1.0, 99.0)),
@@ -89,6 +89,21 @@ def test_schedule_events_equal_the_scheduler_stepped_every_cycle(changes, tcm_da
         assert kinds.count(EVENT_TCM) == 4        # the one after the end never comes
         c = tcm_cycles(plain.t_s, tcm)              # in epoch order: -1, 3.3, 7, 7 + 1e-7 days
         assert c[0] == 0 and c[2] == c[3]
+
+
+def test_sun_only_reads_the_suns_row_of_the_full_ephemeris_bit_for_bit():
+    from ephemeris.onboard import OnboardEphemeris
+    from sim.analysis.lincov_schedule import SunOnly
+
+    eph = OnboardEphemeris.load_default()
+    full = np.zeros((len(eph.bodies), 3))
+    one = np.zeros((1, 3))
+    i_sun = list(eph.bodies).index("sun")
+    for t in np.linspace(eph.start_s, eph.end_s, 97):
+        assert SunOnly(eph).positions_into(t, one) == eph.positions_into(t, full) == 0
+        assert np.array_equal(one[0], full[i_sun])
+    assert SunOnly(eph).positions_into(eph.end_s + 1.0, one) == \
+        eph.positions_into(eph.end_s + 1.0, full) != 0
 
 
 def _plain_propagate(F, Qs, a, b, P, S):

@@ -30,7 +30,7 @@ EVENT_MID, EVENT_END, EVENT_TCM = 0, 1, 2
 
 @dataclass
 class Event:
-    epoch: int          # cycle epoch index the event acts at (after the cycle epoch - 1 -> epoch)
+    epoch: int          # cycle epoch it acts at (at the end of cycle epoch - 1)
     kind: int           # EVENT_*
     target: int = -1    # pulsar of the dwell (EVENT_END)
     start_k: int = -1   # first cycle of the dwell (EVENT_END)
