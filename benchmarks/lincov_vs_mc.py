@@ -14,9 +14,21 @@ covariance of truth - aim). Timing: one closed-loop run of the default cruise
 and the covariance analysis of the same scenario (inputs, run, summary), in this process, each
 twice interleaved after a garbage collection (the better of each), and their ratio.
 
-The statistical bound that goes with a 30-run RMS: the mean of 30 squared 3-D errors has a
-relative standard deviation of about sqrt(2 / (3 * 30)) = 0.15, i.e. 7.5 % on the RMS, so 15 %
-is two of its standard deviations at each cycle (and the cycles are correlated over months).
+Seed sets: `--mc-dir` holds the 30-run ensembles of seeds 31-60 (`<variant>.json`); each
+subdirectory `seeds_*/` holds another set of seeds of the same variants (made the same way,
+e.g. `--seeds 61-90 --out benchmarks/lincov_mc/seeds_61_90`). Each set is compared on its own
+and all sets of a variant pooled (their per-cycle means weighted by their run counts).
+
+What a finite ensemble can show: if the analysis's true covariance P were exact, an N-run RMS
+would still scatter about sqrt(tr P) - the sum of N squared 3-D errors is sum_i lambda_i
+chi2_N (lambda_i the eigenvalues of P's position block, Gaussian errors, independent runs) - so
+even an exact analysis lands within 15 % at a cycle only with a probability below one. For each
+set the benchmark states that probability averaged over the cycles
+(`expected_fraction_within_15pct_if_exact`: about 0.87 for 30 runs of the default cruise, whose
+error is dominated by one axis, 0.7 of the variance; about 0.97 for 60 runs) and the fraction of
+cycles whose RMS lies inside the central 95 % of that sampling distribution
+(`fraction_inside_sampling_95pct`: 0.95 expected if the analysis is exact). The draws are seeded
+(chi-square, `SAMPLING_DRAWS` per cycle), so the figures repeat exactly.
 """
 
 from __future__ import annotations
@@ -34,6 +46,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 from lincov_mc_reference import VARIANTS, variant_scenario  # noqa: E402
 
 TOLERANCE = 0.15
+SAMPLING_DRAWS = 2000         # chi-square draws per cycle for the sampling distribution
+SAMPLING_SEED = 20261222
 
 
 def _lincov(scn):
@@ -45,14 +59,58 @@ def _lincov(scn):
     return res, lp.summary(res)
 
 
-def compare(name: str, mc: dict) -> dict:
+def sampling_band(P_pos, n_runs: int, rng):
+    """For each cycle: the chance that an n_runs RMS of Gaussian errors of covariance P_pos
+    (k, 3, 3) is within TOLERANCE of sqrt(tr P_pos) - read as sqrt(tr P) / RMS, as the
+    comparison reads it - and the central 95 % interval of RMS / sqrt(tr P)."""
+    import numpy as np
+
+    lam = np.clip(np.linalg.eigvalsh(P_pos), 0.0, None)            # (k, 3)
+    tr = lam.sum(axis=1)
+    p_in = np.empty(len(tr))
+    lo, hi = np.empty(len(tr)), np.empty(len(tr))
+    for j0 in range(0, len(tr), 500):                               # bounded memory
+        j1 = min(j0 + 500, len(tr))
+        chi = rng.chisquare(n_runs, size=(j1 - j0, SAMPLING_DRAWS, 3))
+        r = np.sqrt(np.einsum("kdi,ki->kd", chi, lam[j0:j1]) / n_runs / tr[j0:j1, None])
+        p_in[j0:j1] = np.mean(np.abs(1.0 / r - 1.0) <= TOLERANCE, axis=1)
+        lo[j0:j1], hi[j0:j1] = np.quantile(r, [0.025, 0.975], axis=1)
+    return p_in, lo, hi
+
+
+def pooled(sets: list) -> dict:
+    """Seed sets of one variant as one ensemble: per-cycle means weighted by the run counts."""
+    import numpy as np
+
+    n = np.array([len(m["seeds"]) for m in sets], dtype=float)
+    seeds = [s for m in sets for s in m["seeds"]]
+    if len(set(seeds)) != len(seeds):
+        raise SystemExit("lincov_vs_mc: seed sets overlap: " + ", ".join(
+            f"{min(m['seeds'])}-{max(m['seeds'])}" for m in sets))
+    k = min(len(m["mean_err2_m2"]) for m in sets)
+    out = dict(sets[0])
+    for key in ("mean_err2_m2", "mean_filter_var_m2"):
+        out[key] = (sum(w * np.asarray(m[key][:k]) for w, m in zip(n, sets)) / n.sum()).tolist()
+    out["seeds"] = seeds
+    for key in ("pos_err_rms_km", "accepted", "delivery_error_km", "predicted_delivery_cov_km2"):
+        if all(key in m for m in sets):
+            out[key] = [v for m in sets for v in m[key]]
+    return out
+
+
+def seed_label(seeds) -> str:
+    s = sorted(seeds)
+    return f"{s[0]}-{s[-1]}" if s == list(range(s[0], s[-1] + 1)) else ",".join(map(str, s))
+
+
+def compare(name: str, mc: dict, lincov=None) -> dict:
     import numpy as np
 
     from ephemeris.constants import DAY_S
     from sim.analysis.arrival import ellipse_3sigma_km
     from sim.analysis.lincov_products import EARLY_DAYS, pos_sigma_m
 
-    res, summ = _lincov(variant_scenario(name))
+    res, summ = lincov if lincov is not None else _lincov(variant_scenario(name))
     # a run's record of cycle j holds the state at the cycle's end, epoch j + 1 of the analysis
     st, sf = pos_sigma_m(res.P_true)[1:], pos_sigma_m(res.P_filter)[1:]
     rms = np.sqrt(np.array(mc["mean_err2_m2"]))
@@ -63,7 +121,7 @@ def compare(name: str, mc: dict) -> dict:
     days = (res.t_s[1:k + 1] - res.inputs.t0_s) / DAY_S
     late = days >= EARLY_DAYS
     out = {"variant": name, "changes": VARIANTS[name][1], "scenario": VARIANTS[name][0],
-           "seeds": f"{min(mc['seeds'])}-{max(mc['seeds'])}", "n_runs": len(mc["seeds"]),
+           "seeds": seed_label(mc["seeds"]), "n_runs": len(mc["seeds"]),
            "n_epochs": int(k),
            "fraction_within_15pct": float(np.mean(np.abs(ratio - 1) <= TOLERANCE)),
            "median_ratio_lincov_over_mc": float(np.median(ratio)),
@@ -77,6 +135,11 @@ def compare(name: str, mc: dict) -> dict:
            "mc_pos_err_rms_km_median": float(np.median(mc["pos_err_rms_km"])),
            "accepted_mc_mean": float(np.mean(mc["accepted"])),
            "accepted_lincov_expected": summ["expected_accepted"]}
+    p_in, lo, hi = sampling_band(res.P_true[1:k + 1, :3, :3], len(mc["seeds"]),
+                                 np.random.default_rng(SAMPLING_SEED))
+    mc_over = rms / np.sqrt(np.trace(res.P_true[1:k + 1, :3, :3], axis1=1, axis2=2))
+    out["expected_fraction_within_15pct_if_exact"] = float(np.mean(p_in))
+    out["fraction_inside_sampling_95pct"] = float(np.mean((mc_over >= lo) & (mc_over <= hi)))
     if "delivery_error_km" in mc and "bplane_delivery" in summ:
         d = np.array(mc["delivery_error_km"])
         a, b, ang = ellipse_3sigma_km(np.cov(d.T))
@@ -122,13 +185,18 @@ def main(argv=None) -> int:
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-timing", action="store_true")
     args = ap.parse_args(argv)
-    out = {"variants": []}
+    out = {"variants": [], "pooled": []}
+    root = Path(args.mc_dir)
     for name in VARIANTS:
-        path = Path(args.mc_dir) / f"{name}.json"
-        if path.is_file():
-            out["variants"].append(compare(name, json.loads(path.read_text())))
-        else:
-            out["variants"].append({"variant": name, "missing": str(path)})
+        paths = [p / f"{name}.json" for p in [root] + sorted(root.glob("seeds_*"))]
+        sets = [json.loads(p.read_text()) for p in paths if p.is_file()]
+        if not sets:
+            out["variants"].append({"variant": name, "missing": str(paths[0])})
+            continue
+        lc = _lincov(variant_scenario(name))
+        out["variants"].extend(compare(name, m, lc) for m in sets)
+        if len(sets) > 1:
+            out["pooled"].append(compare(name, pooled(sets), lc))
     if not args.no_timing:
         out["timing"] = timing()
     print(json.dumps(out) if args.json else json.dumps(out, indent=2))

@@ -3,7 +3,8 @@
 The flight filter's covariance along the scenario's reference trajectory and schedule, with no
 photons (`sim.analysis.lincov`), and the true error covariance with the world's differences from
 the filter as consider parameters: per-epoch 1-sigma (ICRF norm and RTN), the error budget, the
-information share per pulsar, the B-plane after the last TCM.
+information share per pulsar, the B-plane after the last TCM, and the covariance mapped to the
+Mars B-plane from each epoch of the cruise (`sim.analysis.lincov_bplane`).
 """
 
 from __future__ import annotations
@@ -44,9 +45,13 @@ def write_products(out: Path, res, summ: dict, plots: bool) -> dict:
     import numpy as np
 
     from ephemeris.constants import C_MPS, DAY_S
+    from sim.analysis import lincov_bplane as lb
     from sim.analysis import lincov_products as lp
 
     out.mkdir(parents=True, exist_ok=True)
+    hist = lb.bplane_history(res)
+    if hist is not None:
+        summ["bplane_mapped"] = lb.summary_rows(hist)
     (out / "covariance.json").write_text(json.dumps(summ, indent=2) + "\n")
     days = (res.t_s - res.inputs.t0_s) / DAY_S
     Pt, Pf = res.P_true, res.P_filter
@@ -58,9 +63,18 @@ def write_products(out: Path, res, summ: dict, plots: bool) -> dict:
                header="day,pos_sigma_true_km,pos_sigma_filter_km,radial_true_km,"
                       "transverse_true_km,normal_true_km,vel_sigma_true_mps,clock_sigma_true_us")
     paths = {"summary": str(out / "covariance.json"), "sigma_csv": str(out / "sigma.csv")}
+    if hist is not None:
+        paths["bplane_csv"] = lb.write_csv(hist, out / "bplane.csv")
     if plots:
         paths["plot"] = lp.plot_sigmas(res, out / "covariance.png")
+        if hist is not None:
+            tcm = [(b.epoch_s - res.inputs.t0_s) / DAY_S for b in res.burns]
+            paths["bplane_plot"] = lb.plot(hist, out / "bplane.png", scn_title(res), tcm)
     return paths
+
+
+def scn_title(res) -> str:
+    return f"{res.inputs.scenario.name}: B-plane 3-sigma mapped from each day's knowledge"
 
 
 def run(args) -> int:
