@@ -4,7 +4,8 @@
 
 For each variant of `benchmarks/lincov_mc_reference.py` whose ensemble file is in `--mc-dir`
 (made there once, on seeds 31-60, by that script; this one never runs an ensemble): the
-covariance analysis's true position 1-sigma at every cycle of the cruise against the ensemble's
+covariance analysis's (with the world's ephemeris offsets as consider parameters, as the runs'
+world has them: `xnav covariance --ephemeris-errors`) true position 1-sigma at every cycle of the cruise against the ensemble's
 RMS 3-D position error at the same cycle, the fraction of cycles within 15 % and the median
 ratio; the same for the filter's own sigma (the analysis's against the mean of the flight
 filter's over the runs: does it reproduce the flight's covariance); with TCMs, the B-plane
@@ -18,7 +19,8 @@ ratio moves less with the others' load) and the load average when the timing end
 both sides after the first call: the imports, the pulsar catalogue (read once per process, as
 one `xnav` command reads it once) and the cruise design's disk cache. Nothing of the
 covariance analysis itself is kept between calls (no cache of its own, in memory or on disk):
-each timed call builds its inputs, reference, schedule and covariances anew.
+each timed call builds its inputs, reference, schedule and covariances anew. The timed analysis
+is the default command's (no ephemeris offsets); the CPU time with them is given beside it.
 
 Seed sets: `--mc-dir` holds the 30-run ensembles of seeds 31-60 (`<variant>.json`); each
 subdirectory `seeds_*/` holds another set of seeds of the same variants (made the same way,
@@ -57,12 +59,12 @@ SAMPLING_DRAWS = 2000         # chi-square draws per cycle for the sampling dist
 SAMPLING_SEED = 20261222
 
 
-def _lincov(scn):
+def _lincov(scn, ephemeris_errors: bool = False):
     from sim.analysis import lincov_products as lp
     from sim.analysis.lincov import run_lincov
     from sim.analysis.lincov_inputs import build_inputs
 
-    res = run_lincov(build_inputs(scn))
+    res = run_lincov(build_inputs(scn, ephemeris_errors=ephemeris_errors))
     return res, lp.summary(res)
 
 
@@ -172,7 +174,8 @@ def timing() -> dict:
 
     scn = schema.load_default()
     _lincov(scn)                       # imports and caches warm on both sides before timing
-    t_run, t_cov, c_run, c_cov = [], [], [], []
+    _lincov(scn, ephemeris_errors=True)
+    t_run, t_cov, c_run, c_cov, c_eph = [], [], [], [], []
     for _ in range(2):
         gc.collect()                   # each side starts without the other's garbage
         t, c = time.perf_counter(), time.process_time()
@@ -184,7 +187,12 @@ def timing() -> dict:
         _lincov(scn)
         t_cov.append(time.perf_counter() - t)
         c_cov.append(time.process_time() - c)
-    return {"xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
+        gc.collect()
+        c = time.process_time()
+        _lincov(scn, ephemeris_errors=True)
+        c_eph.append(time.process_time() - c)
+    return {"cpu_covariance_with_ephemeris_errors_s": min(c_eph),
+            "cpu_speed_ratio_with_ephemeris_errors": min(c_run) / min(c_eph),"xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
             "speed_ratio": min(t_run) / min(t_cov), "runs_s": t_run, "covariance_runs_s": t_cov,
             "cpu_xnav_run_simulate_s": min(c_run), "cpu_covariance_s": min(c_cov),
             "cpu_speed_ratio": min(c_run) / min(c_cov), "covariance_cached_between_calls": False,
@@ -205,7 +213,7 @@ def main(argv=None) -> int:
         if not sets:
             out["variants"].append({"variant": name, "missing": str(paths[0])})
             continue
-        lc = _lincov(variant_scenario(name))
+        lc = _lincov(variant_scenario(name), ephemeris_errors=True)   # the runs' world has them
         out["variants"].extend(compare(name, m, lc) for m in sets)
         if len(sets) > 1:
             out["pooled"].append(compare(name, pooled(sets), lc))

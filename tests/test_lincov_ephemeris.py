@@ -44,7 +44,7 @@ def _integrate(eph, x0, t0, t1, shift):
 @pytest.fixture(scope="module")
 def reference():
     """The default cruise's analysis (its reference trajectory at every cycle)."""
-    inp = build_inputs(schema.load_default())
+    inp = build_inputs(schema.load_default(), ephemeris_errors=True)
     return inp, run_lincov(inp)
 
 
@@ -102,3 +102,26 @@ def test_no_offsets_in_the_idealised_world():
     assert le.offset_sigmas_km(scn) == {}
     assert set(le.offset_sigmas_km(schema.load_default())) == {"sun", "earth", "mars",
                                                                "jupiter"}
+
+
+def test_reduced_forcing_keeps_the_open_loop_covariance(reference):
+    """The reduction (per body, the parameter directions that matter) against the full 9 terms
+    per body: the free-fall open-loop position covariance S C S^T at the cruise's end, and every
+    10 days, equal to 1e-5 of its trace (what the dropped directions can carry: < 1e-6)."""
+    inp, res = reference
+    cycle = float(inp.config.cycle_s)
+    sig = inp.true.ephemeris_error_km
+    assert set(sig) == {"sun", "earth", "mars", "jupiter"}
+    _, var, G = le.forcing(inp.ephemeris, sig, res.x_ref, res.t_s, cycle)
+    groups, var_r, G_r = le.reduced_forcing(inp.ephemeris, sig, res.x_ref, res.t_s, cycle)
+    assert G_r.shape[2] < G.shape[2] and np.all(var_r == 1.0)
+    assert [g[0] for g in groups] == ["ephemeris sun", "ephemeris earth"]
+    t = res.t_s
+    for k_end in range(0, len(t) - 1, int(10 * DAY_S // cycle))[1:]:
+        lever = (t[k_end] - t[1:k_end + 1])[:, None, None]
+
+        def open_loop(Gx, v):
+            s = (Gx[:k_end, 0:3] + lever * Gx[:k_end, 3:6]).sum(axis=0)       # (3, m)
+            return (s * v) @ s.T
+        full, red = open_loop(G, var), open_loop(G_r, var_r)
+        assert np.max(np.abs(full - red)) < 1e-5 * np.trace(full)

@@ -173,7 +173,8 @@ def test_batched_propagation_equals_the_plain_recursion(constant_states):
 
 def _plain_run(inp):
     """The covariance run as a per-cycle loop: the flight scheduler asked every cycle on the
-    full ephemeris, each covariance propagated on its own, S C S^T formed at every cycle."""
+    full ephemeris, each covariance propagated on its own, S = F S + forcing per cycle, S C S^T
+    formed at every cycle."""
     su = L._setup(inp, ephemeris_for_schedule=inp.ephemeris)
     n, con, ctx, t_s, xs, F, Qs, sched = su.n, su.con, su.ctx, su.t_s, su.xs, su.F, su.Qs, su.sched
     K, m = len(t_s) - 1, con.m
@@ -191,6 +192,8 @@ def _plain_run(inp):
         for i in range(4):
             P[i] = F[k] @ P[i] @ F[k].T + Qs[i]
         S = F[k] @ S
+        if su.forcing is not None:             # the ephemeris offsets' pull on the dynamics
+            S[:6, con.eph0:] += su.forcing[k]
         if observing:
             if k + 1 == start_k + half:
                 dw.X[:], dw.S[:], phi, have_mid = P.transpose(1, 0, 2), S, np.eye(n), True
@@ -228,7 +231,8 @@ def _cov_close(got, want):
 @pytest.mark.parametrize("name, days", [("default", 40.0), ("cruise_to_mars_tcm", 70.0)])
 def test_run_lincov_equals_the_plain_per_cycle_loop(name, days):
     base = schema.load_default() if name == "default" else schema.load(name)
-    inp = build_inputs(base.replace(scenario={"days": days}))
+    # the default with the ephemeris offsets as consider parameters: the forced columns of S
+    inp = build_inputs(base.replace(scenario={"days": days}), ephemeris_errors=True)
     res = L.run_lincov(inp)
     P, S, dwells, burns = _plain_run(inp)
     ns = res.P_filter.shape[-1]
@@ -254,3 +258,4 @@ def test_run_lincov_equals_the_plain_per_cycle_loop(name, days):
     # parameters on the default, TCMs on the other
     assert sum(d.code == 1 for d in dwells) > 20
     assert res.consider_cov.size > 0 if name == "default" else len(burns) == 2
+    assert (len(res.forced_indices) > 0) == (name == "default")   # ephemeris offsets: realistic

@@ -58,6 +58,7 @@ from flightnav.scheduler import Scheduler
 from flightnav.state_model import StateModel
 from flightnav.status import MeasCode
 from flightnav.upload_covariance import model_error_sigma_s
+from sim.analysis.lincov_ephemeris import reduced_forcing as ephemeris_forcing
 from sim.analysis.lincov_propagation import Propagation
 from sim.analysis.lincov_reference import reference_stms
 from sim.analysis.lincov_schedule import EVENT_END, EVENT_MID, SunOnly, schedule_events
@@ -102,14 +103,21 @@ class LincovResult:
     dwells: list = field(default_factory=list)
     burns: list = field(default_factory=list)
     pulsar_names: tuple = ()
-    # (K + 1, 9, 9) S C S^T as `run_lincov` propagates it (set at each update from S, carried
-    # with the covariances between); None: `consider_part` computes it from S_nav
+    # (K + 1, 9, 9) S C S^T of the unforced consider parameters as `run_lincov` propagates it
+    # (set at each update from S, carried with the covariances between); None: `consider_part`
+    # computes it from S_nav
     P_consider: np.ndarray | None = None
+    forced_indices: list = field(default_factory=list)   # consider columns that force the state
 
     @functools.cached_property
     def P_true(self) -> np.ndarray:
         """(K + 1, 9, 9) true error covariance of the navigation states (computed once)."""
-        P = self.consider_part() if self.P_consider is None else self.P_consider.copy()
+        if self.P_consider is None:
+            P = self.consider_part()
+        else:
+            P = self.P_consider.copy()
+            if self.forced_indices:
+                P += self.consider_part(self.forced_indices)
         P += self.P_random.sum(axis=0)
         return P
 
@@ -122,14 +130,19 @@ class LincovResult:
         if m == 0:
             return np.zeros((k, r, r))
         S = np.ascontiguousarray(S)
+        if np.array_equal(C, np.eye(m)):         # unit-variance parameters (the ephemeris')
+            return np.matmul(S, S.transpose(0, 2, 1))
         SC = (S.reshape(k * r, m) @ C).reshape(k, r, m)
         return np.matmul(SC, S.transpose(0, 2, 1))
 
 
 class _Consider:
-    """Consider parameters: one (phase, F0, F1) block per upload, one 1/D per pulsar."""
+    """Consider parameters: one (phase, F0, F1) block per upload, one 1/D per pulsar, then the
+    ephemeris offsets' terms (`sim.analysis.lincov_ephemeris`), which also force the dynamics:
+    their share S C S^T is not carried with the covariances (the forcing is not a congruence)
+    but formed from S at the end (`LincovResult.P_true`)."""
 
-    def __init__(self, inp, names):
+    def __init__(self, inp, names, eph_groups=(), eph_var=()):
         self.groups, blocks, self.upload_index, self.dist_index = [], [], [], []
         m = 0
         for i, ups in enumerate(inp.uploads):
@@ -151,6 +164,12 @@ class _Consider:
                 m += 1
             else:
                 self.dist_index.append(-1)
+        self.eph0 = m                  # first ephemeris column
+        for name, idx in eph_groups:
+            self.groups.append((name, [m + j for j in idx]))
+        if len(eph_var):
+            blocks.append(np.diag(eph_var))
+            m += len(eph_var)
         self.m = m
         self.cov = np.zeros((m, m))
         j = 0
@@ -158,6 +177,10 @@ class _Consider:
             d = b.shape[0]
             self.cov[j:j + d, j:j + d] = b
             j += d
+        self.cov_carried = self.cov.copy()
+        self.cov_carried[self.eph0:, :] = 0.0
+        self.cov_carried[:, self.eph0:] = 0.0
+        self.forced_indices = list(range(self.eph0, m))
 
 
 class _Rows:
@@ -210,6 +233,7 @@ class _Setup:
     t_s: np.ndarray                    # (K + 1,) cycle epochs
     xs: np.ndarray                     # (K + 1, n) reference states
     F: np.ndarray                      # (K, n, n) STM of each cycle
+    forcing: np.ndarray | None         # (K, 6, m_e) per-cycle d[r, v]/d(ephemeris terms)
     P_init: np.ndarray                 # (4, n, n) filter's and random parts' at t0
     Qs: np.ndarray                     # (4, n, n) process noise per cycle of each
     tcm_s: list                        # TCM epochs
@@ -234,11 +258,17 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     names = tuple(p.name for p in inp.pulsars)
     toa = ExpectedToa(inp.templates, inp.rate_src_hz, inp.rate_bkg_hz,
                       [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s)
-    con = _Consider(inp, names)
     K_tot = inp.n_cycles
     x0 = np.zeros(n)
     x0[:ns] = inp.x_ref0[:ns]
     xs, F = reference_stms(model, x0, inp.t0_s, cycle_s, K_tot)
+    t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
+    forcing = None
+    eph_groups, eph_var = (), ()
+    if inp.true.ephemeris_error_km:
+        eph_groups, eph_var, forcing = ephemeris_forcing(
+            inp.ephemeris, inp.true.ephemeris_error_km, xs, t_s, cycle_s)
+    con = _Consider(inp, names, eph_groups, eph_var)
     # P[0]: the filter's covariance; P[1 + PART_*]: the true error's random parts
     P_init = np.zeros((4, n, n))
     P_init[0, :ns, :ns] = inp.P0[:ns, :ns]
@@ -249,12 +279,11 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     Qs = np.zeros((4, n, n))
     Qs[0] = model.process_noise(cycle_s)
     Qs[1 + PART_PROCESS] = _true_process_noise(inp, Qs[0], cycle_s)
-    t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
     ctx = _Context(inp, cfg, dirs, toa, con, ns, n, n_dwell, cycle_s)
     ctx.sun_m = np.asarray(inp.ephemeris.position("sun", t_s), dtype=float).reshape(-1, 3)
     tcm = [float(t) for t in cfg.guidance.tcm_epochs_s] if inp.guidance else []
     sched.begin_next(0, t_s[0], xs[0, 0:3])
-    return _Setup(ns, n, con, sched, ctx, t_s, xs, F, P_init, Qs, tcm, names)
+    return _Setup(ns, n, con, sched, ctx, t_s, xs, F, forcing, P_init, Qs, tcm, names)
 
 
 def tcm_execution_covariance(cfg) -> np.ndarray:
@@ -274,7 +303,8 @@ def run_lincov(inp) -> LincovResult:
     # the covariance is changed only at the events' epochs; between two of them it is propagated
     # as one batch (`sim.analysis.lincov_propagation`)
     cuts = sorted({e.epoch for e in events} | {K_tot})
-    prop = Propagation(su.F, su.Qs, [0] + cuts[:-1], np.diff([0] + cuts), ns)
+    prop = Propagation(su.F, su.Qs, [0] + cuts[:-1], np.diff([0] + cuts), ns,
+                       forcing=su.forcing, forcing_col0=con.eph0)
     # W: the four covariances and the consider part side by side, W[a, i n + b] = P[i][a, b],
     # then S (the layout of `Propagation.run`); X (n, 5, n), P (4, n, n), PC and S are views
     W = np.zeros((n, 5 * n + m))
@@ -307,7 +337,7 @@ def run_lincov(inp) -> LincovResult:
                     raise RuntimeError(f"dwell ending at cycle {b}: no mid snapshot before it")
                 dw.start_k, dw.phi = ev.start_k, prop.phi_full(b)
                 if ctx.end_dwell(res_rows, b - 1, ev.target, t_s, xs, dw, X, S):
-                    PC[...] = S @ con.cov @ S.T
+                    PC[...] = S @ con.cov_carried @ S.T
                     changed = True
             else:
                 changed = True
@@ -322,7 +352,8 @@ def run_lincov(inp) -> LincovResult:
             out_S[b, :ns] = S[:ns]
         a = b
     return LincovResult(inp, t_s, xs, out_P[0], out_P[1:], out_S, con.cov, con.groups,
-                        dwells=dwells, burns=burns, pulsar_names=su.names, P_consider=out_C)
+                        dwells=dwells, burns=burns, pulsar_names=su.names, P_consider=out_C,
+                        forced_indices=con.forced_indices)
 
 
 class _Context:

@@ -17,6 +17,14 @@ c^3 times a relative change ~ 300 m / 1 AU is ~2e-14 s, far below a TOA's noise,
 measurement's own sensitivity to them is left out (stated here and in the README).
 `tests/test_lincov_ephemeris.py` checks the forcing against two point-mass integrations by
 scipy, with and without a displaced Sun.
+
+Of the 9 terms per body few matter over a cruise of months (a sinusoid at Jupiter's 12 years is
+a constant and a drift), so `reduced_forcing` keeps, per body, the directions of its parameter
+space (unit-variance combinations, from the SVD of its forcing weighted by the free-fall lever
+to the cruise's end, r(T) += G_r + (T - t) G_v) whose open-loop effect reaches `REL_TOL` of the
+largest of any body: on the default cruise 12 of the 36 (the Earth's and the Sun's first six;
+Mars and Jupiter none, their largest at 3.5e-4 and 1.9e-4 of the Earth's). What is dropped is
+below 1e-3 of the largest in amplitude, 1e-6 in variance.
 """
 
 from __future__ import annotations
@@ -79,3 +87,51 @@ def forcing(ephemeris, sigmas_km: dict, xs: np.ndarray, t_s: np.ndarray, cycle_s
         var[9 * j:9 * j + 9] = (sigmas_km[body] * 1e3) ** 2 / 3.0
         groups.append((f"ephemeris {body}", list(range(9 * j, 9 * j + 9))))
     return groups, var, G
+
+
+REL_TOL = 1e-3       # directions below this share of the largest open-loop effect are dropped
+
+
+def reduced_forcing(ephemeris, sigmas_km: dict, xs: np.ndarray, t_s: np.ndarray,
+                    cycle_s: float, rel_tol: float = REL_TOL):
+    """`forcing` in unit-variance parameters, per body only the directions that matter (see the
+    module docstring): (groups, variances (all 1), G (K, 6, r)). Built from each body's tidal
+    tensors and its three basis functions without forming the full (K, 6, 9) block: the
+    lever-weighted block is w_k T_k (x) f_k with w_k = dt^2 / 2 + (T - t_k+1) dt, so its Gram
+    matrix is sum_k w_k^2 (f_k f_k^T) (x) (T_k^T T_k)."""
+    bodies = [b for b in OFFSET_BODIES if b in sigmas_km]
+    K = len(t_s) - 1
+    if not bodies:
+        return [], np.zeros(0), np.zeros((K, 6, 0))
+    t_mid = t_s[:-1] + 0.5 * cycle_s
+    w2 = (0.5 * cycle_s ** 2 + (t_s[-1] - t_s[1:]) * cycle_s) ** 2
+    per_body = []
+    for body in bodies:
+        T = tidal_tensors(ephemeris, body, xs[:-1, 0:3], t_s[:-1])
+        w = 2.0 * math.pi / (ORBIT_PERIOD_DAYS[body] * DAY_S)
+        f = np.stack([np.ones(K), np.cos(w * t_mid), np.sin(w * t_mid)], axis=1)   # (K, 3)
+        f *= sigmas_km[body] * 1e3 / math.sqrt(3.0)            # unit-variance parameters
+        TT = np.matmul(T.transpose(0, 2, 1), T).reshape(K, 9)            # (ij)
+        ff = (f[:, :, None] * f[:, None, :]).reshape(K, 9) * w2[:, None]  # (pq)
+        gram = (ff.T @ TT).reshape(3, 3, 3, 3).transpose(0, 2, 1, 3).reshape(9, 9)
+        lam, V = np.linalg.eigh(gram)
+        order = np.argsort(lam)[::-1]
+        per_body.append((body, T, f, np.sqrt(np.maximum(lam[order], 0.0)), V[:, order]))
+    top = max(float(sv[0]) for *_, sv, _ in per_body)
+    groups, cols, m = [], [], 0
+    for body, T, f, sv, V in per_body:
+        keep = sv >= rel_tol * top
+        r = int(keep.sum())
+        if r == 0:
+            continue
+        # parameter index p * 3 + j (term p, axis j): X_k = sum_p f_kp T_k V[p block]
+        # column p * 3 + j of (T (x) f)_k is f_kp T_k[:, j]
+        Tf = (f[:, None, :, None] * T[:, :, None, :]).reshape(K, 3, 9)
+        X = Tf @ V[:, keep]
+        Gb = np.empty((K, 6, r))
+        Gb[:, 0:3] = 0.5 * cycle_s ** 2 * X
+        Gb[:, 3:6] = cycle_s * X
+        groups.append((f"ephemeris {body}", list(range(m, m + r))))
+        cols.append(Gb)
+        m += r
+    return groups, np.ones(m), np.concatenate(cols, axis=2)

@@ -27,6 +27,7 @@ from ephemeris.pulsars import load_catalogue, timing_model_error_s
 from ephemeris.timescales import MissionTime, utc_to_mission
 from flightnav.cycle_grid import cycle_at_s
 from flightnav.pulse_template import PulseTemplate
+from sim.analysis.lincov_ephemeris import offset_sigmas_km
 from sim.ground.flight_load import initial_sigmas
 from sim.scenario.specs import ground_spec, navigator_config
 from sim.truth.cruise_design import cached_or_new_design
@@ -64,6 +65,7 @@ class TrueWorld:
     inv_distance_sigma_1_m: np.ndarray = field(default_factory=lambda: np.zeros(0))
     srp_scale_error_rms: float | None = None   # None: the filter's prior (truth drawn from it)
     model_error_consider: bool = False   # upload errors are constant over an upload's life
+    ephemeris_error_km: dict = field(default_factory=dict)   # body -> 1-sigma offset amplitude
 
 
 @dataclass
@@ -173,7 +175,7 @@ def _uploads(scn, ground, pulsars, t0_s):
     return out
 
 
-def _true_world(scn, pulsars, estimate_srp: bool) -> TrueWorld:
+def _true_world(scn, pulsars, estimate_srp: bool, ephemeris_errors: bool) -> TrueWorld:
     tr, f = scn.truth, scn.filter
     realistic = not tr.idealised
     fmax = tr.clock_noise_factor_max
@@ -200,11 +202,14 @@ def _true_world(scn, pulsars, estimate_srp: bool) -> TrueWorld:
                                "analysis supports an estimated SRP scale only")
     return TrueWorld(clock_noise_factor=factor, accel_psd_m2_s3=psd, inv_distance_sigma_1_m=inv_d,
                      srp_scale_error_rms=srp_rms,
-                     model_error_consider=scn.uploads.source == "ground_fit")
+                     model_error_consider=scn.uploads.source == "ground_fit",
+                     ephemeris_error_km=offset_sigmas_km(scn) if ephemeris_errors else {})
 
 
-def build_inputs(scn) -> LincovInputs:
-    """The analysis inputs of scenario `scn` (see the module docstring)."""
+def build_inputs(scn, ephemeris_errors: bool = False) -> LincovInputs:
+    """The analysis inputs of scenario `scn` (see the module docstring). `ephemeris_errors`: the
+    world's ephemeris offsets as consider parameters (`sim.analysis.lincov_ephemeris`; about a
+    third more time for 1.2 % of the final position variance on the default cruise)."""
     t0, r0, v0 = _initial_reference(scn)
     config = navigator_config(scn, t0)
     ground = ground_spec(scn)
@@ -229,5 +234,5 @@ def build_inputs(scn) -> LincovInputs:
         rate_src_hz=src, rate_bkg_hz=bkg, uploads=_uploads(scn, ground, pulsars, t0_s),
         catalogue_model_error=[(lambda a, p=p: float(timing_model_error_s(p, max(a, 0.0))))
                                for p in pulsars],
-        true=_true_world(scn, pulsars, bool(scn.filter.estimate_srp_scale)),
+        true=_true_world(scn, pulsars, bool(scn.filter.estimate_srp_scale), ephemeris_errors),
         n_cycles=n_cycles, guidance=bool(scn.guidance.enabled))

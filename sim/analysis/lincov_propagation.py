@@ -6,10 +6,12 @@ S <- F_k S. Over the L cycles of such an interval from epoch a, with Phi_j = F_{
 (the cycles' STMs multiplied in the order the per-cycle loop multiplied them) and
 Qacc_j = F_{a+j-1} Qacc_{j-1} F_{a+j-1}^T + Q (Qacc_0 = 0: the process noise gathered since a),
 
-    P_{a+j} = Phi_j P_a Phi_j^T + Qacc_j,      S_{a+j} = Phi_j S_a,
+    P_{a+j} = Phi_j P_a Phi_j^T + Qacc_j,      S_{a+j} = Phi_j S_a + Gacc_j,
 
-the same sums as the per-cycle recursion, associated otherwise (equal to rounding). Phi and
-Qacc depend on the STMs and Q alone, not on the covariance, so they are built for every
+the same sums as the per-cycle recursion, associated otherwise (equal to rounding); Gacc_j =
+F_{a+j-1} Gacc_{j-1} + G_{a+j-1} gathers the forcing of the consider parameters that act on the
+dynamics (the ephemeris offsets' columns of S; zero for the others). Phi, Qacc and Gacc depend
+on the STMs, Q and the forcing alone, not on the covariance, so they are built for every
 interval at once before the covariance is run (one batched product per cycle of the longest
 interval); the run then costs a few array operations per interval instead of per cycle.
 
@@ -53,9 +55,11 @@ class Propagation:
         The intervals [start, start + length) of cycles, disjoint and covering 0 .. K.
     n_nav : int
         The navigation states (first `n_nav`), the only ones that may move.
+    forcing : ndarray (K, 6, m_e), optional
+        Each cycle's addition to rows 0..5 of S's columns forcing_col0 .. forcing_col0 + m_e.
     """
 
-    def __init__(self, F, Qs, starts, lengths, n_nav: int):
+    def __init__(self, F, Qs, starts, lengths, n_nav: int, forcing=None, forcing_col0: int = 0):
         K, n, _ = F.shape
         if n_nav > min(n, 9):
             raise ValueError("at most 9 navigation states, and no more than the filter's")
@@ -77,6 +81,10 @@ class Propagation:
         e = starts + 1
         self.phi[e] = Fm[starts]
         self.q[e] = q_step
+        self.g, self.g_col0 = None, int(forcing_col0)
+        if forcing is not None and forcing.shape[-1]:
+            self.g = np.zeros((K + 1, d, forcing.shape[-1]))
+            self.g[e, :6] = forcing[starts]
         for j in range(1, int(lengths.max()) if len(lengths) else 0):
             e = starts[lengths > j] + j + 1
             Fj = Fm[e - 1]
@@ -87,6 +95,9 @@ class Propagation:
             FQ = np.matmul(Fj, self.q[e - 1].reshape(B, d, 2 * d))
             FQF = np.matmul(FQ.reshape(B, 2 * d, d), Fj.transpose(0, 2, 1))
             self.q[e] = FQF.reshape(B, d, 2, d) + q_step
+            if self.g is not None:
+                self.g[e] = np.matmul(Fj, self.g[e - 1])
+                self.g[e, :6] += forcing[e - 1]
 
     def phi_full(self, e):
         """(n, n) Phi of the interval ending at epoch e, the constant states' identity included
@@ -112,6 +123,10 @@ class Propagation:
         out_P[:, a + 1:b + 1, :ns, :ns] = Z[:, :ns, :4, :ns].transpose(2, 0, 1, 3)
         out_C[a + 1:b + 1, :ns, :ns] = Z[:, :ns, 4, :ns]
         out_S[a + 1:b + 1, :ns] = T[:, :ns, w_cov:]
+        if self.g is not None:
+            c0 = self.g_col0
+            T[:, :, w_cov + c0:] += self.g[a + 1:b + 1]
+            out_S[a + 1:b + 1, :ns, c0:] = T[:, :ns, w_cov + c0:]
         X = W[:, :w_cov].reshape(n, 5, n)
         X[:d, :, :d] = Z[-1]
         if d < n:

@@ -24,7 +24,12 @@ def add_arguments(parser) -> None:
     parser.add_argument("--days", type=float, default=None, help="override [scenario].days")
     parser.add_argument("--out", default=None, metavar="DIR",
                         help="output directory (default: out/<scenario name>_covariance)")
-    parser.add_argument("--no-plots", action="store_true", help="skip the PNG figure")
+    parser.add_argument("--ephemeris-errors", action="store_true",
+                        help="the realistic world's ephemeris offsets ([truth] ephemeris_error_*"
+                             "_km) as consider parameters in the true covariance (about a third "
+                             "more time; 1.2 %% of the final position variance on the default "
+                             "cruise)")
+    parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
 
@@ -84,7 +89,7 @@ def run(args) -> int:
     from sim.analysis.lincov_inputs import build_inputs
 
     scn = load_scenario(args)
-    res = run_lincov(build_inputs(scn))
+    res = run_lincov(build_inputs(scn, ephemeris_errors=args.ephemeris_errors))
     summ = lp.summary(res)
     out = Path(args.out) if args.out else Path("out") / f"{scn.name}_covariance"
     paths = write_products(out, res, summ, plots=not args.no_plots)
