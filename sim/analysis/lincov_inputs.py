@@ -209,7 +209,7 @@ def _true_world(scn, pulsars, estimate_srp: bool, ephemeris_errors: bool) -> Tru
 def build_inputs(scn, ephemeris_errors: bool = False) -> LincovInputs:
     """The analysis inputs of scenario `scn` (see the module docstring). `ephemeris_errors`: the
     world's ephemeris offsets as consider parameters (`sim.analysis.lincov_ephemeris`; about a
-    third more time for 1.2 % of the final position variance on the default cruise)."""
+    half again the time for 1.2 % of the final position variance on the default cruise)."""
     t0, r0, v0 = _initial_reference(scn)
     config = navigator_config(scn, t0)
     ground = ground_spec(scn)

@@ -129,6 +129,7 @@ def summary(res, every_days: float = 10.0) -> dict:
                                        if d.code == MeasCode.ACCEPTED)),
         "information_share": information_share(res),
         "error_budget_final": error_budget(res, k_end),
+        "ephemeris_errors_included": bool(res.forced_indices),
         "per_epoch": rows,
     }
     bp = bplane_delivery(res)
@@ -149,7 +150,9 @@ def format_summary(s: dict) -> str:
              "  information share: " + ", ".join(f"{k} {100 * v:.1f}%"
                                                  for k, v in s["information_share"].items()),
              "  final position variance by source: "
-             + ", ".join(f"{k} {100 * v:.1f}%" for k, v in s["error_budget_final"].items())]
+             + ", ".join(f"{k} {100 * v:.1f}%" for k, v in s["error_budget_final"].items())
+             + ("" if s.get("ephemeris_errors_included", True)
+                else " (the world's ephemeris offsets left out: --ephemeris-errors)")]
     bp = s.get("bplane_delivery")
     if bp:
         for key in ("true", "filter"):

@@ -26,9 +26,9 @@ def add_arguments(parser) -> None:
                         help="output directory (default: out/<scenario name>_covariance)")
     parser.add_argument("--ephemeris-errors", action="store_true",
                         help="the realistic world's ephemeris offsets ([truth] ephemeris_error_*"
-                             "_km) as consider parameters in the true covariance (about a third "
-                             "more time; 1.2 %% of the final position variance on the default "
-                             "cruise)")
+                             "_km) as consider parameters in the true covariance (about half "
+                             "again the time; 1.2 %% of the final position variance on the "
+                             "default cruise)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
