@@ -13,10 +13,11 @@ import math
 
 from ephemeris.constants import DAY_S
 from ephemeris.errors import InputError
+from ephemeris.par_keys import MAX_ABS_F1_HZ_S, MAX_F0_HZ
 from ephemeris.parfile import ParFile
 from sim.scenario.limits import MAX_CYCLES
-MAX_F0_HZ = 2000.0          # above the fastest known pulsar (716 Hz) with margin
-MAX_ABS_F1_HZ_S = 1e-8      # the Crab's |F1| is 3.7e-10 Hz/s
+# F0 and |F1|: the par reader's own limits (`ephemeris.par_keys`: the population's, accreting
+# pulsars included), so that a recording holds what `xnav toa` and the flight load accept
 MAX_ABS_F2_HZ_S2 = 1e-18
 PEPOCH_MJD = (40_000.0, 70_000.0)   # 1968 .. 2050
 
