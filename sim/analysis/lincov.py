@@ -137,12 +137,12 @@ class LincovResult:
 
 
 class _Consider:
-    """Consider parameters: one (phase, F0, F1) block per upload, one 1/D per pulsar, then the
-    ephemeris offsets' terms (`sim.analysis.lincov_ephemeris`), which also force the dynamics:
-    their share S C S^T is not carried with the covariances (the forcing is not a congruence)
-    but formed from S at the end (`LincovResult.P_true`)."""
+    """Consider parameters: one (phase, F0, F1) block per upload, one 1/D per pulsar, then those
+    that force the dynamics (the ephemeris offsets' terms, `sim.analysis.lincov_ephemeris`; the
+    world's constant acceleration): their share S C S^T is not carried with the covariances
+    (the forcing is not a congruence) but formed from S at the end (`LincovResult.P_true`)."""
 
-    def __init__(self, inp, names, eph_groups=(), eph_var=()):
+    def __init__(self, inp, names, forced_groups=(), forced_cov=None):
         self.groups, blocks, self.upload_index, self.dist_index = [], [], [], []
         m = 0
         for i, ups in enumerate(inp.uploads):
@@ -164,12 +164,12 @@ class _Consider:
                 m += 1
             else:
                 self.dist_index.append(-1)
-        self.eph0 = m                  # first ephemeris column
-        for name, idx in eph_groups:
+        self.eph0 = m                  # first forced column
+        for name, idx in forced_groups:
             self.groups.append((name, [m + j for j in idx]))
-        if len(eph_var):
-            blocks.append(np.diag(eph_var))
-            m += len(eph_var)
+        if forced_cov is not None and forced_cov.size:
+            blocks.append(forced_cov)
+            m += forced_cov.shape[0]
         self.m = m
         self.cov = np.zeros((m, m))
         j = 0
@@ -263,12 +263,8 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     x0[:ns] = inp.x_ref0[:ns]
     xs, F = reference_stms(model, x0, inp.t0_s, cycle_s, K_tot)
     t_s = inp.t0_s + cycle_s * np.arange(K_tot + 1)
-    forcing = None
-    eph_groups, eph_var = (), ()
-    if inp.true.ephemeris_error_km:
-        eph_groups, eph_var, forcing = ephemeris_forcing(
-            inp.ephemeris, inp.true.ephemeris_error_km, xs, t_s, cycle_s)
-    con = _Consider(inp, names, eph_groups, eph_var)
+    forced_groups, forced_cov, forcing = _forced_parameters(inp, xs, t_s, cycle_s)
+    con = _Consider(inp, names, forced_groups, forced_cov)
     # P[0]: the filter's covariance; P[1 + PART_*]: the true error's random parts
     P_init = np.zeros((4, n, n))
     P_init[0, :ns, :ns] = inp.P0[:ns, :ns]
@@ -284,6 +280,36 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     tcm = [float(t) for t in cfg.guidance.tcm_epochs_s] if inp.guidance else []
     sched.begin_next(0, t_s[0], xs[0, 0:3])
     return _Setup(ns, n, con, sched, ctx, t_s, xs, F, forcing, P_init, Qs, tcm, names)
+
+
+def _forced_parameters(inp, xs, t_s, cycle_s):
+    """(groups, C, G (K, 6, m_f) or None) of the consider parameters that force the dynamics:
+    the ephemeris offsets (if asked for) and the world's constant acceleration b, a
+    deterministic vector whose mean-square share is S b b^T S^T (C = b b^T: rank one), each
+    cycle adding [dt^2 / 2; dt] b."""
+    parts = []
+    if inp.true.ephemeris_error_km:
+        g, var, G = ephemeris_forcing(inp.ephemeris, inp.true.ephemeris_error_km, xs, t_s,
+                                      cycle_s)
+        parts.append((g, np.diag(var), G))
+    b = np.asarray(inp.true.accel_bias_mps2, dtype=float)
+    if np.any(b != 0):
+        G = np.zeros((len(t_s) - 1, 6, 3))
+        G[:, 0:3] = 0.5 * cycle_s ** 2 * np.eye(3)
+        G[:, 3:6] = cycle_s * np.eye(3)
+        parts.append(([("constant acceleration", [0, 1, 2])], np.outer(b, b), G))
+    if not parts:
+        return (), None, None
+    groups, m = [], 0
+    for g, C, _ in parts:
+        groups += [(name, [m + j for j in idx]) for name, idx in g]
+        m += C.shape[0]
+    cov = np.zeros((m, m))
+    j = 0
+    for _, C, _ in parts:
+        cov[j:j + C.shape[0], j:j + C.shape[0]] = C
+        j += C.shape[0]
+    return groups, cov, np.concatenate([G for *_, G in parts], axis=2)
 
 
 def tcm_execution_covariance(cfg) -> np.ndarray:

@@ -66,6 +66,7 @@ class TrueWorld:
     srp_scale_error_rms: float | None = None   # None: the filter's prior (truth drawn from it)
     model_error_consider: bool = False   # upload errors are constant over an upload's life
     ephemeris_error_km: dict = field(default_factory=dict)   # body -> 1-sigma offset amplitude
+    accel_bias_mps2: tuple = (0.0, 0.0, 0.0)   # the world's constant acceleration (ICRF)
 
 
 @dataclass
@@ -197,13 +198,18 @@ def _true_world(scn, pulsars, estimate_srp: bool, ephemeris_errors: bool) -> Tru
     if not tr.cr_from_prior:
         am_on = f.area_to_mass_m2_kg * f.cr_apriori
         srp_rms = abs(tr.cr * tr.area_to_mass_m2_kg / am_on - 1.0) if am_on > 0 else 0.0
+    if tr.manoeuvres:
+        raise LincovInputError(f"{scn.source}: truth.manoeuvres: unannounced burns are a fault "
+                               "the flight answers with gating and covariance inflation, not a "
+                               "linear response: run the closed loop (xnav run / ensemble)")
     if not estimate_srp:
         raise LincovInputError(f"{scn.source}: filter.estimate_srp_scale = false: the covariance "
                                "analysis supports an estimated SRP scale only")
     return TrueWorld(clock_noise_factor=factor, accel_psd_m2_s3=psd, inv_distance_sigma_1_m=inv_d,
                      srp_scale_error_rms=srp_rms,
                      model_error_consider=scn.uploads.source == "ground_fit",
-                     ephemeris_error_km=offset_sigmas_km(scn) if ephemeris_errors else {})
+                     ephemeris_error_km=offset_sigmas_km(scn) if ephemeris_errors else {},
+                     accel_bias_mps2=tuple(float(a) for a in tr.unmodelled_accel_bias_mps2))
 
 
 def build_inputs(scn, ephemeris_errors: bool = False) -> LincovInputs:

@@ -18,6 +18,9 @@ from flightnav.status import MeasCode, names as status_names
 from sim.analysis.arrival import ellipse_3sigma_km, filter_bplane
 from sim.analysis.lincov import PART_NAMES
 
+# true / filter sigma above which the filter's innovation gate (a few sigma of its own
+# innovation) starts refusing the dwells the linear analysis counts as accepted
+OPTIMISM_LINEAR_LIMIT = 2.0
 EARLY_DAYS = 30.0        # the README's RMS figures start after day 30 (the a priori transient)
 
 
@@ -124,6 +127,7 @@ def summary(res, every_days: float = 10.0) -> dict:
         "pos_sigma_true_km_rms_after_day30": float(np.sqrt(np.mean(st[late] ** 2)) / 1e3),
         "pos_sigma_true_km_final": float(st[k_end] / 1e3),
         "filter_optimism_ratio_median": float(np.median(st[late] / sf[late])),
+        "filter_optimism_ratio_max": float(np.max(st[late] / sf[late])),
         "dwells": codes,
         "expected_accepted": float(sum(d.weight for d in res.dwells
                                        if d.code == MeasCode.ACCEPTED)),
@@ -153,6 +157,10 @@ def format_summary(s: dict) -> str:
              + ", ".join(f"{k} {100 * v:.1f}%" for k, v in s["error_budget_final"].items())
              + ("" if s.get("ephemeris_errors_included", True)
                 else " (the world's ephemeris offsets left out: --ephemeris-errors)")]
+    if s.get("filter_optimism_ratio_max", 0.0) > OPTIMISM_LINEAR_LIMIT:
+        lines.append(f"  warning: the true error reaches {s['filter_optimism_ratio_max']:.1f} x the "
+                     "filter's sigma: its gate will refuse dwells the analysis counts, beyond a "
+                     "linear analysis (run the closed loop: xnav run / xnav ensemble)")
     bp = s.get("bplane_delivery")
     if bp:
         for key in ("true", "filter"):
