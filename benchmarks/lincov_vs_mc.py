@@ -17,9 +17,12 @@ twice interleaved after a garbage collection (the better of each), and their rat
 clock, with each side's CPU time beside it (the process's: this machine is shared, and the CPU
 ratio moves less with the others' load) and the load average when the timing ended. Warm for
 both sides after the first call: the imports, the pulsar catalogue (read once per process, as
-one `xnav` command reads it once) and the cruise design's disk cache. Nothing of the
-covariance analysis itself is kept between calls (no cache of its own, in memory or on disk):
-each timed call builds its inputs, reference, schedule and covariances anew. The timed analysis
+one `xnav` command reads it once) and the cruise design's disk cache. Of the covariance
+analysis only the H-test detection probabilities are kept between calls, on disk
+(`$XNAV_CACHE_DIR/lincov_h_test`; the in-process copy is emptied before each timed call, so
+that it is read as a user's second command at the same counts reads it); each timed call builds
+its inputs, reference, schedule and covariances anew. The first analysis at new counts
+simulates them: its CPU time is given as `cpu_covariance_h_test_cold_s`. The timed analysis
 is the default command's (no ephemeris offsets); the CPU time with them is given beside it.
 
 Seed sets: `--mc-dir` holds the 30-run ensembles of seeds 31-60 (`<variant>.json`); each
@@ -168,7 +171,31 @@ def compare(name: str, mc: dict, lincov=None) -> dict:
     return out
 
 
+def _cold_h_test_covariance_s(scn) -> float:
+    """CPU s of one analysis whose H-test detection probabilities are not cached anywhere (a
+    user's first analysis at new counts): the simulation's disk cache moved to a fresh
+    subdirectory for this call, the in-process one emptied."""
+    import shutil
+    import uuid
+
+    from sim.analysis import lincov_toa
+    from sim.truth import disk_cache
+
+    old = lincov_toa.H_CACHE_SUBDIR
+    lincov_toa.H_CACHE_SUBDIR = f"lincov_h_test_cold_{uuid.uuid4().hex}"
+    lincov_toa._H_CACHE.clear()
+    try:
+        c = time.process_time()
+        _lincov(scn)
+        return time.process_time() - c
+    finally:
+        shutil.rmtree(disk_cache.cache_root() / lincov_toa.H_CACHE_SUBDIR, ignore_errors=True)
+        lincov_toa.H_CACHE_SUBDIR = old
+        lincov_toa._H_CACHE.clear()
+
+
 def timing() -> dict:
+    from sim.analysis import lincov_toa
     from sim.loop.closed_loop import simulate
     from sim.scenario import schema
 
@@ -183,6 +210,7 @@ def timing() -> dict:
         t_run.append(time.perf_counter() - t)
         c_run.append(time.process_time() - c)
         gc.collect()
+        lincov_toa._H_CACHE.clear()     # read from disk, as a user's second command reads it
         t, c = time.perf_counter(), time.process_time()
         _lincov(scn)
         t_cov.append(time.perf_counter() - t)
@@ -191,11 +219,15 @@ def timing() -> dict:
         c = time.process_time()
         _lincov(scn, ephemeris_errors=True)
         c_eph.append(time.process_time() - c)
-    return {"cpu_covariance_with_ephemeris_errors_s": min(c_eph),
+    cold = _cold_h_test_covariance_s(scn)
+    return {"cpu_covariance_h_test_cold_s": cold, "cpu_speed_ratio_h_test_cold": min(c_run) / cold,
+            "cpu_covariance_with_ephemeris_errors_s": min(c_eph),
             "cpu_speed_ratio_with_ephemeris_errors": min(c_run) / min(c_eph),"xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
             "speed_ratio": min(t_run) / min(t_cov), "runs_s": t_run, "covariance_runs_s": t_cov,
             "cpu_xnav_run_simulate_s": min(c_run), "cpu_covariance_s": min(c_cov),
-            "cpu_speed_ratio": min(c_run) / min(c_cov), "covariance_cached_between_calls": False,
+            "cpu_speed_ratio": min(c_run) / min(c_cov),
+            "cached_between_calls": "only the H-test detection probabilities, on disk as a "
+                                    "second command at the same counts reads them",
             "load_average_1_5_15_min": list(os.getloadavg())}
 
 

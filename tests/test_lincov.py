@@ -287,6 +287,18 @@ def test_trade_command_writes_a_table_with_area_improving_sigma(tmp_path):
     assert (tmp_path / "trade.json").is_file()
 
 
+@pytest.mark.parametrize("extra, names", [
+    (["--values", ",".join(str(10 * i) for i in range(1, 300))], "--values x --values2"),
+    (["--values", "50,100", "--knee-gain", "nan"], "--knee-gain"),
+    (["--values", "50,100", "--requirement-km", "-3"], "--requirement-km"),
+    (["--values", "50,100", "--set", "truth.manoeuvres=[{day=10.0, dv_mps=[0.05,0,0]}]"],
+     "truth.manoeuvres")])
+def test_trade_refuses_an_unbounded_sweep_and_nonsense_flags(tmp_path, extra, names):
+    p = _xnav("trade", "--key", "area", *extra, "--no-plots", "--out", str(tmp_path))
+    assert p.returncode == 2, p.stderr
+    assert p.stderr.count("\n") == 1 and names in p.stderr
+
+
 def test_batched_products_equal_their_plain_forms():
     """The loop's and the result's reassociated products (`_congruence`, `consider_part`)
     against the plain numpy expressions they replace, to rounding."""

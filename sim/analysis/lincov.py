@@ -34,7 +34,11 @@ life, where the filter takes it as white noise in R) and each pulsar's distance 
 filter computes with the catalogue distance). The world's clock coefficients are the filter's
 times the mean of their draw, its unmodelled acceleration a Gauss-Markov process taken at its
 low-frequency PSD 2 sigma^2 tau, and a fixed true SRP scale enters as its mean-square error.
-Not represented (stated in the README): the ephemeris offsets, Jupiter's Shapiro delay, glitches
+Consider parameters that force the dynamics (their S gains a term each cycle): the world's
+constant acceleration (deterministic: C = b b^T) and, on request, its ephemeris offsets
+(`sim.analysis.lincov_ephemeris`). Not represented (stated in the README): unannounced burns
+(refused), the gate's refusals when the true error outgrows the filter's, Jupiter's Shapiro
+delay, glitches
 and the refusals around their notices, the finite templates' own Fisher information and zero
 points, the estimator's non-Gaussian tails at a few tens of source photons.
 """

@@ -4,8 +4,10 @@ At each sampled epoch t_j of the cruise the navigation covariance (filter's and 
 to the B-plane epoch t_b as a navigator would map it if it targeted from that knowledge: through
 the STM of the reference trajectory from t_j to t_b and the conic partials of (B.T, B.R) at t_b
 (`sim.analysis.arrival.filter_bplane` does the same for one state). What it leaves out, as that
-function does: the measurements after t_j, and the execution errors of TCMs after t_j. It is the
-"mapped B-plane uncertainty against data cut-off" of approach navigation.
+function does: the measurements after t_j, the execution errors of TCMs after t_j, and the
+process noise and forcing (ephemeris offsets, constant acceleration) between t_j and t_b (late
+in the cruise ~0.2 km 1-sigma against its ~14 km 3-sigma). It is the "mapped B-plane uncertainty
+against data cut-off" of approach navigation.
 
 The STMs are chained, Phi(t_b, t_j) = Phi(t_b, t_J) Phi(t_J, t_J-1) ... Phi(t_j+1, t_j), each
 factor one propagation of the onboard targeting propagator (`arrival._propagator`: the filter's

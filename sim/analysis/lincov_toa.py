@@ -49,6 +49,7 @@ def fisher_sigma_cycles(template, n_src: float, n_bkg: float) -> float:
 
 H_TRIALS = 20_000       # simulated dwells per (template, counts): binomial sd <= 0.0036
 _H_CACHE: dict = {}
+H_CACHE_SUBDIR = "lincov_h_test"     # under the disk cache root (a benchmark's cold run moves it)
 
 
 def detection_lower_bound(template, n_src: float, n_bkg: float,
@@ -124,7 +125,7 @@ def detection_probability(template, n_src: float, n_bkg: float,
                     _SIM_VERSION)
     if key in _H_CACHE:
         return _H_CACHE[key]
-    path = dc.cache_root() / "lincov_h_test" / f"{key}.txt"
+    path = dc.cache_root() / H_CACHE_SUBDIR / f"{key}.txt"
     try:
         p = float(path.read_text())
     except (OSError, ValueError):

@@ -40,6 +40,26 @@ def add_arguments(parser) -> None:
     parser.add_argument("--json", action="store_true", help="print the table as one JSON object")
 
 
+# analyses per sweep: 1-2 s each with the start-up, so 200 is a few minutes
+MAX_ANALYSES = 200
+
+
+def check_sweep(args, n1: int, n2: int) -> None:
+    """One line for a sweep too long or a knee / requirement that is not a number of its kind."""
+    import math
+
+    from sim.cli.checks import FlagError
+
+    if n1 * n2 > MAX_ANALYSES:
+        raise FlagError(f"--values x --values2: {n1} x {n2} = {n1 * n2} analyses, above the "
+                        f"limit {MAX_ANALYSES} (about 1-2 s each)")
+    if not (math.isfinite(args.knee_gain) and 0.0 < args.knee_gain < 1.0):
+        raise FlagError(f"--knee-gain {args.knee_gain}: a fraction of the sigma in (0, 1)")
+    if args.requirement_km is not None and not (math.isfinite(args.requirement_km)
+                                                and args.requirement_km > 0):
+        raise FlagError(f"--requirement-km {args.requirement_km}: a positive distance in km")
+
+
 def parse_values(flag: str, key: str, text: str) -> list:
     from sim.cli.checks import FlagError
     from sim.cli.settings import parse_value, split_key
@@ -81,6 +101,7 @@ def run(args) -> int:
     base = load_scenario(args)
     values = parse_values("--values", args.key, args.values)
     values2 = (parse_values("--values2", args.key2, args.values2) if args.key2 else [None])
+    check_sweep(args, len(values), len(values2))
     rows = []
     for v2 in values2:
         for v in values:
