@@ -352,7 +352,12 @@ class ToaEstimator:
                 break
             # Newton step on the concave part; gradient ascent with a safe scale otherwise
             det = hess[0, 0] * hess[1, 1] - hess[0, 1] ** 2
-            if hess[0, 0] < 0 and hess[1, 1] < 0 and det > 0:
+            if (alpha >= self._alpha_max and grad[1] > 0) or (alpha <= 0.0 and grad[1] < 0):
+                # alpha held on its bound: a step in theta alone (the coupled Newton step,
+                # clipped at the bound, need not ascend in theta)
+                step = np.array([-grad[0] / hess[0, 0] if hess[0, 0] < 0 else
+                                 grad[0] / max(abs(hess[0, 0]), n), 0.0])
+            elif hess[0, 0] < 0 and hess[1, 1] < 0 and det > 0:
                 step = -np.array([hess[1, 1] * grad[0] - hess[0, 1] * grad[1],
                                   -hess[0, 1] * grad[0] + hess[0, 0] * grad[1]]) / det
             else:
