@@ -275,13 +275,19 @@ def test_layout_is_the_surveys_choice(tmp_path):
     import io
 
     kernel = build_onboard._Kernel()
+    table = io.StringIO()
     try:
-        best = build_onboard.survey(kernel, out=io.StringIO())
+        best = build_onboard.survey(kernel, out=table)
     finally:
         kernel.close()
     assert {k: v[:2] for k, v in best.items()} == build_onboard.LAYOUT
     for name, (_, _, _, dr, dv) in best.items():
         assert dr <= build_onboard.POSITION_TOL_M and dv <= build_onboard.VELOCITY_TOL_MPS
+    # the printed table marks each chosen layout with its own position and velocity errors
+    for name, (length, degree, size, dr, dv) in best.items():
+        row = next(ln for ln in table.getvalue().splitlines()
+                   if ln.startswith("*") and ln.split()[1] == name and f"degree {degree:2d}" in ln)
+        assert f"numbers {size:6d}" in row and f"pos {dr:.2e} m  vel {dv:.2e} m/s" in row, row
 
 
 def test_data_file_is_small(eph):
