@@ -18,6 +18,14 @@ with its 95 % Wilson interval, never as the full score. Figures per package:
   with its reason and the exact lines it changes (a claim whose lines no longer match the mutant
   is reported under stale_equivalents and not honoured);
 - score = (killed + timeout) / (checked - equivalent), and survivors with file:line and diff.
+
+mutmut keeps only the latest result of each mutant, so a run given `--label` is also recorded in
+`benchmarks/mutation_record.json` (label, seed, n, date, commit of the suite, each mutant's
+result and the diff of each survivor); `--json` prints every recorded run ("recorded", with
+the equivalents file applied as it is now) besides what `mutants/` holds for the scope asked.
+`--rerun LABEL` runs again the survivors of a recorded run (after new tests, say) and records
+them under `--label`. A recorded run says whether tests were written for its survivors before
+it was taken (`--chose-tests`): such a sample is no estimate of the whole.
 """
 
 from __future__ import annotations
@@ -32,16 +40,19 @@ import random
 import re
 import subprocess
 import sys
+import time
 import tomllib
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("flightnav", "ephemeris")
 EQUIVALENTS = ROOT / "benchmarks" / "mutation_equivalents.toml"
+RECORD = ROOT / "benchmarks" / "mutation_record.json"
 KILLED_CODES = {1, 3}
 TIMEOUT_CODES = {24, -24, 36, 152, 255}
 STATUS = {0: "survived", 5: "no_tests", 33: "no_tests", 34: "skipped", 35: "suspicious",
           37: "type_check"}
+SURVIVING = ("survived", "no_tests", "suspicious")
 
 
 def status_of(code) -> str:
@@ -137,19 +148,18 @@ def wilson_95(k: int, n: int) -> list[float] | None:
     return [round(centre - half, 4), round(centre + half, 4)]
 
 
-def summarise(pkg: str, codes: dict, equivalents: dict, chosen: set | None,
-              sampled: bool) -> dict:
+def summarise(statuses: dict[str, str], described: dict[str, dict], equivalents: dict,
+              coverage: str, in_package: int) -> dict:
+    """Counts, score and survivors of {mutant: status}; `described[name]` is describe(name)."""
     counts = {s: 0 for s in ("killed", "timeout", "survived", "no_tests", "suspicious",
                              "skipped", "type_check", "not_checked")}
     survivors, equivalent, stale = [], [], []
-    in_scope = [n for n in sorted(codes) if chosen is None or n in chosen]
-    for name in in_scope:
-        st = status_of(codes[name])
+    for name in sorted(statuses):
+        st = statuses[name]
         counts[st] += 1
-        if st not in ("survived", "no_tests", "suspicious"):
+        if st not in SURVIVING:
             continue
-        info = describe(name)
-        info["status"] = st
+        info = dict(described[name], status=st)
         claim = equivalents.get(name)
         if claim and claim.get("removed") == info["removed"] and claim.get("added") == info["added"]:
             info["reason"] = claim["reason"]
@@ -158,14 +168,10 @@ def summarise(pkg: str, codes: dict, equivalents: dict, chosen: set | None,
             if claim:
                 stale.append(name)
             survivors.append(info)
-    checked = len(in_scope) - counts["not_checked"]
+    checked = len(statuses) - counts["not_checked"]
     denominator = checked - len(equivalent)
     caught = counts["killed"] + counts["timeout"]
-    # "full": every mutant of the package has a result; "part": some files or mutants only
-    # (the score is theirs); "sample": a uniform random sample (the score is an estimate)
-    coverage = ("sample" if sampled else
-                "full" if chosen is None and counts["not_checked"] == 0 else "part")
-    out = {"mutants_in_package": len(codes), "mutants": len(in_scope), "checked": checked,
+    out = {"mutants_in_package": in_package, "mutants": len(statuses), "checked": checked,
            **counts, "equivalent": len(equivalent),
            "score": round(caught / denominator, 4) if denominator else None,
            "coverage": coverage}
@@ -175,6 +181,72 @@ def summarise(pkg: str, codes: dict, equivalents: dict, chosen: set | None,
     out["equivalents"] = equivalent
     if stale:
         out["stale_equivalents"] = stale
+    return out
+
+
+def summarise_live(codes: dict, equivalents: dict, chosen: set | None, sampled: bool) -> dict:
+    """summarise() of the results in mutants/ (all of a package, or the chosen mutants)."""
+    statuses = {n: status_of(codes[n]) for n in sorted(codes) if chosen is None or n in chosen}
+    described = {n: describe(n) for n, st in statuses.items() if st in SURVIVING}
+    # "full": every mutant of the package has a result; "part": some files or mutants only
+    # (the score is theirs); "sample": a uniform random sample (the score is an estimate)
+    coverage = ("sample" if sampled else
+                "full" if chosen is None and "not_checked" not in statuses.values() else "part")
+    return summarise(statuses, described, equivalents, coverage, len(codes))
+
+
+def same_mutation(recorded: dict, codes: dict) -> str | None:
+    """The mutant that now makes the recorded mutation: the same name if its diff is the same,
+    else the one of the same function with that diff (an edit of a function renumbers them)."""
+    key = (recorded["removed"], recorded["added"])
+    name = recorded["mutant"]
+    if name in codes and (describe(name)["removed"], describe(name)["added"]) == key:
+        return name
+    prefix = name.partition("__mutmut_")[0] + "__mutmut_"
+    for other in sorted(codes):
+        if other.startswith(prefix):
+            d = describe(other)
+            if (d["removed"], d["added"]) == key:
+                return other
+    return None
+
+
+def load_record() -> list[dict]:
+    if not RECORD.exists():
+        return []
+    return json.loads(RECORD.read_text(encoding="utf-8"))["runs"]
+
+
+def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: dict,
+               chosen: set[str]) -> None:
+    """Store the chosen mutants' results (and survivors' diffs) under `label` (replacing it)."""
+    commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
+                            text=True).stdout.strip()
+    dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "flightnav", "ephemeris",
+                                 "tests"], cwd=ROOT, capture_output=True, text=True).stdout)
+    packages = {}
+    for pkg, codes in results.items():
+        statuses = {n: status_of(codes[n]) for n in sorted(codes) if n in chosen}
+        packages[pkg] = {"mutants_in_package": len(codes), "status": statuses,
+                         "described": {n: describe(n) for n, st in statuses.items()
+                                       if st in SURVIVING}}
+    run = {"label": label, "seed": seed, "sample_per_package": sample,
+           "date": time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
+           "commit": commit + ("+uncommitted" if dirty else ""),
+           "tests_written_for_this_sample": chose_tests, "rerun_of": rerun_of,
+           "packages": packages}
+    runs = [r for r in load_record() if r["label"] != label] + [run]
+    RECORD.write_text(json.dumps({"runs": runs}, indent=1, ensure_ascii=False) + "\n",
+                      encoding="utf-8")
+
+
+def summarise_record(run: dict, equivalents: dict) -> dict:
+    coverage = "sample" if run["sample_per_package"] and not run["rerun_of"] else "part"
+    out = {k: run[k] for k in ("label", "seed", "sample_per_package", "date", "commit",
+                               "tests_written_for_this_sample", "rerun_of")}
+    out["packages"] = {pkg: summarise(d["status"], d["described"], equivalents, coverage,
+                                      d["mutants_in_package"])
+                       for pkg, d in run["packages"].items()}
     return out
 
 
@@ -205,8 +277,18 @@ def choose(results: dict, packages, files, sample: int | None, seed: int) -> set
 def run_mutmut(names: set[str]) -> None:
     """mutmut on the chosen mutants, niced, one child (the machine is shared)."""
     mutmut = Path(sys.executable).with_name("mutmut")
-    cmd = ["nice", "-n", "10", str(mutmut), "run", "--max-children", "1", *sorted(names)]
+    cmd = ["nice", "-n", "15", str(mutmut), "run", "--max-children", "1", *sorted(names)]
     subprocess.run(cmd, cwd=ROOT, check=False, stdout=sys.stderr, stderr=sys.stderr)
+
+
+def _print_text(title: str, packages: dict) -> None:
+    print(title)
+    for p, s in packages.items():
+        print(f"  {p}: {s['killed'] + s['timeout']} of {s['checked'] - s['equivalent']} caught "
+              f"({s['coverage']}), score {s['score']}, interval {s.get('score_interval_95')}, "
+              f"{len(s['survivors'])} survivors, {s['equivalent']} equivalent")
+        for v in s["survivors"]:
+            print(f"    {v['where']}  {v['status']}  - {v['removed']}  + {v['added']}")
 
 
 def main(argv=None) -> int:
@@ -218,8 +300,18 @@ def main(argv=None) -> int:
                     help="only the mutants of these source files, e.g. flightnav/clock.py")
     ap.add_argument("--run", action="store_true",
                     help="run mutmut on the chosen mutants first (else read mutants/)")
-    ap.add_argument("--sample", type=int, help="with --run: N random mutants per package")
+    ap.add_argument("--sample", type=int, help="N random mutants per package")
     ap.add_argument("--seed", type=int, default=1, help="seed of --sample")
+    ap.add_argument("--rerun", metavar="LABEL",
+                    help="choose the survivors of this recorded run that are not declared "
+                         "equivalent (with --run: run them again)")
+    ap.add_argument("--mutants", nargs="+", metavar="NAME", default=[],
+                    help="these mutants too (mutmut names, as in mutants/ now)")
+    ap.add_argument("--generate", action="store_true",
+                    help="only let mutmut (re)generate the mutants of changed files, then stop")
+    ap.add_argument("--label", help="record the chosen mutants' results under this label")
+    ap.add_argument("--chose-tests", action="store_true",
+                    help="with --label: tests were written for this sample's survivors")
     args = ap.parse_args(argv)
     os.chdir(ROOT)
     try:
@@ -229,35 +321,75 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     packages = args.package or list(PACKAGES)
-    if args.run and not all(meta_files(p) for p in packages):
+    if args.generate:
         generate()
+        return 0
+    if args.run:
+        generate()      # mutmut regenerates only the files changed since (and first, all)
     results = load_results(packages)
-    if not any(results.values()):
-        print("benchmarks/mutation.py: no mutmut results in mutants/: run with --run first",
-              file=sys.stderr)
+    equivalents = load_equivalents()
+    recorded = [summarise_record(r, equivalents) for r in load_record()]
+    if not any(results.values()) and not recorded:
+        print("benchmarks/mutation.py: no mutmut results in mutants/ and none recorded: "
+              "run with --run first", file=sys.stderr)
         return 2
     chosen = None
-    if args.files or args.sample is not None:
+    if args.rerun:
+        runs = {r["label"]: r for r in recorded}
+        if args.rerun not in runs:
+            print(f"benchmarks/mutation.py: no recorded run {args.rerun!r}", file=sys.stderr)
+            return 2
+        chosen = set()
+        for p in packages:
+            # the survivors not declared equivalent (summarise_record applied the file)
+            for v in runs[args.rerun]["packages"].get(p, {}).get("survivors", []):
+                now = same_mutation(v, results[p])
+                if now is None:
+                    print(f"benchmarks/mutation.py: {v['mutant']} ({v['where']}) is gone: "
+                          "its function no longer has that mutation", file=sys.stderr)
+                else:
+                    chosen.add(now)
+    elif args.files or args.sample is not None:
         chosen = choose(results, packages, args.files, args.sample, args.seed)
+    if args.mutants:
+        unknown = [n for n in args.mutants if not any(n in results[p] for p in packages)]
+        if unknown:
+            print(f"benchmarks/mutation.py: no such mutant in mutants/: {unknown}",
+                  file=sys.stderr)
+            return 2
+        chosen = (chosen or set()) | set(args.mutants)
     if args.run:
         run_mutmut(chosen if chosen is not None else
                    {n for p in packages for n in results[p]})
         results = load_results(packages)
-    equivalents = load_equivalents()
+    if args.label:
+        if chosen is None:
+            print("benchmarks/mutation.py: --label needs --sample, --files, --rerun or --mutants",
+                  file=sys.stderr)
+            return 2
+        record_run(args.label, args.seed if args.sample else None, args.sample,
+                   args.chose_tests, args.rerun, results, chosen)
+        recorded = [summarise_record(r, equivalents) for r in load_record()]
+    current = None
+    scoped = chosen is not None or not recorded
+    if any(results.values()) and scoped:
+        current = {"scope": {"packages": packages, "files": args.files, "rerun": args.rerun,
+                             "sample_per_package": args.sample,
+                             "seed": args.seed if args.sample else None},
+                   "packages": {p: summarise_live(results[p], equivalents, chosen,
+                                                  args.sample is not None and not args.rerun)
+                                for p in packages}}
     report = {"tool": "mutmut", "tests": "fast tier (-m 'not slow'), pyproject [tool.mutmut]",
-              "scope": {"packages": packages, "files": args.files, "sample_per_package":
-                        args.sample, "seed": args.seed if args.sample else None},
-              "packages": {p: summarise(p, results[p], equivalents, chosen, args.sample is not None)
-                           for p in packages}}
+              "recorded": recorded, "current": current}
     if args.json:
-        print(json.dumps(report, indent=1))
+        print(json.dumps(report, indent=1, ensure_ascii=False))
     else:
-        for p, s in report["packages"].items():
-            print(f"{p}: {s['checked']} of {s['mutants']} checked ({s['coverage']}), "
-                  f"score {s['score']}, "
-                  f"{len(s['survivors'])} survivors, {s['equivalent']} equivalent")
-            for v in s["survivors"]:
-                print(f"  {v['where']}  {v['status']}  - {v['removed']}  + {v['added']}")
+        for r in recorded:
+            _print_text(f"{r['label']} (seed {r['seed']}, n {r['sample_per_package']}, "
+                        f"{r['date']}, tests written for it: "
+                        f"{r['tests_written_for_this_sample']})", r["packages"])
+        if current:
+            _print_text(f"mutants/ now: {current['scope']}", current["packages"])
     return 0
 
 
