@@ -2,8 +2,8 @@
 
 A craft on a 1.3 AU circle (with a Sun wobbling 7e8 m about the SSB) seen towards a pulsar at
 1 kpc: the series of degree 15 (the phase predictor's default, 16 nodes) and 23 must reproduce
-`ssb_delay_s` evaluated directly at 1001 offsets over the 5e4 s dwell to 1e-12 s. The delay is ~600 s, whose
-double-precision spacing is 1.1e-13 s: 1e-12 s is ten ulps, while the polynomial's truncation
+`ssb_delay_s` evaluated directly at 1001 offsets over the 5e4 s dwell to 1e-12 s. The delay is
+~600 s, whose double-precision spacing is 1.1e-13 s: 1e-12 s is ten ulps, while the truncation
 error at these degrees is far below (the degree-3 series is 6e-10 s off: left out). A series
 in a variable not mapped onto [-1, 1] loses digits (T_k grows as 3.7^k outside it).
 """
