@@ -288,6 +288,8 @@ def test_layout_is_the_surveys_choice(tmp_path):
         row = next(ln for ln in table.getvalue().splitlines()
                    if ln.startswith("*") and ln.split()[1] == name and f"degree {degree:2d}" in ln)
         assert f"numbers {size:6d}" in row and f"pos {dr:.2e} m  vel {dv:.2e} m/s" in row, row
+        # the count is what the committed product stores for the series (x, y, z coefficients)
+        assert size == default_onboard()._s[name].coef.size, name
 
 
 def test_data_file_is_small(eph):
