@@ -217,13 +217,19 @@ def load_record() -> list[dict]:
     return json.loads(RECORD.read_text(encoding="utf-8"))["runs"]
 
 
-def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: dict,
-               chosen: set[str]) -> None:
-    """Store the chosen mutants' results (and survivors' diffs) under `label` (replacing it)."""
+def suite_commit() -> str:
+    """HEAD, marked when flightnav, ephemeris or tests differ from it (taken as a run starts:
+    mutmut copies the tests then)."""
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
     dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "flightnav", "ephemeris",
                                  "tests"], cwd=ROOT, capture_output=True, text=True).stdout)
+    return commit + ("+uncommitted" if dirty else "")
+
+
+def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: dict,
+               chosen: set[str], commit: str, started: str) -> None:
+    """Store the chosen mutants' results (and survivors' diffs) under `label` (replacing it)."""
     packages = {}
     for pkg, codes in results.items():
         statuses = {n: status_of(codes[n]) for n in sorted(codes) if n in chosen}
@@ -231,8 +237,8 @@ def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: d
                          "described": {n: describe(n) for n, st in statuses.items()
                                        if st in SURVIVING}}
     run = {"label": label, "seed": seed, "sample_per_package": sample,
-           "date": time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
-           "commit": commit + ("+uncommitted" if dirty else ""),
+           "date": started + " to " + time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime()),
+           "commit": commit,
            "tests_written_for_this_sample": chose_tests, "rerun_of": rerun_of,
            "packages": packages}
     runs = [r for r in load_record() if r["label"] != label] + [run]
@@ -321,6 +327,7 @@ def main(argv=None) -> int:
               file=sys.stderr)
         return 2
     packages = args.package or list(PACKAGES)
+    commit, started = suite_commit(), time.strftime("%Y-%m-%dT%H:%MZ", time.gmtime())
     if args.generate:
         generate()
         return 0
@@ -368,7 +375,7 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         record_run(args.label, args.seed if args.sample else None, args.sample,
-                   args.chose_tests, args.rerun, results, chosen)
+                   args.chose_tests, args.rerun, results, chosen, commit, started)
         recorded = [summarise_record(r, equivalents) for r in load_record()]
     current = None
     scoped = chosen is not None or not recorded
