@@ -2,7 +2,7 @@
 
 The contract is flightnav/grid_segment.py's module docstring: a failed build hands the cycle
 back to the per-call propagation, "which then runs for `max_cycles` cycles before the next
-attempt". The oracle is that count, exact: an Sun-only ephemeris whose window has closed makes
+attempt". The oracle is that count, exact: a Sun-only ephemeris whose window has closed makes
 every build fail (EPHEMERIS_WINDOW), so each attempt shows as one more `n_failed`.
 """
 
@@ -27,7 +27,7 @@ def _model():
     return StateModel(cfg, ClosedSun(), 9)
 
 
-def test_a_fresh_segment_serves_its_first_cycle():
+def test_a_fresh_segment_tries_a_build_on_its_first_call():
     """No back-off before the first attempt: the very first call tries a build."""
     model = _model()
     x = np.zeros(9)
