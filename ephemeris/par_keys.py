@@ -255,6 +255,17 @@ PLAUSIBLE = {
                                      "months to years"),
     # Largest measured periastron advance: 25 deg/yr (PSR J1757-1854, 16.9 for J0737-3039A).
     "OMDOT": (-1e3, 1e3, False, "periastron advance (deg/yr): largest measured 25 deg/yr"),
+    # An angle: beyond 1e6 deg a float64 keeps less than 1e-10 deg of it (OM = 1e20 was read
+    # and phased thousands of cycles away from PINT's extended precision).
+    "OM": (-1e6, 1e6, False, "longitude of periastron (deg): an angle, 0-360 in practice"),
+    # Secular rates, raw (TEMPO's 1e-12 units above 1e-7): measured |PBDOT| up to ~1e-10 s/s
+    # (spider binaries), |A1DOT| ~1e-12 lt-s/s, |EDOT| ~1e-13 /s; 1e6 x 1e-12 = 1e-6 is far above.
+    "PBDOT": (-1e6, 1e6, False, "orbital period derivative (s/s, or TEMPO's 1e-12 s/s above "
+                                "1e-7): measured up to ~1e-10 s/s"),
+    "A1DOT": (-1e6, 1e6, False, "a sin i rate (lt-s/s, or TEMPO's 1e-12 above 1e-7): measured "
+                                "~1e-12 lt-s/s"),
+    "EDOT": (-1e6, 1e6, False, "eccentricity rate (1/s, or TEMPO's 1e-12 above 1e-7): "
+                               "measured ~1e-13 /s"),
 }
 # Glitches: the largest glitches have dF/F ~ 1e-5 (PSR J1718-3718 3.3e-5, magnetars ~1e-4);
 # |GLF0|, |GLF0D| <= 1e-2 F0 is far above. |GLF1| has the spin-down bound of F1. Recoveries last

@@ -268,6 +268,8 @@ class ParFile:
         if is_numeric_key(e.key) and not math.isfinite(float(_normalise_number(e.value))):
             bad(f"{e.value!r} is not a finite number")
         if is_epoch_key(e.key):
+            if not _is_number(e.value):
+                bad(f"bad epoch {e.value!r} (an MJD)")
             low, high, why = limit("MJD")
             if not low <= float(_normalise_number(e.value)) <= high:
                 bad(f"epoch MJD {e.value} outside {low:g} .. {high:g} ({why}; --par-limit "
