@@ -53,7 +53,10 @@ def reference():
 # free-fall transition (day 0 is 0.9e6 km from the Earth): the Sun at day 60, the Earth at day
 # 20, Mars at day 275.
 CASES = [("sun", 0, 3.0e6, 60, 1.0, 0.01), ("sun", 0, 3.0e6, 60, 5.0, 0.02),
-         ("earth", 2, 3.0e7, 20, 5.0, 0.02), ("mars", 1, 3.0e7, 275, 5.0, 0.02)]
+         ("earth", 2, 3.0e7, 20, 5.0, 0.02), ("earth", 2, 3.0e7, 20, 1.0, 0.005),
+         ("mars", 1, 3.0e7, 275, 5.0, 0.02)]
+# the one-day Earth case at 0.5 %: the Moon, which follows the Earth's offset, pulls ~1 % of
+# the Earth's tidal field at day 20, so leaving it out is seen
 
 
 @pytest.mark.parametrize("body, term, amp_m, start_day, days, tol", CASES)
