@@ -7,27 +7,16 @@ the observer term; bad-input cases are real files with one keyword/column remove
 from __future__ import annotations
 
 import shutil
-from pathlib import Path
 
 import numpy as np
 import pytest
 from astropy.io import fits
 
-from sim.cli import main
+from cli_errors import DATA, J0218_PAR, NICER, one_line_error
 
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
 FERMI = DATA / "J0030+0451_w323_ft1weights.fits"
 FT2 = DATA / "lat_spacecraft_weekly_w323_p202_v001.fits"
 J0030_PAR = DATA / "J0030+0451_post.par"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
-
-
-def _one_line_error(capsys, argv):
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err
-    return err
 
 
 def _edited(tmp_path, src, edit, name="edited.fits"):
@@ -40,7 +29,7 @@ def _edited(tmp_path, src, edit, name="edited.fits"):
 
 def test_fits_without_events_refused(tmp_path, capsys):
     """A FITS file whose tables are not EVENTS (the FT2 file) is refused naming EVENTS."""
-    err = _one_line_error(capsys, ["toa", "--events", str(FT2), "--par", str(J0030_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(FT2), "--par", str(J0030_PAR)])
     assert "no EVENTS extension" in err
 
 
@@ -50,7 +39,7 @@ def test_missing_time_column_refused(tmp_path, capsys):
         new = fits.BinTableHDU.from_columns(cols, header=hdul["EVENTS"].header, name="EVENTS")
         hdul["EVENTS"] = new
     bad = _edited(tmp_path, NICER, drop_time)
-    err = _one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
     assert "column TIME missing" in err
 
 
@@ -60,7 +49,7 @@ def test_missing_mjdref_refused(tmp_path, capsys):
             for h in hdul:
                 h.header.remove(key, ignore_missing=True, remove_all=True)
     bad = _edited(tmp_path, NICER, drop)
-    err = _one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
     assert "MJDREF" in err and "missing" in err
 
 
@@ -69,13 +58,13 @@ def test_unknown_timesys_refused_by_name(tmp_path, capsys, timesys):
     def set_sys(hdul):
         hdul["EVENTS"].header["TIMESYS"] = timesys
     bad = _edited(tmp_path, NICER, set_sys)
-    err = _one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(bad), "--par", str(J0218_PAR)])
     assert f"TIMESYS {timesys} not supported" in err
 
 
 def test_local_events_without_orbit_refused(capsys):
-    err = _one_line_error(capsys, ["toa", "--events", str(FERMI), "--par", str(J0030_PAR),
-                                   "--weight-column", "PSRJ0030+0451"])
+    err = one_line_error(capsys, ["toa", "--events", str(FERMI), "--par", str(J0030_PAR),
+                                  "--weight-column", "PSRJ0030+0451"])
     assert "TIMEREF LOCAL" in err and "orbit" in err
 
 
@@ -85,8 +74,8 @@ def test_orbit_not_covering_events_refused(tmp_path, capsys):
         hdul["SC_DATA"] = fits.BinTableHDU(hdul["SC_DATA"].data[:200],
                                            header=hdul["SC_DATA"].header, name="SC_DATA")
     short = _edited(tmp_path, FT2, cut, "short_ft2.fits")
-    err = _one_line_error(capsys, ["toa", "--events", str(FERMI), "--par", str(J0030_PAR),
-                                   "--orbit", str(short), "--weight-column", "PSRJ0030+0451"])
+    err = one_line_error(capsys, ["toa", "--events", str(FERMI), "--par", str(J0030_PAR),
+                                  "--orbit", str(short), "--weight-column", "PSRJ0030+0451"])
     assert "orbit does not cover" in err
 
 

@@ -11,22 +11,11 @@ refused before it is read whole.
 
 from __future__ import annotations
 
-from pathlib import Path
 
 import pytest
 
 from sim.cli import main
-
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
-
-
-def _one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err
-    return err
+from cli_errors import J0218_PAR, NICER, one_line_error
 
 
 @pytest.mark.parametrize("flag,value,expect", [
@@ -37,14 +26,14 @@ def _one_line_error(capsys, argv) -> str:
     ("--span", "inf", "--span inf: must be finite"),
 ])
 def test_flag_out_of_its_meaning_is_refused(capsys, flag, value, expect):
-    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
-                                   flag, value])
+    err = one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                  flag, value])
     assert expect in err
 
 
 def test_span_that_would_give_a_toa_per_photon_is_refused_before_the_fit(capsys):
-    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
-                                   "--span", "1e-3"])
+    err = one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                  "--span", "1e-3"])
     assert "--span 0.001: 2.41e+07 spans" in err and "above the limit 10000" in err
 
 
@@ -69,16 +58,16 @@ def test_oversized_par_and_template_are_refused_before_reading(tmp_path, capsys)
     big = tmp_path / "big.par"
     with open(big, "wb") as f:            # sparse: 17 MiB on disk costs nothing
         f.truncate(17 * 1024**2)
-    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(big)])
+    err = one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(big)])
     assert "big.par" in err and "above the limit 16777216 bytes" in err
-    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
-                                   "--template", str(big)])
+    err = one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                  "--template", str(big)])
     assert "template" in err and "above the limit 16777216 bytes" in err
 
 
 def test_template_directory_is_refused_as_such(tmp_path, capsys):
-    err = _one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
-                                   "--template", str(tmp_path)])
+    err = one_line_error(capsys, ["toa", "--events", str(NICER), "--par", str(J0218_PAR),
+                                  "--template", str(tmp_path)])
     assert "not a regular file" in err
 
 
@@ -95,7 +84,7 @@ def test_trials_times_tobs_is_bounded_before_the_work(capsys, argv, flag):
     import time
 
     t0 = time.perf_counter()
-    err = _one_line_error(capsys, argv)
+    err = one_line_error(capsys, argv)
     assert time.perf_counter() - t0 < 10.0                  # refused before any trial
     assert f"{flag} x --tobs 1e+08 s = 1e+14 s of simulated dwells" in err
     assert "above the limit 1e+08 s" in err

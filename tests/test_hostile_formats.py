@@ -20,10 +20,8 @@ import pytest
 from astropy.io import fits
 
 from sim.cli import main
+from cli_errors import DATA, J0218_PAR, NICER
 
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
 FERMI = DATA / "J0030+0451_w323_ft1weights.fits"
 FT2 = DATA / "lat_spacecraft_weekly_w323_p202_v001.fits"
 J0030_PAR = DATA / "J0030+0451_post.par"

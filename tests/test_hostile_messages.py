@@ -21,22 +21,11 @@ import os
 import time
 from pathlib import Path
 
-import numpy as np
 import pytest
 from astropy.io import fits
 
 from sim.cli import main
-
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
-
-
-def _one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err
-    return err
+from cli_errors import J0218_PAR, NICER, one_line_error
 
 
 def _layout():
@@ -52,7 +41,7 @@ def test_fits_cut_inside_its_first_table_names_rows_and_bytes(tmp_path, capsys, 
     size = data_at + 2880 if where == "data_at_a_block" else data_at + 22_560
     cut = tmp_path / "cut.evt"
     cut.write_bytes(NICER.read_bytes()[:size])
-    err = _one_line_error(capsys, ["toa", "--events", str(cut), "--par", str(J0218_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(cut), "--par", str(J0218_PAR)])
     assert f"{cut} [EVENTS]: truncated inside this table" in err
     assert (f"declares {n_rows} rows of {row_bytes} bytes from byte {data_at}, the file ends at "
             f"byte {size} ({(size - data_at) // row_bytes} whole rows)") in err
@@ -65,7 +54,7 @@ def test_fits_cut_inside_the_tables_header_names_the_header(tmp_path, capsys):
     assert size < data_at
     cut = tmp_path / "cut.evt"
     cut.write_bytes(NICER.read_bytes()[:size])
-    err = _one_line_error(capsys, ["toa", "--events", str(cut), "--par", str(J0218_PAR)])
+    err = one_line_error(capsys, ["toa", "--events", str(cut), "--par", str(J0218_PAR)])
     assert f"{cut}: truncated or damaged after [PRIMARY]: the next extension's header is cut " \
            f"at byte {size}" in err
 
@@ -81,12 +70,12 @@ def test_a_device_or_fifo_as_oem_file_is_named_not_missing(tmp_path, capsys):
     fifo = tmp_path / "f.oem"
     os.mkfifo(fifo)
     for target in ("/dev/zero", str(fifo)):
-        err = _one_line_error(capsys, ["run", str(_oem_scenario(tmp_path, target)), "--out",
-                                       str(tmp_path / "out"), "--no-plots", "--quiet"])
+        err = one_line_error(capsys, ["run", str(_oem_scenario(tmp_path, target)), "--out",
+                                      str(tmp_path / "out"), "--no-plots", "--quiet"])
         assert f"trajectory.oem_file: {target} is not a regular file" in err
         assert "no such file" not in err
-    err = _one_line_error(capsys, ["run", str(_oem_scenario(tmp_path, tmp_path / "none.oem")),
-                                   "--out", str(tmp_path / "out"), "--no-plots", "--quiet"])
+    err = one_line_error(capsys, ["run", str(_oem_scenario(tmp_path, tmp_path / "none.oem")),
+                                  "--out", str(tmp_path / "out"), "--no-plots", "--quiet"])
     assert "trajectory.oem_file: no such file" in err           # a missing file still says so
 
 
@@ -110,7 +99,7 @@ def test_a_recording_with_cycle_minus_one_names_the_row_and_the_value(short_reco
         n_cycles = int(h[0].header["NCYCLE"])
         h["EVENTS"].data["CYCLE"][row] = -1
         h.writeto(bad, checksum=True)                 # checksums valid: the contents decide
-    err = _one_line_error(capsys, ["replay", str(bad), "--out", str(tmp_path / "out")])
+    err = one_line_error(capsys, ["replay", str(bad), "--out", str(tmp_path / "out")])
     assert f"EVENTS row {row}: CYCLE -1 outside 0 .. {n_cycles - 1}" in err
 
 
@@ -124,8 +113,8 @@ def test_a_recording_with_cycle_minus_one_names_the_row_and_the_value(short_reco
 ])
 def test_an_unparsable_scheduler_address_is_refused_before_connecting(capsys, address, why):
     t0 = time.perf_counter()
-    err = _one_line_error(capsys, ["ensemble", "short_consistency", "--seeds", "2", "--days",
-                                   "0.5", "--engine", "dask", "--scheduler", address])
+    err = one_line_error(capsys, ["ensemble", "short_consistency", "--seeds", "2", "--days",
+                                  "0.5", "--engine", "dask", "--scheduler", address])
     assert time.perf_counter() - t0 < 5.0             # no 10 s connection attempt
     assert f"--scheduler {address!r}: not a dask scheduler address ({why}" in err
     assert "not reachable" not in err
@@ -152,7 +141,7 @@ def test_par_check_refusal_is_said_on_stderr_with_the_documented_status(tmp_path
     out, err = capsys.readouterr()
     assert "refused" in out
     assert err.strip() == f"xnav par check: refused: {bad}, line 2: field F0: bad number 'abc'"
-    err = _one_line_error(capsys, ["par", "check", str(tmp_path / "none.par")])
+    err = one_line_error(capsys, ["par", "check", str(tmp_path / "none.par")])
     assert "none.par" in err                           # could not run: exit 2
     from sim.cli import build_parser
 

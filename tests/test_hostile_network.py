@@ -20,13 +20,7 @@ import pytest
 from sim.cli import main
 from sim.loop import engines
 from sim.loop.engines import EngineError
-
-
-def _one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err
-    return err
+from cli_errors import one_line_error
 
 
 @pytest.fixture
@@ -51,7 +45,7 @@ def test_unknown_tzrsite_is_refused_without_a_download(tmp_path, capsys, no_down
     par.write_text(PAR_UNKNOWN_SITE)
     argv = (["par", "convert", str(par), "--out", str(tmp_path / "out.par")] if action == "convert"
             else ["par", "check", str(par), "--against-pint"])
-    err = _one_line_error(capsys, argv)
+    err = one_line_error(capsys, argv)
     assert "site.par" in err and "TZRSITE" in err and "'qqq' is not an observatory" in err
     assert not (tmp_path / "out.par").exists()
 
@@ -99,7 +93,7 @@ class _FakePeer:
 @needs_dask
 @pytest.mark.parametrize("garbage,why", [(False, "no dask scheduler answered"),
                                          (True, "error")])
-def test_a_socket_that_is_not_a_scheduler_is_a_bounded_one_line_error(monkeypatch, garbage, why):
+def test_a_socket_that_is_not_a_scheduler_is_a_boundedone_line_error(monkeypatch, garbage, why):
     monkeypatch.setattr(engines, "SCHEDULER_TIMEOUT_S", 1.0)    # the bound, shortened for the test
     peer = _FakePeer(garbage)
     t0 = time.perf_counter()
@@ -127,7 +121,7 @@ def test_a_real_scheduler_still_connects_through_the_bounded_path():
 
 
 @needs_dask
-def test_a_scheduler_without_workers_is_a_bounded_one_line_error(monkeypatch):
+def test_a_scheduler_without_workers_is_a_boundedone_line_error(monkeypatch):
     # a connected scheduler with no worker queued the members for ever (killed at 120 s)
     from dask.distributed import Client, LocalCluster
 

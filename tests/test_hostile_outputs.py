@@ -15,19 +15,10 @@ from pathlib import Path
 import pytest
 
 from sim.cli import main
+from cli_errors import DATA, J0218_PAR, NICER, one_line_error
 
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
 J0030_TEMPLATE = DATA / "templateJ0030.3gauss"
 SCENARIOS = Path(__file__).parents[1] / "scenarios"
-
-
-def _one_line_error(capsys, argv) -> str:
-    assert main(argv) == 2
-    err = capsys.readouterr().err.strip()
-    assert "\n" not in err and "Traceback" not in err
-    return err
 
 
 @pytest.fixture
@@ -44,8 +35,8 @@ def test_tim_onto_an_input_is_refused_and_the_input_kept(tmp_path, capsys, toa_i
     ev, par, tpl = toa_inputs
     target = {"events": ev, "par": par, "template": tpl}[which]
     before = target.read_bytes()
-    err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par), "--template",
-                                   str(tpl), "--tim", str(target)])
+    err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par), "--template",
+                                  str(tpl), "--tim", str(target)])
     assert "--tim" in err and "same file as the input" in err
     assert target.read_bytes() == before
 
@@ -55,8 +46,8 @@ def test_tim_through_a_symlink_or_hard_link_to_an_input_is_refused(tmp_path, cap
     (tmp_path / "sym.tim").symlink_to(ev)
     os.link(par, tmp_path / "hard.tim")
     for alias in ("sym.tim", "hard.tim"):
-        err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
-                                       "--tim", str(tmp_path / alias)])
+        err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
+                                      "--tim", str(tmp_path / alias)])
         assert "same file as the input" in err
     assert ev.read_bytes() == NICER.read_bytes() and par.read_bytes() == J0218_PAR.read_bytes()
 
@@ -73,15 +64,15 @@ def _scenario(tmp_path, name="s", days="1.2") -> Path:
 def test_record_onto_the_scenario_is_refused(tmp_path, capsys):
     scn = _scenario(tmp_path)
     before = scn.read_bytes()
-    err = _one_line_error(capsys, ["run", str(scn), "--record", str(scn), "--quiet",
-                                   "--out", str(tmp_path / "o")])
+    err = one_line_error(capsys, ["run", str(scn), "--record", str(scn), "--quiet",
+                                  "--out", str(tmp_path / "o")])
     assert "--record" in err and "same file as the input SCENARIO" in err
     assert scn.read_bytes() == before
 
 
 def test_out_folder_holding_the_scenario_is_refused(tmp_path, capsys):
     scn = _scenario(tmp_path)
-    err = _one_line_error(capsys, ["run", str(scn), "--out", str(tmp_path), "--quiet"])
+    err = one_line_error(capsys, ["run", str(scn), "--out", str(tmp_path), "--quiet"])
     assert "--out" in err and "contains the input SCENARIO" in err
 
 
@@ -89,7 +80,7 @@ def test_out_folder_holding_the_scenario_is_refused(tmp_path, capsys):
 def test_scenario_name_that_leaves_out_is_refused(tmp_path, capsys, monkeypatch, name):
     monkeypatch.chdir(tmp_path)
     scn = _scenario(tmp_path, name=name)
-    err = _one_line_error(capsys, ["run", str(scn), "--quiet", "--no-plots"])
+    err = one_line_error(capsys, ["run", str(scn), "--quiet", "--no-plots"])
     assert "scenario.name" in err and "plain folder name" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["s.toml"]      # nothing written
 
@@ -106,7 +97,7 @@ def test_replay_of_a_recording_whose_name_leaves_out_is_refused(tmp_path, capsys
     monkeypatch.setattr(closed_loop, "load_recording", fake_load)
     monkeypatch.setattr(closed_loop, "replay_records", lambda rec, progress: None)
     (tmp_path / "rec.fits").write_bytes(b"")
-    err = _one_line_error(capsys, ["replay", str(tmp_path / "rec.fits"), "--quiet"])
+    err = one_line_error(capsys, ["replay", str(tmp_path / "rec.fits"), "--quiet"])
     assert "'../../x'" in err and "--out" in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["rec.fits"]
 
@@ -115,7 +106,7 @@ def test_scenario_file_larger_than_the_limit_is_refused_before_reading(tmp_path,
     big = tmp_path / "big.toml"
     with open(big, "wb") as f:              # sparse: 2 MiB of nothing on disk
         f.truncate(2 * 1024**2)
-    err = _one_line_error(capsys, ["run", str(big), "--quiet", "--out", str(tmp_path / "o")])
+    err = one_line_error(capsys, ["run", str(big), "--quiet", "--out", str(tmp_path / "o")])
     assert "big.toml" in err and "above the limit 1048576 bytes" in err
 
 
@@ -146,15 +137,15 @@ def test_tim_into_a_directory_or_an_unwritable_place_is_refused_before_the_work(
     monkeypatch.setattr(ogip, "read_events", not_reached)
     ev, par, _ = toa_inputs
     target = str(tmp_path) if where == "directory" else "/proc/xnav_test.tim"
-    err = _one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
-                                   "--tim", target])
+    err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(par),
+                                  "--tim", target])
     assert f"--tim {target}" in err
 
 
 def test_trajectory_kind_of_the_wrong_type_is_refused(tmp_path, capsys):
     scn = _scenario(tmp_path)
     scn.write_text(scn.read_text().replace('kind = "static"', "kind = [1]"))
-    err = _one_line_error(capsys, ["run", str(scn), "--quiet", "--out", str(tmp_path / "o")])
+    err = one_line_error(capsys, ["run", str(scn), "--quiet", "--out", str(tmp_path / "o")])
     assert "trajectory.kind: must be a string" in err
 
 

@@ -15,7 +15,6 @@ marginal bound the estimator states).
 from __future__ import annotations
 
 import json
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -24,10 +23,8 @@ from scipy import integrate, special
 from flightnav.toa import ToaEstimator
 from sim.cli import main
 from sim.formats.templates import profile_from_phases
+from cli_errors import J0218_PAR, NICER
 
-DATA = Path(__file__).parent / "data" / "real"
-NICER = DATA / "J0218_nicer_2070030405_cleanfilt_cut_bary.evt"
-J0218_PAR = DATA / "PSR_J0218+4232.par"
 
 KAPPA, ALPHA, N = 12.0, 0.25, 3400       # a 0.1-turn pulse, 25 % pulsed, NICER-like counts
 
