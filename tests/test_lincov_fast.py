@@ -193,7 +193,7 @@ def _plain_run(inp):
             P[i] = F[k] @ P[i] @ F[k].T + Qs[i]
         S = F[k] @ S
         if su.forcing is not None:             # the ephemeris offsets' pull on the dynamics
-            S[:6, con.eph0:] += su.forcing[k]
+            S[:6, con.forced0:] += su.forcing[k]
         if observing:
             if k + 1 == start_k + half:
                 dw.X[:], dw.S[:], phi, have_mid = P.transpose(1, 0, 2), S, np.eye(n), True

@@ -168,7 +168,7 @@ class _Consider:
                 m += 1
             else:
                 self.dist_index.append(-1)
-        self.eph0 = m                  # first forced column
+        self.forced0 = m                  # first forced column
         for name, idx in forced_groups:
             self.groups.append((name, [m + j for j in idx]))
         if forced_cov is not None and forced_cov.size:
@@ -182,9 +182,9 @@ class _Consider:
             self.cov[j:j + d, j:j + d] = b
             j += d
         self.cov_carried = self.cov.copy()
-        self.cov_carried[self.eph0:, :] = 0.0
-        self.cov_carried[:, self.eph0:] = 0.0
-        self.forced_indices = list(range(self.eph0, m))
+        self.cov_carried[self.forced0:, :] = 0.0
+        self.cov_carried[:, self.forced0:] = 0.0
+        self.forced_indices = list(range(self.forced0, m))
 
 
 class _Rows:
@@ -334,7 +334,7 @@ def run_lincov(inp) -> LincovResult:
     # as one batch (`sim.analysis.lincov_propagation`)
     cuts = sorted({e.epoch for e in events} | {K_tot})
     prop = Propagation(su.F, su.Qs, [0] + cuts[:-1], np.diff([0] + cuts), ns,
-                       forcing=su.forcing, forcing_col0=con.eph0)
+                       forcing=su.forcing, forcing_col0=con.forced0)
     # W: the four covariances and the consider part side by side, W[a, i n + b] = P[i][a, b],
     # then S (the layout of `Propagation.run`); X (n, 5, n), P (4, n, n), PC and S are views
     W = np.zeros((n, 5 * n + m))

@@ -64,6 +64,15 @@ def tidal_tensors(ephemeris, body: str, r_m: np.ndarray, t_s: np.ndarray) -> np.
     return T
 
 
+def body_terms(ephemeris, body: str, xs: np.ndarray, t_s: np.ndarray, cycle_s: float):
+    """(T (K, 3, 3) tidal tensors at the cycles' starts, basis (K, 3): 1, cos, sin of the body's
+    orbital period at the cycles' middles)."""
+    T = tidal_tensors(ephemeris, body, xs[:-1, 0:3], t_s[:-1])
+    w = 2.0 * math.pi / (ORBIT_PERIOD_DAYS[body] * DAY_S)
+    wt = w * (t_s[:-1] + 0.5 * cycle_s)
+    return T, np.stack([np.ones(len(wt)), np.cos(wt), np.sin(wt)], axis=1)
+
+
 def forcing(ephemeris, sigmas_km: dict, xs: np.ndarray, t_s: np.ndarray, cycle_s: float):
     """(groups [(name, local indices)], variances (m,), G (K, 6, m)): the per-cycle addition to
     the sensitivity of [r, v] to the m = 9 x bodies parameters, in the order body by body,
@@ -74,14 +83,11 @@ def forcing(ephemeris, sigmas_km: dict, xs: np.ndarray, t_s: np.ndarray, cycle_s
     G = np.zeros((K, 6, m))
     var = np.zeros(m)
     groups = []
-    t_mid = t_s[:-1] + 0.5 * cycle_s
     for j, body in enumerate(bodies):
-        T = tidal_tensors(ephemeris, body, xs[:-1, 0:3], t_s[:-1])
-        w = 2.0 * math.pi / (ORBIT_PERIOD_DAYS[body] * DAY_S)
-        basis = (np.ones(K), np.cos(w * t_mid), np.sin(w * t_mid))
-        for p, f in enumerate(basis):
+        T, basis = body_terms(ephemeris, body, xs, t_s, cycle_s)
+        for p in range(3):
             cols = slice(9 * j + 3 * p, 9 * j + 3 * p + 3)
-            Tf = T * f[:, None, None]
+            Tf = T * basis[:, p, None, None]
             G[:, 0:3, cols] = 0.5 * cycle_s ** 2 * Tf
             G[:, 3:6, cols] = cycle_s * Tf
         var[9 * j:9 * j + 9] = (sigmas_km[body] * 1e3) ** 2 / 3.0
@@ -103,13 +109,10 @@ def reduced_forcing(ephemeris, sigmas_km: dict, xs: np.ndarray, t_s: np.ndarray,
     K = len(t_s) - 1
     if not bodies:
         return [], np.zeros(0), np.zeros((K, 6, 0))
-    t_mid = t_s[:-1] + 0.5 * cycle_s
     w2 = (0.5 * cycle_s ** 2 + (t_s[-1] - t_s[1:]) * cycle_s) ** 2
     per_body = []
     for body in bodies:
-        T = tidal_tensors(ephemeris, body, xs[:-1, 0:3], t_s[:-1])
-        w = 2.0 * math.pi / (ORBIT_PERIOD_DAYS[body] * DAY_S)
-        f = np.stack([np.ones(K), np.cos(w * t_mid), np.sin(w * t_mid)], axis=1)   # (K, 3)
+        T, f = body_terms(ephemeris, body, xs, t_s, cycle_s)
         f *= sigmas_km[body] * 1e3 / math.sqrt(3.0)            # unit-variance parameters
         TT = np.matmul(T.transpose(0, 2, 1), T).reshape(K, 9)            # (ij)
         ff = (f[:, :, None] * f[:, None, :]).reshape(K, 9) * w2[:, None]  # (pq)
