@@ -22,8 +22,9 @@ test: $(STAMP)
 
 # the developer's loop: everything but the tests marked `slow` (long consistency runs, whole-process
 # HIL runs that wait on timeouts); CI runs those too
+# one worker per core; whole files to a worker, so a module's fixtures are built once
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -m "not slow" -n auto --dist loadfile
 
 bench: $(STAMP)
 	for b in benchmarks/*.py; do echo "== $$b"; $(BIN)/python $$b --json; done
