@@ -31,10 +31,13 @@ def test_the_table_is_the_two_summaries(two_runs, capsys, tmp_path):
     assert row["b_minus_a"] == pytest.approx(sb["pos_err_rms_km"] - sa["pos_err_rms_km"])
     assert out["table"]["velocity error RMS"]["a"] == pytest.approx(sa["vel_err_rms_mps"] * 1e3)
     assert out["table"]["seed"]["b"] == 2
+    # both runs are of the default cruise, whose [truth] is the realistic world
+    assert out["worlds"] == ["realistic", "realistic"]
     assert main(["compare", str(two_runs / "a"), str(two_runs / "b"), "--out",
                  str(tmp_path / "c")]) == 0
     text = capsys.readouterr().out
     assert "position error RMS [km]" in text
+    assert "(realistic world)" in text and "different worlds" not in text
     for png in ("compare_position_error.png", "compare_nis.png"):
         assert (tmp_path / "c" / png).stat().st_size > 10_000
 
@@ -44,3 +47,18 @@ def test_a_folder_that_is_not_a_run_is_one_line(two_runs, capsys, tmp_path):
     assert "no summary.json" in err
     err = one_line_error(capsys, ["compare", str(tmp_path / "none"), str(two_runs / "b")])
     assert "no such directory" in err
+
+
+def test_runs_of_two_worlds_are_said_to_differ(two_runs, capsys, tmp_path):
+    # B's summary.json edited to the idealised world (read back by json): the table must say so
+    import shutil
+
+    b = tmp_path / "b"
+    shutil.copytree(two_runs / "b", b)
+    summary = json.loads((b / "summary.json").read_text())
+    summary["world"]["kind"] = "idealised"
+    (b / "summary.json").write_text(json.dumps(summary))
+    capsys.readouterr()
+    assert main(["compare", str(two_runs / "a"), str(b)]) == 0
+    text = capsys.readouterr().out
+    assert "(idealised world)" in text and "different worlds" in text

@@ -38,6 +38,7 @@ def test_ensemble_summary_matches_single_runs(tmp_path, capsys):
         one = closed_loop.simulate(scn.replace(scenario={"seed": r["seed"]})).summary
         assert r["pos_err_rms_km"] == one["pos_err_rms_km"]
         assert r["nis_mean"] == one["nis_mean"]
+        assert s["world"] == one["world"] and s["world"]["kind"] == "idealised"
     pos = [r["pos_err_rms_km"] for r in s["runs"]]
     assert s["pos_err_rms_km_median"] == pytest.approx(np.median(pos))
     assert s["pos_err_rms_km_max"] == max(pos)

@@ -104,8 +104,12 @@ def format_table(a: dict, b: dict) -> str:
     def f(v):
         return f"{'-':>12}" if v is None else f"{v:12.4g}"
 
-    lines = [f"A: {a['name']}", f"B: {b['name']}",
-             f"{'':<24}{'A':>12}{'B':>12}{'B - A':>12}"]
+    worlds = world_kinds(a, b)
+    lines = [f"A: {a['name']} ({worlds[0]} world)", f"B: {b['name']} ({worlds[1]} world)"]
+    if worlds[0] != worlds[1]:
+        lines.append("the two runs come from different worlds: their figures differ by the world "
+                     "as well as by the change (summary.json `world`)")
+    lines.append(f"{'':<24}{'A':>12}{'B':>12}{'B - A':>12}")
     for label, unit, fa, fb, d in table(a, b):
         lines.append(f"{label + (f' [{unit}]' if unit else ''):<24}{f(fa)}{f(fb)}{f(d)}")
     for tag, run in (("A", a), ("B", b)):
@@ -113,6 +117,17 @@ def format_table(a: dict, b: dict) -> str:
         if flags:
             lines.append(f"{tag} flags: {', '.join(flags)}")
     return "\n".join(lines)
+
+
+def world_kinds(a: dict, b: dict) -> list[str]:
+    """Each run's world, "realistic" or "idealised", from summary.json's `world` block
+    ("unstated" for a run written before the block existed)."""
+    kinds = []
+    for run in (a, b):
+        world = run["summary"].get("world")
+        kind = world.get("kind") if isinstance(world, dict) else None
+        kinds.append(kind if kind in ("realistic", "idealised") else "unstated")
+    return kinds
 
 
 def figures(out_dir, a: dict, b: dict) -> list[str]:

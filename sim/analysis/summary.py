@@ -109,6 +109,8 @@ def format_summary(s: dict, out_dir) -> str:
     lines = [
         f"scenario {s['scenario']}  seed {s['seed']}  {s['days']:g} days  "
         f"({s['cycles']} cycles in {s['wall_s']:.1f} s wall, cycle CPU p99 {p99_text})",
+        f"world: {(s.get('world') or {}).get('kind', 'unstated')} (what the truth used and still "
+        "shares with the flight: summary.json `world`)",
         f"measurements: {s['measurements_accepted']} accepted; rejected/refused: {rej}",
         f"position error: RMS {s['pos_err_rms_km']:.2f} km "
         f"(after day {s['pos_err_rms_after_days']:.4g}),"

@@ -29,7 +29,8 @@ def run(args) -> int:
     if args.json:
         rows = {label: {"unit": unit, "a": fa, "b": fb, "b_minus_a": d}
                 for label, unit, fa, fb, d in compare.table(a, b)}
-        print(json.dumps({"a": a["name"], "b": b["name"], "table": rows, "plots": plots}))
+        print(json.dumps({"a": a["name"], "b": b["name"], "worlds": compare.world_kinds(a, b),
+                          "table": rows, "plots": plots}))
     else:
         print(compare.format_table(a, b))
         print("plots: " + (", ".join(plots) if plots else "none (--out DIR)"))

@@ -101,6 +101,8 @@ def summarise(ens: dict) -> dict:
         "nis_interval_95": list(analysis.chi2_interval(1, len(runs))),
         "nis_fraction_inside": float(nis_frac),
         "innovation_by_pulsar": innovation_by_pulsar(ens),
+        # every member shares the scenario, so the first member's block is the ensemble's
+        "world": ens["summaries"][0].get("world") if ens["summaries"] else None,
     }
 
 
@@ -124,7 +126,8 @@ def innovation_by_pulsar(ens: dict) -> dict:
 
 
 def format_table(name: str, s: dict) -> str:
-    lines = [f"{name}: {s['n_runs']} runs",
+    world = (s.get("world") or {}).get("kind", "unstated")
+    lines = [f"{name}: {s['n_runs']} runs, {world} world",
              "  seed  pos RMS km  pos max km  vel RMS mm/s  clock RMS us  NEES mean  NIS mean"
              "  accepted  rejected"]
     for r in s["runs"]:

@@ -43,6 +43,7 @@ from sim.analysis.frame_plots import frame_figures
 from sim.analysis.dwell_outcomes import dwell_outcomes
 from sim.analysis.dwell_outcomes_plot import dwell_outcomes_figure
 from sim.analysis.summary import json_safe, summarise, truth_errors
+from sim.analysis.world_block import world_block
 from sim.formats.oem import write_oem
 from sim.ground.flight_load import flight_load, make_navigator
 from sim.ground.uplinks import uplink_schedule
@@ -145,6 +146,7 @@ def simulate_specs(specs: RunSpecs, record_path=None, progress=None,
                         wall_s, cpu_us, specs.ground.pulsars)
     _add_manoeuvre_summary(summary, specs.guidance_enabled, world, host.nav, records)
     summary["flight_faults"] = fault_summary(host)
+    summary["world"] = world_block(specs.truth, specs.ground)
     names = host.nav.pulsar_names
     summary["dwells_by_pulsar"] = dwell_outcomes(
         records, names, err, [world.pulsars[n].unit_vector_icrf for n in names])
