@@ -1,6 +1,7 @@
 """Linear covariance analysis against the Monte Carlo of the real closed loop, and its speed.
 
     python benchmarks/lincov_vs_mc.py --json [--mc-dir benchmarks/lincov_mc] [--no-timing]
+                                     [--toa-model estimator|fisher]
 
 For each variant of `benchmarks/lincov_mc_reference.py` whose ensemble file is in `--mc-dir`
 (made there once, on seeds 31-60, by that script; this one never runs an ensemble): the
@@ -18,11 +19,14 @@ clock, with each side's CPU time beside it (the process's: this machine is share
 ratio moves less with the others' load) and the load average when the timing ended. Warm for
 both sides after the first call: the imports, the pulsar catalogue (read once per process, as
 one `xnav` command reads it once) and the cruise design's disk cache. Of the covariance
-analysis only the H-test detection probabilities are kept between calls, on disk
-(`$XNAV_CACHE_DIR/lincov_h_test`; the in-process copy is emptied before each timed call, so
-that it is read as a user's second command at the same counts reads it); each timed call builds
-its inputs, reference, schedule and covariances anew. The first analysis at new counts
-simulates them: its CPU time is given as `cpu_covariance_h_test_cold_s`. The timed analysis
+analysis only its two simulations at the expected counts are kept between calls, on disk: the
+H-test detection probabilities (`$XNAV_CACHE_DIR/lincov_h_test`) and the flight estimator's
+errors on faint dwells (`lincov_toa_errors`; the in-process copies are emptied before each
+timed call, so that they are read as a user's second command at the same counts reads them);
+each timed call builds its inputs, reference, schedule and covariances anew. The first analysis
+at new counts simulates them: its CPU time is given as `cpu_covariance_h_test_cold_s`.
+`--toa-model fisher`: the analysis with Gaussian TOA errors at the Fisher bound everywhere
+(the model before the estimator's errors; `xnav covariance --toa-model fisher`). The timed analysis
 is the default command's (no ephemeris offsets); the CPU time with them is given beside it.
 
 Seed sets: `--mc-dir` holds the 30-run ensembles of seeds 31-60 (`<variant>.json`); each
@@ -62,12 +66,15 @@ SAMPLING_DRAWS = 2000         # chi-square draws per cycle for the sampling dist
 SAMPLING_SEED = 20261222
 
 
+TOA_MODEL = "estimator"       # `--toa-model`: the analysis's TOA noise (`LincovInputs.toa_model`)
+
+
 def _lincov(scn, ephemeris_errors: bool = False):
     from sim.analysis import lincov_products as lp
     from sim.analysis.lincov import run_lincov
     from sim.analysis.lincov_inputs import build_inputs
 
-    res = run_lincov(build_inputs(scn, ephemeris_errors=ephemeris_errors))
+    res = run_lincov(build_inputs(scn, ephemeris_errors=ephemeris_errors, toa_model=TOA_MODEL))
     return res, lp.summary(res)
 
 
@@ -172,30 +179,37 @@ def compare(name: str, mc: dict, lincov=None) -> dict:
 
 
 def _cold_h_test_covariance_s(scn) -> float:
-    """CPU s of one analysis whose H-test detection probabilities are not cached anywhere (a
-    user's first analysis at new counts): the simulation's disk cache moved to a fresh
-    subdirectory for this call, the in-process one emptied."""
+    """CPU s of one analysis whose simulations (the H-test detection probabilities and the
+    estimator's errors) are not cached anywhere (a user's first analysis at new counts): their
+    disk caches moved to fresh subdirectories for this call, the in-process ones emptied."""
     import shutil
     import uuid
 
     from sim.analysis import lincov_toa
+    from sim.analysis import lincov_toa_errors as lte
     from sim.truth import disk_cache
 
-    old = lincov_toa.H_CACHE_SUBDIR
-    lincov_toa.H_CACHE_SUBDIR = f"lincov_h_test_cold_{uuid.uuid4().hex}"
+    old, old_e = lincov_toa.H_CACHE_SUBDIR, lte.ERRORS_CACHE_SUBDIR
+    tag = uuid.uuid4().hex
+    lincov_toa.H_CACHE_SUBDIR = f"lincov_h_test_cold_{tag}"
+    lte.ERRORS_CACHE_SUBDIR = f"lincov_toa_errors_cold_{tag}"
     lincov_toa._H_CACHE.clear()
+    lte._ERRORS_CACHE.clear()
     try:
         c = time.process_time()
         _lincov(scn)
         return time.process_time() - c
     finally:
-        shutil.rmtree(disk_cache.cache_root() / lincov_toa.H_CACHE_SUBDIR, ignore_errors=True)
-        lincov_toa.H_CACHE_SUBDIR = old
+        for sub in (lincov_toa.H_CACHE_SUBDIR, lte.ERRORS_CACHE_SUBDIR):
+            shutil.rmtree(disk_cache.cache_root() / sub, ignore_errors=True)
+        lincov_toa.H_CACHE_SUBDIR, lte.ERRORS_CACHE_SUBDIR = old, old_e
         lincov_toa._H_CACHE.clear()
+        lte._ERRORS_CACHE.clear()
 
 
 def timing() -> dict:
     from sim.analysis import lincov_toa
+    from sim.analysis import lincov_toa_errors as lte
     from sim.loop.closed_loop import simulate
     from sim.scenario import schema
 
@@ -211,6 +225,7 @@ def timing() -> dict:
         c_run.append(time.process_time() - c)
         gc.collect()
         lincov_toa._H_CACHE.clear()     # read from disk, as a user's second command reads it
+        lte._ERRORS_CACHE.clear()
         t, c = time.perf_counter(), time.process_time()
         _lincov(scn)
         t_cov.append(time.perf_counter() - t)
@@ -222,12 +237,15 @@ def timing() -> dict:
     cold = _cold_h_test_covariance_s(scn)
     return {"cpu_covariance_h_test_cold_s": cold, "cpu_speed_ratio_h_test_cold": min(c_run) / cold,
             "cpu_covariance_with_ephemeris_errors_s": min(c_eph),
-            "cpu_speed_ratio_with_ephemeris_errors": min(c_run) / min(c_eph),"xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
+            "cpu_speed_ratio_with_ephemeris_errors": min(c_run) / min(c_eph),
+            "xnav_run_simulate_s": min(t_run), "covariance_s": min(t_cov),
             "speed_ratio": min(t_run) / min(t_cov), "runs_s": t_run, "covariance_runs_s": t_cov,
             "cpu_xnav_run_simulate_s": min(c_run), "cpu_covariance_s": min(c_cov),
             "cpu_speed_ratio": min(c_run) / min(c_cov),
-            "cached_between_calls": "only the H-test detection probabilities, on disk as a "
-                                    "second command at the same counts reads them",
+            "cached_between_calls": "only the H-test detection probabilities and the "
+                                    "estimator's simulated errors, on disk as a second "
+                                    "command at the same counts reads them",
+            "toa_model": TOA_MODEL,
             "load_average_1_5_15_min": list(os.getloadavg())}
 
 
@@ -236,7 +254,11 @@ def main(argv=None) -> int:
     ap.add_argument("--mc-dir", default=str(Path(__file__).resolve().parent / "lincov_mc"))
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-timing", action="store_true")
+    ap.add_argument("--toa-model", choices=("estimator", "fisher"), default="estimator",
+                    help="the analysis's TOA noise on faint dwells (fisher: the former model)")
     args = ap.parse_args(argv)
+    global TOA_MODEL
+    TOA_MODEL = args.toa_model
     out = {"variants": [], "pooled": []}
     root = Path(args.mc_dir)
     for name in VARIANTS:

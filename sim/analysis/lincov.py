@@ -11,7 +11,12 @@ guard, the timing-model validity and stated error (`flightnav.upload_covariance`
 execution covariance (`flightnav.guidance.execution_covariance`). Each dwell's TOA variance is
 the Fisher bound at the expected counts (`sim.analysis.lincov_toa`); a dwell that the H-test may
 refuse, or the gate reject, enters with its information times its chance of being accepted (the
-expected information: a stated approximation of the random acceptance). The update is the
+expected information: a stated approximation of the random acceptance). Where detection is not
+certain (a few tens of source photons or fewer) the default `toa_model="estimator"` takes
+instead the flight estimator's simulated errors (`sim.analysis.lincov_toa_errors`): the
+filter's R from the sigmas it states on the dwells it accepts, the true error's R from their
+actual errors, the acceptance from the estimator and the gate at the dwell's covariances;
+`toa_model="fisher"` keeps the Gaussian at the Fisher bound. The update is the
 flight's delayed one (`flightnav.ekf`): applied with the mid-dwell covariance and carried to the
 dwell's end through the accumulated STM, which for the linear system is exactly "update at mid
 and re-propagate". The run finds the schedule first (`sim.analysis.lincov_schedule`: with no
@@ -40,7 +45,7 @@ constant acceleration (deterministic: C = b b^T) and, on request, its ephemeris 
 (refused), the gate's refusals when the true error outgrows the filter's, Jupiter's Shapiro
 delay, glitches
 and the refusals around their notices, the finite templates' own Fisher information and zero
-points, the estimator's non-Gaussian tails at a few tens of source photons.
+points, the gate's selection of the state error itself (`sim.analysis.lincov_toa_errors`).
 """
 
 from __future__ import annotations
@@ -53,6 +58,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from ephemeris.constants import C_MPS
+from flightnav import chi2
 from flightnav import measurement as meas
 from flightnav.barycentre import delay_partials_s_per_m
 from flightnav.direction_states import DirectionStates
@@ -67,6 +73,7 @@ from sim.analysis.lincov_propagation import Propagation
 from sim.analysis.lincov_reference import reference_stms
 from sim.analysis.lincov_schedule import EVENT_END, EVENT_MID, SunOnly, schedule_events
 from sim.analysis.lincov_toa import ExpectedToa
+from sim.analysis.lincov_toa_errors import dwell_noise
 
 # parts of the random share of the true covariance
 PART_INITIAL, PART_PROCESS, PART_TOA = 0, 1, 2
@@ -261,7 +268,8 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     n_dwell = sched.n_dwell
     names = tuple(p.name for p in inp.pulsars)
     toa = ExpectedToa(inp.templates, inp.rate_src_hz, inp.rate_bkg_hz,
-                      [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s)
+                      [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s,
+                      toa_model=inp.toa_model)
     K_tot = inp.n_cycles
     x0 = np.zeros(n)
     x0[:ns] = inp.x_ref0[:ns]
@@ -402,6 +410,8 @@ class _Context:
         self.eye = np.eye(n)
         # mean photon epoch - mid-dwell grid epoch (a dwell of an odd number of cycles)
         self.dt_epoch_s = (0.5 * n_dwell - n_dwell // 2) * cycle_s
+        # the flight's innovation gate (`flightnav.ekf`): NIS against chi-square(1)'s quantile
+        self.gate_threshold = float(chi2.quantile(float(cfg.filter.gate_probability), 1))
 
     def _upload(self, i, t_now, t_mid):
         """(index of the current upload, age s, sigma s) or (None, code) as timing.check."""
@@ -445,7 +455,11 @@ class _Context:
                                     self.cfg.filter.ambiguity_n_sigma) < 1.0:
             row.code = MeasCode.CYCLE_AMBIGUITY
             return False
-        w = float(self.toa.p_detect[i]) * float(self.cfg.filter.gate_probability)
+        errors = self.toa.errors[i]       # None: Gaussian at the Fisher sigma
+        if errors is None:
+            w = float(self.toa.p_detect[i]) * float(self.cfg.filter.gate_probability)
+        else:
+            w = errors.accepted_fraction  # before the gate, which needs the row
         row.weight, row.sigma_toa_s, row.sigma_model_s = w, float(self.toa.sigma_s[i]), sigma_model
         if not w > 0.0:
             row.code = MeasCode.TOA_FAILED
@@ -478,8 +492,31 @@ class _Context:
         if jd >= 0:
             nr = float(n_dir @ r_mid)
             h_c[jd] = 0.5 * (nr * nr - float(r_mid @ r_mid))
+        if errors is not None:
+            w, R_f, R_v = self._estimator_noise(row, errors, i, dw, H, R_f, R_v, h_c)
+            if not w > 0.0:
+                row.code = MeasCode.TOA_FAILED
+                return False
         self._update(row, dw, H, R_f / w, R_v / w, h_c, X, S)
         return True
+
+    def _estimator_noise(self, row, errors, i, dw, H, R_f, R_v, h_c):
+        """(p, R_f, R_v) of a faint dwell from the flight estimator's simulated errors and
+        the gate at the mid-dwell covariances (`sim.analysis.lincov_toa_errors.dwell_noise`);
+        R_f, R_v in: the Fisher forms, whose non-TOA parts are kept."""
+        toa_m2 = (C_MPS * row.sigma_toa_s) ** 2
+        X_m = dw.X
+        hph_f = float(H @ X_m[:, 0] @ H)
+        g = H @ dw.S + h_c                           # the consider parameters' innovation row
+        P_r = X_m[:, 1] + X_m[:, 2] + X_m[:, 3]
+        hph_t = float(H @ P_r @ H) + float(g @ self.con.cov @ g)
+        other_f = R_f - toa_m2
+        w, R_f, R_v = dwell_noise(errors, float(self.f0_hz[i]), other_f, R_v - toa_m2,
+                                  hph_f, hph_t, self.gate_threshold)
+        row.weight, row.r_filter_m2 = w, R_f
+        # the TOA sigma the filter's information corresponds to (its stated R, averaged)
+        row.sigma_toa_s = math.sqrt(max(R_f - other_f, 0.0)) / C_MPS if w > 0 else math.inf
+        return w, R_f, R_v
 
     def _update(self, row, dw, H, R_f, R_v, h_c, X, S):
         """The filter's update at mid and the true parts', carried to now through the STM:

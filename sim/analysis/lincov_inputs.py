@@ -58,6 +58,9 @@ class Upload:
     red_noise_q: float = 0.0             # s^2/s^3 stated with it
 
 
+TOA_MODELS = ("estimator", "fisher")
+
+
 @dataclass
 class TrueWorld:
     """How the world of the scenario differs from the filter's model (expected values)."""
@@ -88,6 +91,9 @@ class LincovInputs:
     true: TrueWorld
     n_cycles: int
     guidance: bool
+    # each faint dwell's TOA noise: "estimator" (the flight estimator's simulated errors and
+    # stated sigmas, `sim.analysis.lincov_toa_errors`) or "fisher" (Gaussian at the Fisher bound)
+    toa_model: str = "estimator"
 
 
 def red_noise_q(pulsar, noise_on: bool) -> float:
@@ -214,10 +220,14 @@ def _true_world(scn, pulsars, estimate_srp: bool, ephemeris_errors: bool) -> Tru
                      accel_bias_mps2=tuple(float(a) for a in tr.unmodelled_accel_bias_mps2))
 
 
-def build_inputs(scn, ephemeris_errors: bool = False) -> LincovInputs:
+def build_inputs(scn, ephemeris_errors: bool = False,
+                 toa_model: str = "estimator") -> LincovInputs:
     """The analysis inputs of scenario `scn` (see the module docstring). `ephemeris_errors`: the
     world's ephemeris offsets as consider parameters (`sim.analysis.lincov_ephemeris`; about a
-    half again the time for 1.2 % of the final position variance on the default cruise)."""
+    half again the time for 1.2 % of the final position variance on the default cruise).
+    `toa_model`: see `LincovInputs.toa_model`."""
+    if toa_model not in TOA_MODELS:
+        raise LincovInputError(f"toa_model {toa_model!r}: one of {', '.join(TOA_MODELS)}")
     t0, r0, v0 = _initial_reference(scn)
     # the analysis keeps the two-state `[clock]` clock: an uploaded oscillator class's aging
     # state (`flightnav.clock_model`) is not in its state
@@ -246,4 +256,4 @@ def build_inputs(scn, ephemeris_errors: bool = False) -> LincovInputs:
         catalogue_model_error=[(lambda a, p=p: float(timing_model_error_s(p, max(a, 0.0))))
                                for p in pulsars],
         true=_true_world(scn, pulsars, bool(scn.filter.estimate_srp_scale), ephemeris_errors),
-        n_cycles=n_cycles, guidance=bool(scn.guidance.enabled))
+        n_cycles=n_cycles, guidance=bool(scn.guidance.enabled), toa_model=toa_model)

@@ -17,7 +17,11 @@ therefore the fraction of simulated dwells (Poisson counts at the expected means
 from the template, background uniform; 20 000 per (template, counts), seeded from them, cached)
 whose H, computed as the flight computes it, reaches H_min; the bound stands where it already
 exceeds 1 - 1e-6. The LOW_SNR refusal is taken at the expected sigma (the fitted pulsed
-fraction's scatter is not represented), the template-mismatch test not at all.
+fraction's scatter is not represented), the template-mismatch test not at all. Where detection
+is not certain the analysis's default TOA model replaces both, sigma and acceptance, by the
+flight estimator's own behaviour on simulated dwells (`sim.analysis.lincov_toa_errors`): at ~10
+source photons its stated sigma is well below this Fisher sigma and its actual error above the
+stated one.
 """
 
 from __future__ import annotations
@@ -140,10 +144,19 @@ def detection_probability(template, n_src: float, n_bkg: float,
     return p
 
 
-class ExpectedToa:
-    """Per pulsar: the expected TOA sigma (s) and detection probability of a full dwell."""
+def detection_certain(template, n_src: float, n_bkg: float) -> bool:
+    """The analytic bound already exceeds 1 - 1e-6: where `detection_probability` does not
+    simulate (and `sim.analysis.lincov_toa_errors` does not either: the Fisher sigma stands)."""
+    return detection_lower_bound(template, n_src, n_bkg) >= 1.0 - 1e-6
 
-    def __init__(self, templates, rate_src_hz, rate_bkg_hz, f0_hz, dwell_s: float):
+
+class ExpectedToa:
+    """Per pulsar: the expected TOA sigma (s) and detection probability of a full dwell, and
+    with `toa_model="estimator"`, where detection is not certain, the flight estimator's
+    simulated errors (`errors[i]`, `sim.analysis.lincov_toa_errors`; None: the Fisher sigma)."""
+
+    def __init__(self, templates, rate_src_hz, rate_bkg_hz, f0_hz, dwell_s: float,
+                 toa_model: str = "fisher"):
         self.n_src = np.asarray(rate_src_hz, float) * dwell_s
         self.n_bkg = np.asarray(rate_bkg_hz, float) * dwell_s
         self.sigma_cycles = np.array([fisher_sigma_cycles(t, s, b) for t, s, b
@@ -153,3 +166,11 @@ class ExpectedToa:
                                   in zip(templates, self.n_src, self.n_bkg)])
         # a sigma beyond the estimator's limit is refused, whatever the detection
         self.p_detect[~(self.sigma_cycles <= MAX_SIGMA_CYCLES)] = 0.0
+        self.errors = [None] * len(self.n_src)
+        if toa_model == "estimator":
+            # lazy: the flight estimator's simulation, only where a dwell is faint
+            from sim.analysis.lincov_toa_errors import estimator_errors
+
+            for i, (t, s, b) in enumerate(zip(templates, self.n_src, self.n_bkg)):
+                if s > 0 and not detection_certain(t, s, b):
+                    self.errors[i] = estimator_errors(t, s, b)

@@ -29,6 +29,10 @@ def add_arguments(parser) -> None:
                              "_km) as consider parameters in the true covariance (about half "
                              "again the time; 1.2 %% of the final position variance on the "
                              "default cruise)")
+    parser.add_argument("--toa-model", choices=("estimator", "fisher"), default="estimator",
+                        help="TOA noise of a faint dwell (detection not certain): the flight "
+                             "estimator's simulated errors and stated sigmas (default; ~30 s "
+                             "once per new count, cached) or Gaussian at the Fisher bound")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
@@ -89,7 +93,8 @@ def run(args) -> int:
     from sim.analysis.lincov_inputs import build_inputs
 
     scn = load_scenario(args)
-    res = run_lincov(build_inputs(scn, ephemeris_errors=args.ephemeris_errors))
+    res = run_lincov(build_inputs(scn, ephemeris_errors=args.ephemeris_errors,
+                                  toa_model=args.toa_model))
     summ = lp.summary(res)
     out = Path(args.out) if args.out else Path("out") / f"{scn.name}_covariance"
     paths = write_products(out, res, summ, plots=not args.no_plots)
