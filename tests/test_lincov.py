@@ -223,7 +223,10 @@ def test_true_equals_filter_when_the_world_is_the_filters_model():
                              "unmodelled_accel_sigma_mps2": math.sqrt(q / (2 * tau)),
                              "unmodelled_accel_tau_s": tau},
                  uploads={"source": "truth_state"})
-    res = L.run_lincov(build_inputs(scn))
+    # the Gaussian TOA model: the flight estimator's own errors on faint dwells are not the
+    # sigma it states (`sim.analysis.lincov_toa_errors`; its own "true = filter" invariant, for
+    # errors that are what the estimator states, is in tests/test_lincov_toa_errors.py)
+    res = L.run_lincov(build_inputs(scn, toa_model="fisher"))
     assert res.consider_cov.size == 0
     assert sum(d.code == 1 for d in res.dwells) > 0
     np.testing.assert_allclose(pos_sigma_m(res.P_true), pos_sigma_m(res.P_filter), rtol=1e-9)
