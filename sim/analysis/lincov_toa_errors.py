@@ -138,20 +138,36 @@ def dwell_noise(errors: EstimatorErrors, f0_hz: float, r_other_filter_m2: float,
     n = errors.n_trials
     if errors.error_cycles.size == 0:
         return 0.0, math.inf, math.inf
-    m_per_cycle = 299_792_458.0 / f0_hz
-    v = errors.error_cycles * m_per_cycle
-    r_i = (errors.stated_sigma_cycles * m_per_cycle) ** 2 + r_other_filter_m2
-    t_i = math.sqrt(gate_threshold) * np.sqrt(hph_filter_m2 + r_i)
+    v, v2, s2 = _in_metres(errors, f0_hz)
+    r_i = s2 + r_other_filter_m2
+    t_i = np.sqrt(gate_threshold * (hph_filter_m2 + r_i))
     sd_u = math.sqrt(max(hph_true_m2 + r_other_true_m2, 0.0))
+    q = (np.abs(v) <= t_i).astype(float)
     if sd_u > 0:
-        q = ndtr((t_i - v) / sd_u) - ndtr((-t_i - v) / sd_u)
-    else:
-        q = (np.abs(v) <= t_i).astype(float)
+        # the normal tails are below 1e-15 beyond 8 sd: only the samples near the gate's edge
+        near = np.abs(np.abs(v) - t_i) < 8.0 * sd_u
+        vn, tn = v[near], t_i[near]
+        q[near] = ndtr((tn - vn) / sd_u) - ndtr((-tn - vn) / sd_u)
     p = float(q.sum()) / n
     if not p > 0:
         return 0.0, math.inf, math.inf
     w = q / r_i                                       # the flight's weight of each dwell
     mean_inv_r = float(w.sum() / q.sum())
     r_f = 1.0 / mean_inv_r
-    r_v = float(np.sum(w / r_i * (v * v + r_other_true_m2)) / q.sum()) / mean_inv_r ** 2
+    r_v = float(np.sum(w / r_i * (v2 + r_other_true_m2)) / q.sum()) / mean_inv_r ** 2
     return p, r_f, r_v
+
+
+_METRES: dict = {}
+
+
+def _in_metres(errors: EstimatorErrors, f0_hz: float):
+    """(v, v^2, s^2) of the samples in metres of range at F0 (kept: one per pulsar a run)."""
+    key = (id(errors), float(f0_hz))
+    hit = _METRES.get(key)
+    if hit is None or hit[0] is not errors:
+        m_per_cycle = 299_792_458.0 / f0_hz
+        v = errors.error_cycles * m_per_cycle
+        hit = (errors, v, v * v, (errors.stated_sigma_cycles * m_per_cycle) ** 2)
+        _METRES[key] = hit
+    return hit[1:]
