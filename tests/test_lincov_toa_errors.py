@@ -61,6 +61,7 @@ def _mean_and_sd(x):
     return float(np.mean(x)), float(np.std(x) / math.sqrt(len(x)))
 
 
+@pytest.mark.slow      # ~13 s of CPU: 9000 dwells through the flight estimator
 def test_faint_dwell_simulation_against_a_direct_monte_carlo_of_the_estimator():
     """B1821-24 at 10.5 source photons (the 2.5e4 s dwell): accepted fraction, the error's core
     variance (|e| < 0.05 cycle: the wrong-peak locks at 0.1-0.5 cycle are what the gate removes)
