@@ -25,8 +25,8 @@ errors on faint dwells (`lincov_toa_errors`; the in-process copies are emptied b
 timed call, so that they are read as a user's second command at the same counts reads them);
 each timed call builds its inputs, reference, schedule and covariances anew. The first analysis
 at new counts simulates them: its CPU time is given as `cpu_covariance_h_test_cold_s`.
-`--toa-model fisher`: the analysis with Gaussian TOA errors at the Fisher bound everywhere
-(the model before the estimator's errors; `xnav covariance --toa-model fisher`). The timed analysis
+`--toa-model estimator`: the analysis with the flight estimator's simulated errors on faint
+dwells (`xnav covariance --toa-model estimator`); the default is the Gaussian at the Fisher bound. The timed analysis
 is the default command's (no ephemeris offsets); the CPU time with them is given beside it.
 
 Seed sets: `--mc-dir` holds the 30-run ensembles of seeds 31-60 (`<variant>.json`); each
@@ -66,7 +66,7 @@ SAMPLING_DRAWS = 2000         # chi-square draws per cycle for the sampling dist
 SAMPLING_SEED = 20261222
 
 
-TOA_MODEL = "estimator"       # `--toa-model`: the analysis's TOA noise (`LincovInputs.toa_model`)
+TOA_MODEL = "fisher"          # `--toa-model`: the analysis's TOA noise (`LincovInputs.toa_model`)
 
 
 def _lincov(scn, ephemeris_errors: bool = False):
@@ -254,7 +254,7 @@ def main(argv=None) -> int:
     ap.add_argument("--mc-dir", default=str(Path(__file__).resolve().parent / "lincov_mc"))
     ap.add_argument("--json", action="store_true")
     ap.add_argument("--no-timing", action="store_true")
-    ap.add_argument("--toa-model", choices=("estimator", "fisher"), default="estimator",
+    ap.add_argument("--toa-model", choices=("fisher", "estimator"), default="fisher",
                     help="the analysis's TOA noise on faint dwells (fisher: the former model)")
     args = ap.parse_args(argv)
     global TOA_MODEL

@@ -47,11 +47,10 @@ def test_bias_raises_the_true_error_and_warns_when_the_gate_would_act():
         truth={"unmodelled_accel_bias_mps2": [1e-9, 1e-9, 0.0]}))))
     assert "constant acceleration" not in plain["error_budget_final"]
     assert small["pos_sigma_true_km_rms_after_day30"] > plain["pos_sigma_true_km_rms_after_day30"]
-    # the filter's own covariance does not know the bias, but for the faint dwells' acceptance
-    # by the gate, which acts on the true innovation (`sim.analysis.lincov_toa_errors`: here
-    # 6e-10 relative; exact with the Gaussian TOA model)
+    # the filter's own covariance does not know the bias (the Gaussian TOA model, the default;
+    # with `toa_model="estimator"` the gate acts on the true innovation and moves it by ~6e-10)
     assert small["pos_sigma_filter_km_rms_after_day30"] == pytest.approx(
-        plain["pos_sigma_filter_km_rms_after_day30"], rel=1e-8)
+        plain["pos_sigma_filter_km_rms_after_day30"], rel=1e-12)
     assert large["filter_optimism_ratio_max"] > lp.OPTIMISM_LINEAR_LIMIT
     assert "warning" in lp.format_summary(large)
     assert "warning" not in lp.format_summary(plain)

@@ -183,7 +183,7 @@ def test_the_analysis_reproduces_the_closed_loop_filters_own_sigma(variant, chan
     var = sum(w * np.asarray(m["mean_filter_var_m2"][:k]) for w, m in zip(n, sets)) / n.sum()
     scn = schema.load_default()
     scn = scn.replace(**changes) if changes else scn
-    res = run_lincov(build_inputs(scn, ephemeris_errors=True))
+    res = run_lincov(build_inputs(scn, ephemeris_errors=True, toa_model="estimator"))
     ratio = pos_sigma_m(res.P_filter)[1:k + 1] / np.sqrt(var)
     assert abs(np.median(ratio) - 1) < 0.15, np.median(ratio)
     assert np.mean(np.abs(ratio - 1) <= 0.15) >= 0.95

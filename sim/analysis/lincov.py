@@ -12,11 +12,12 @@ execution covariance (`flightnav.guidance.execution_covariance`). Each dwell's T
 the Fisher bound at the expected counts (`sim.analysis.lincov_toa`); a dwell that the H-test may
 refuse, or the gate reject, enters with its information times its chance of being accepted (the
 expected information: a stated approximation of the random acceptance). Where detection is not
-certain (a few tens of source photons or fewer) the default `toa_model="estimator"` takes
-instead the flight estimator's simulated errors (`sim.analysis.lincov_toa_errors`): the
-filter's R from the sigmas it states on the dwells it accepts, the true error's R from their
-actual errors, the acceptance from the estimator and the gate at the dwell's covariances;
-`toa_model="fisher"` keeps the Gaussian at the Fisher bound. The update is the
+certain (a few tens of source photons or fewer) `toa_model="estimator"` takes instead the
+flight estimator's simulated errors (`sim.analysis.lincov_toa_errors`): the filter's R from
+the sigmas it states on the dwells it accepts, the true error's R from their actual errors,
+the acceptance from the estimator and the gate at the dwell's covariances; the default
+`toa_model="fisher"` keeps the Gaussian at the Fisher bound (the estimator model costs ~30 s
+of CPU once per new count and did not bring the analysis closer to the Monte Carlo). The update is the
 flight's delayed one (`flightnav.ekf`): applied with the mid-dwell covariance and carried to the
 dwell's end through the accumulated STM, which for the linear system is exactly "update at mid
 and re-propagate". The run finds the schedule first (`sim.analysis.lincov_schedule`: with no

@@ -91,9 +91,11 @@ class LincovInputs:
     true: TrueWorld
     n_cycles: int
     guidance: bool
-    # each faint dwell's TOA noise: "estimator" (the flight estimator's simulated errors and
-    # stated sigmas, `sim.analysis.lincov_toa_errors`) or "fisher" (Gaussian at the Fisher bound)
-    toa_model: str = "estimator"
+    # each faint dwell's TOA noise: "fisher" (Gaussian at the Fisher bound, the default) or
+    # "estimator" (the flight estimator's simulated errors and stated sigmas,
+    # `sim.analysis.lincov_toa_errors`: ~30 s of CPU once per new count, and no closer to the
+    # Monte Carlo, README "Sizing a mission")
+    toa_model: str = "fisher"
 
 
 def red_noise_q(pulsar, noise_on: bool) -> float:
@@ -221,7 +223,7 @@ def _true_world(scn, pulsars, estimate_srp: bool, ephemeris_errors: bool) -> Tru
 
 
 def build_inputs(scn, ephemeris_errors: bool = False,
-                 toa_model: str = "estimator") -> LincovInputs:
+                 toa_model: str = "fisher") -> LincovInputs:
     """The analysis inputs of scenario `scn` (see the module docstring). `ephemeris_errors`: the
     world's ephemeris offsets as consider parameters (`sim.analysis.lincov_ephemeris`; about a
     half again the time for 1.2 % of the final position variance on the default cruise).

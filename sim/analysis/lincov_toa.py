@@ -18,8 +18,8 @@ from the template, background uniform; 20 000 per (template, counts), seeded fro
 whose H, computed as the flight computes it, reaches H_min; the bound stands where it already
 exceeds 1 - 1e-6. The LOW_SNR refusal is taken at the expected sigma (the fitted pulsed
 fraction's scatter is not represented), the template-mismatch test not at all. Where detection
-is not certain the analysis's default TOA model replaces both, sigma and acceptance, by the
-flight estimator's own behaviour on simulated dwells (`sim.analysis.lincov_toa_errors`): at ~10
+is not certain the analysis's TOA model `estimator` (not the default) replaces both, sigma and
+acceptance, by the flight estimator's own behaviour on simulated dwells (`sim.analysis.lincov_toa_errors`): at ~10
 source photons its stated sigma is well below this Fisher sigma and its actual error above the
 stated one.
 """

@@ -29,10 +29,10 @@ def add_arguments(parser) -> None:
                              "_km) as consider parameters in the true covariance (about half "
                              "again the time; 1.2 %% of the final position variance on the "
                              "default cruise)")
-    parser.add_argument("--toa-model", choices=("estimator", "fisher"), default="estimator",
-                        help="TOA noise of a faint dwell (detection not certain): the flight "
-                             "estimator's simulated errors and stated sigmas (default; ~30 s "
-                             "once per new count, cached) or Gaussian at the Fisher bound")
+    parser.add_argument("--toa-model", choices=("fisher", "estimator"), default="fisher",
+                        help="TOA noise of a faint dwell (detection not certain): Gaussian at "
+                             "the Fisher bound (default), or the flight estimator's simulated "
+                             "errors and stated sigmas (~30 s of CPU once per new count, cached)")
     parser.add_argument("--no-plots", action="store_true", help="skip the PNG figures")
     parser.add_argument("--json", action="store_true", help="print the summary as one JSON object")
 
