@@ -45,7 +45,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from flightnav.toa import PulseTemplate, ToaEstimator  # noqa: F401 (PulseTemplate: the type)
+from flightnav.toa import ToaEstimator
 from sim.analysis.lincov_toa import MAX_FALSE_ALARM, MAX_SIGMA_CYCLES
 
 ERROR_TRIALS = 20_000            # simulated dwells per (template, counts): ~30 s once, cached
