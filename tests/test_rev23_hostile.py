@@ -1,0 +1,147 @@
+"""Hostile review of issue 23 (rev23): defects found, as regression tests (xfail strict: still
+broken at 9c2a688). Each names what should happen instead.
+
+- `xnav run --record FILE` onto the scenario's own trajectory.oem_file: the input is overwritten
+  by the FITS recording (exit 0); --truth-oem has this check (rev24), --record not.
+- `xnav run --record OUT/summary.json` (or OUT/trajectory.oem): the run's own products overwrite
+  the recording (exit 0): the recording asked for is lost.
+- an event file whose TIME column is a vector (TFORM 2D): traceback (ValueError) in phases,
+  template and toa, not a one-line refusal.
+- an event file whose TIME column is float32 (TFORM E: 16 s resolution at 2e8 s): phased and
+  templated silently (a profile of rounding).
+- a par with BINARY ELL1 and H3: H3 is listed as "modelled" but has no effect (PINT refuses
+  the par: H3 is no ELL1 parameter).
+- `xnav compare A B --out A`: plots written into an input run folder.
+- `sim.formats.tim.read_tim`: no regular-file check (a FIFO blocks forever), and a flag given
+  twice on a TOA line keeps only the last value (the first silently dropped).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+from astropy.io import fits
+
+from cli_errors import J0218_PAR, NICER, one_line_error
+from sim.cli import main
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def oem_scenario(tmp_path_factory):
+    base = tmp_path_factory.mktemp("rev23")
+    oem = base / "cruise.oem"
+    assert main(["trajectory", "--oem", str(oem)]) == 0
+    scn = base / "s.toml"
+    scn.write_text('[scenario]\nextends = "cruise_to_mars"\nname = "rev23"\ndays = 1\n\n'
+                   '[trajectory]\nkind = "oem"\noem_file = "cruise.oem"\ncruise_offset_days = 0\n')
+    return scn, oem
+
+
+@pytest.mark.xfail(strict=True, reason="--record is not checked against trajectory.oem_file")
+def test_record_onto_the_scenario_oem_is_refused(oem_scenario, tmp_path, capsys):
+    scn, oem = oem_scenario
+    before = oem.read_bytes()
+    try:
+        err = one_line_error(capsys, ["run", str(scn), "--out", str(tmp_path / "r"),
+                                      "--record", str(oem), "--no-plots", "--quiet"])
+        assert "input" in err
+    finally:
+        after = oem.read_bytes()
+        oem.write_bytes(before)             # the module's other tests read it
+    assert after == before
+
+
+@pytest.mark.xfail(strict=True, reason="--record is not checked against the run's products")
+@pytest.mark.parametrize("product", ["summary.json", "trajectory.oem"])
+def test_record_onto_a_run_product_is_refused(tmp_path, capsys, product):
+    out = tmp_path / "r"
+    one_line_error(capsys, ["run", "--days", "1", "--out", str(out), "--record",
+                            str(out / product), "--no-plots", "--quiet"])
+
+
+def _time_column_variant(tmp_path, fmt, array_of):
+    with fits.open(NICER) as h:
+        t = np.asarray(h[1].data["TIME"], np.float64)
+        cols = [fits.Column(name="TIME", format=fmt, array=array_of(t)),
+                fits.Column(name="PI", format="I", array=np.asarray(h[1].data["PI"]))]
+        hdr = h[1].header.copy()
+        for k in list(hdr):
+            if k[:5] in ("TTYPE", "TFORM", "TUNIT", "TNULL", "TSCAL", "TZERO", "TDISP", "TLMIN",
+                         "TLMAX", "TCTYP", "TCRPX", "TCRVL", "TCDLT"):
+                del hdr[k]
+        ev = fits.BinTableHDU.from_columns(cols, header=hdr)
+        out = tmp_path / f"time_{fmt}.evt"
+        fits.HDUList([h[0].copy(), ev, h[2].copy()]).writeto(out, output_verify="ignore")
+    return out
+
+
+@pytest.mark.xfail(strict=True, reason="a vector TIME column gives a traceback")
+@pytest.mark.parametrize("cmd", ["phases", "template", "toa"])
+def test_vector_time_column_is_one_line(tmp_path, capsys, cmd):
+    ev = _time_column_variant(tmp_path, "2D", lambda t: np.stack([t, t], 1))
+    argv = [cmd, "--events", str(ev), "--par", str(J0218_PAR)]
+    if cmd != "toa":
+        argv += ["--out", str(tmp_path / "o")]
+    one_line_error(capsys, argv)
+
+
+@pytest.mark.xfail(strict=True, reason="a float32 TIME column (16 s resolution) is accepted")
+def test_float32_time_column_is_refused(tmp_path, capsys):
+    ev = _time_column_variant(tmp_path, "E", lambda t: t.astype(np.float32))
+    err = one_line_error(capsys, ["phases", "--events", str(ev), "--par", str(J0218_PAR),
+                                  "--out", str(tmp_path / "o.evt")])
+    assert "TIME" in err
+
+
+@pytest.mark.xfail(strict=True, reason="H3 under BINARY ELL1 is called modelled and ignored")
+def test_h3_under_ell1_is_refused(tmp_path, capsys):
+    par = tmp_path / "h3.par"
+    par.write_text(J0218_PAR.read_text().replace("PEPOCH", "H3 1e-6\nPEPOCH", 1))
+    err = one_line_error(capsys, ["phases", "--events", str(NICER), "--par", str(par),
+                                  "--out", str(tmp_path / "o.evt")])
+    assert "H3" in err
+
+
+@pytest.mark.xfail(strict=True, reason="compare --out may be an input run folder")
+def test_compare_out_into_an_input_run_is_refused(tmp_path, capsys):
+    for name, seed in (("a", "1"), ("b", "2")):
+        assert main(["run", "--days", "1", "--seed", seed, "--out", str(tmp_path / name),
+                     "--no-plots", "--quiet"]) == 0
+    capsys.readouterr()
+    one_line_error(capsys, ["compare", str(tmp_path / "a"), str(tmp_path / "b"), "--out",
+                            str(tmp_path / "a")])
+
+
+@pytest.mark.xfail(strict=True, reason="read_tim opens a FIFO and blocks")
+def test_tim_reader_refuses_a_fifo(tmp_path):
+    fifo = tmp_path / "x.tim"
+    os.mkfifo(fifo)
+    code = ("import sys; sys.path.insert(0, %r)\nfrom sim.formats import FormatError\n"
+            "from sim.formats.tim import read_tim\ntry:\n    read_tim(%r)\n"
+            "except FormatError:\n    sys.exit(2)\n" % (str(ROOT), str(fifo)))
+    try:
+        rc = subprocess.run([sys.executable, "-c", code], timeout=20).returncode
+    except subprocess.TimeoutExpired:
+        rc = "hang"
+    assert rc == 2
+
+
+@pytest.mark.xfail(strict=True, reason="a flag given twice keeps the last value only")
+def test_tim_flag_given_twice_is_not_dropped(tmp_path):
+    from sim.formats import FormatError
+    from sim.formats.tim import read_tim
+
+    path = tmp_path / "x.tim"
+    path.write_text("FORMAT 1\na 0.0 61000.5 1.0 @ -i NICER -i XTI\n")
+    try:
+        (toa,) = read_tim(path)
+    except FormatError:
+        return                               # refused naming the line: fine
+    assert "NICER" in str(toa.flags)         # carried, not dropped
