@@ -12,6 +12,10 @@ broken at 9c2a688). Each names what should happen instead.
 - a par with BINARY ELL1 and H3: H3 is listed as "modelled" but has no effect (PINT refuses
   the par: H3 is no ELL1 parameter).
 - `xnav compare A B --out A`: plots written into an input run folder.
+- an event file with TIMEZERI + TIMEZERF (OGIP's split TIMEZERO; PINT reads them) and no TIMEZERO:
+  the pair is ignored, every time off by their value (100.5 s here), exit 0.
+- `xnav replay` of a recording cut by 1-3 whole FITS blocks (inside its last table): traceback
+  (ValueError from astropy in sim/loop/record.py _check_sums).
 - `sim.formats.tim.read_tim`: no regular-file check (a FIFO blocks forever), and a flag given
   twice on a TOA line keeps only the last value (the first silently dropped).
 """
@@ -145,3 +149,43 @@ def test_tim_flag_given_twice_is_not_dropped(tmp_path):
     except FormatError:
         return                               # refused naming the line: fine
     assert "NICER" in str(toa.flags)         # carried, not dropped
+
+
+@pytest.mark.xfail(strict=True, reason="a recording cut by whole FITS blocks: traceback")
+@pytest.mark.parametrize("blocks", [1, 3])
+def test_recording_cut_by_whole_blocks_is_one_line(tmp_path, capsys, blocks):
+    rec = tmp_path / "rec.fits"
+    assert main(["run", "--days", "1", "--out", str(tmp_path / "r"), "--record", str(rec),
+                 "--no-plots", "--quiet"]) == 0
+    cut = tmp_path / "cut.fits"
+    data = rec.read_bytes()
+    cut.write_bytes(data[:len(data) - 2880 * blocks])
+    capsys.readouterr()
+    err = one_line_error(capsys, ["replay", str(cut), "--out", str(tmp_path / "p")])
+    assert "cut.fits" in err
+
+
+def _toa_mjd(capsys, events, tmp_path):
+    assert main(["toa", "--events", str(events), "--par", str(J0218_PAR), "--json"]) == 0
+    import json
+
+    return json.loads(capsys.readouterr().out)["toas"][0]["span_start_mjd"]
+
+
+@pytest.mark.xfail(strict=True, reason="TIMEZERI + TIMEZERF (OGIP split TIMEZERO) ignored")
+def test_timezeri_timezerf_are_read_or_refused(tmp_path, capsys):
+    split, single = tmp_path / "split.evt", tmp_path / "single.evt"
+    with fits.open(NICER) as h:
+        del h[1].header["TIMEZERO"]
+        h[1].header["TIMEZERI"], h[1].header["TIMEZERF"] = 100, 0.5
+        h.writeto(split)
+    with fits.open(NICER) as h:
+        h[1].header["TIMEZERO"] = 100.5
+        h.writeto(single)
+    capsys.readouterr()
+    if main(["toa", "--events", str(split), "--par", str(J0218_PAR), "--json"]) == 2:
+        return                                            # refused: fine
+    import json
+
+    got = json.loads(capsys.readouterr().out)["toas"][0]["span_start_mjd"]
+    assert got == _toa_mjd(capsys, single, tmp_path)      # PINT's fits_utils reads the pair
