@@ -14,6 +14,8 @@ broken at 9c2a688). Each names what should happen instead.
 - `xnav compare A B --out A`: plots written into an input run folder.
 - an event file with TIMEZERI + TIMEZERF (OGIP's split TIMEZERO; PINT reads them) and no TIMEZERO:
   the pair is ignored, every time off by their value (100.5 s here), exit 0.
+- `xnav phases --absphase` on a file with a string ABS_PHASE column: kept as it was ("x"), the
+  text says "wrote (PULSE_PHASE, ABS_PHASE)"; a vector PULSE_PHASE column: traceback.
 - `xnav replay` of a recording cut by 1-3 whole FITS blocks (inside its last table): traceback
   (ValueError from astropy in sim/loop/record.py _check_sums).
 - `sim.formats.tim.read_tim`: no regular-file check (a FIFO blocks forever), and a flag given
@@ -189,3 +191,37 @@ def test_timezeri_timezerf_are_read_or_refused(tmp_path, capsys):
 
     got = json.loads(capsys.readouterr().out)["toas"][0]["span_start_mjd"]
     assert got == _toa_mjd(capsys, single, tmp_path)      # PINT's fits_utils reads the pair
+
+
+def _with_column(tmp_path, name, fmt, array):
+    with fits.open(NICER) as h:
+        cols = [c for c in h[1].columns if c.name not in (name, "PULSE_PHASE")]
+        n = len(h[1].data)
+        new = fits.ColDefs(cols) + fits.ColDefs([fits.Column(name=name, format=fmt,
+                                                             array=array(n))])
+        ev = fits.BinTableHDU.from_columns(new, header=h[1].header)
+        out = tmp_path / f"{name}_{fmt}.evt"
+        fits.HDUList([h[0].copy(), ev, h[2].copy()]).writeto(out, output_verify="ignore")
+    return out
+
+
+@pytest.mark.xfail(strict=True, reason="an existing string ABS_PHASE is kept, said written")
+def test_existing_string_abs_phase_is_replaced_or_refused(tmp_path, capsys):
+    ev = _with_column(tmp_path, "ABS_PHASE", "8A", lambda n: np.array(["x"] * n))
+    out = tmp_path / "o.evt"
+    if main(["phases", "--events", str(ev), "--par", str(J0218_PAR), "--out", str(out),
+             "--absphase"]) == 2:
+        return
+    with fits.open(out) as h:
+        assert h["EVENTS"].columns["ABS_PHASE"].format == "K"
+
+
+@pytest.mark.xfail(strict=True, reason="an existing vector PULSE_PHASE column: traceback")
+def test_existing_vector_pulse_phase_is_one_line_or_replaced(tmp_path, capsys):
+    ev = _with_column(tmp_path, "PULSE_PHASE", "3D", lambda n: np.zeros((n, 3)))
+    out = tmp_path / "o.evt"
+    rc = main(["phases", "--events", str(ev), "--par", str(J0218_PAR), "--out", str(out)])
+    assert rc in (0, 2)
+    if rc == 0:
+        with fits.open(out) as h:
+            assert h["EVENTS"].columns["PULSE_PHASE"].format == "D"
