@@ -62,3 +62,14 @@ def test_runs_of_two_worlds_are_said_to_differ(two_runs, capsys, tmp_path):
     assert main(["compare", str(two_runs / "a"), str(b)]) == 0
     text = capsys.readouterr().out
     assert "(idealised world)" in text and "different worlds" in text
+
+
+@pytest.mark.parametrize("where", ["a", "a/sub", "."])
+def test_plots_may_not_go_into_or_around_a_run_folder(two_runs, capsys, where):
+    # the rule of sim/cli/paths.py (no output equals, holds or sits inside an input), which
+    # `xnav compare --out` broke: the run folders stay as `xnav run` wrote them
+    before = sorted(p.name for p in (two_runs / "a").iterdir())
+    err = one_line_error(capsys, ["compare", str(two_runs / "a"), str(two_runs / "b"),
+                                  "--out", str(two_runs / where)])
+    assert "--out" in err and "may not overwrite or hold an input" in err
+    assert sorted(p.name for p in (two_runs / "a").iterdir()) == before

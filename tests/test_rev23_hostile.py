@@ -115,7 +115,6 @@ def test_h3_under_ell1_is_refused(tmp_path, capsys):
     assert "H3" in err
 
 
-@pytest.mark.xfail(strict=True, reason="compare --out may be an input run folder")
 def test_compare_out_into_an_input_run_is_refused(tmp_path, capsys):
     for name, seed in (("a", "1"), ("b", "2")):
         assert main(["run", "--days", "1", "--seed", seed, "--out", str(tmp_path / name),

@@ -24,6 +24,11 @@ def run(args) -> int:
     if args.out:
         from pathlib import Path
 
+        from sim.cli.paths import check_outputs_apart
+
+        # the plots may not land in (or around) a run folder they read
+        check_outputs_apart({"--out": args.out}, {"RUN_A": args.run_a, "RUN_B": args.run_b})
+
         Path(args.out).mkdir(parents=True, exist_ok=True)
         plots = compare.figures(args.out, a, b)
     if args.json:
