@@ -10,7 +10,8 @@ resealed packet the truth is the wire format itself (docs/interfaces.md, the mod
 of `hil_stub.event_packets`), decoded here independently with `struct`: a secondary header
 (cycle, dwell, first clock, N: >IIqH) then N events of >qfB (the energy compared as its 32 bits); the packet is valid exactly when
 its data field is 18 + 13 N octets with 1 <= N <= the link's limit. An accepted resealed packet
-must give those N events. A refused valid packet (intact, bytes appended after it, or a valid
+must give those N events. The generated events carry distinct flags (a permutation of 0..255),
+so a decoder that swaps or copies flags between events is seen. A refused valid packet (intact, bytes appended after it, or a valid
 resealed one) is a wrong_refusal. A refusal is a status (no exception).
 """
 
@@ -74,6 +75,9 @@ def fuzz_packets(n: int, rng, decoder=decode_events) -> Tally:
         ev = np.zeros(int(rng.integers(1, 64)), dtype=EVENT_DTYPE)
         ev["clock_ns"] = np.sort(rng.integers(0, 2**62, len(ev)))
         ev["energy_kev"] = rng.uniform(0.2, 12, len(ev))
+        # distinct flags per event (a packet holds <= 63 here): flags moved between events, or
+        # one event's flags given to another, differ from what was sent
+        ev["flags"] = rng.permutation(256)[:len(ev)]
         good = writer.event_packets(k, 0, ev)[0]
         pkt, op = bytearray(good), int(rng.integers(len(OPS)))
         if op == 1:
