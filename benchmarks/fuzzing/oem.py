@@ -12,6 +12,14 @@ Oracles for an accepted file (physical bounds for a craft in the solar system):
   1 AU): |v_i+1 - v_i - a dt| <= 2e-3 dt + 1 m/s per interval, twice the thrust a segment may
   carry (CCSDS 502.0-B-3: an impulsive burn ends a segment, and xnav reads one), so a burn of
   tens of m/s inside the segment (a mutation here) is a wrong file;
+- values as written: where the mutated text's CENTER_NAME, REF_FRAME and TIME_SYSTEM lines are
+  the written ones (SSB, ICRF, TDB: the reader then transforms nothing), every data line the
+  mutation left as written (identical to a written line, present once) is read: a state at its
+  epoch (the ISO TDB epoch parsed by astropy.time, to 1 us), position and velocity equal to the
+  line's six numbers split by hand (CCSDS 502.0-B-3 7.7.2: epoch, x y z in km, vx vy vz in
+  km/s) times 1000, to 2e-15 relative + 1e-9 m, m/s (the 15 written digits are the truth, the
+  reader's km -> m product rounds once): a velocity x 1.0001 (3 m/s) or a position off by 1 km
+  (7e-9 relative) is seen;
 - the trajectory flown from it: at each interval's midpoint the state is finite, the position
   within |v| dt of the chord's midpoint, the speed below the bound, TDB - tau finite.
 A refusal is a FormatError (InputError) with one line naming the file.
@@ -102,6 +110,47 @@ def _burn_inside(text: str, rng) -> str:
     return "\n".join(lines) + "\n"
 
 
+META_AS_WRITTEN = ("CENTER_NAME = SOLAR SYSTEM BARYCENTER", "REF_FRAME = ICRF",
+                   "TIME_SYSTEM = TDB")
+REL_TOL, ABS_TOL = 2e-15, 1e-9
+
+
+def data_lines(text: str) -> list[str]:
+    return [ln for ln in text.splitlines() if ln[:1].isdigit() and "T" in ln.split()[0]]
+
+
+def written_states(base: str) -> dict[str, tuple[float, np.ndarray]]:
+    """{data line: (TDB seconds since J2000 by astropy, the six values in m, m/s)} of the
+    written text, split by hand."""
+    from astropy.time import Time
+
+    lines = data_lines(base)
+    t = Time([ln.split()[0] for ln in lines], format="isot", scale="tdb") \
+        - Time(2451545.0, format="jd", scale="tdb")
+    return {ln: (float(s), np.array([float(x) for x in ln.split()[1:7]]) * 1e3)
+            for ln, s in zip(lines, np.asarray(t.sec, np.float64))}
+
+
+def values_wrong(times, xv, text: str, written: dict) -> str:
+    """'' when every data line left as written is read at its epoch with its values (above)."""
+    lines = text.splitlines()
+    if not all(lines.count(m) == 1 for m in META_AS_WRITTEN):
+        return ""
+    t = times.to_seconds()
+    kept = [ln for ln in data_lines(text) if ln in written and lines.count(ln) == 1]
+    for ln in kept:
+        ts, want = written[ln]
+        hit = np.flatnonzero(np.abs(t - ts) <= 1e-6)
+        if len(hit) != 1:
+            return f"the state written at {ln.split()[0]} read {len(hit)} times"
+        off = np.abs(xv[hit[0]] - want)
+        if np.any(off > REL_TOL * np.abs(want) + ABS_TOL):
+            c = int(np.argmax(off / (REL_TOL * np.abs(want) + ABS_TOL)))
+            return (f"state at {ln.split()[0]}: {'x y z vx vy vz'.split()[c]} read "
+                    f"{xv[hit[0], c]!r}, written {want[c]!r} (m, m/s)")
+    return ""
+
+
 def states_wrong(times, xv) -> str:
     t = times - times[0]
     if not np.all(np.isfinite(xv)):
@@ -145,10 +194,13 @@ def trajectory_wrong(traj, times, xv) -> str:
     return ""
 
 
-def judge(path: Path, reader=read_oem, flyer=load_oem_trajectory):
+def judge(path: Path, reader=read_oem, flyer=load_oem_trajectory, written=None):
+    """`written`: `written_states` of the unmutated text (None: values not compared)."""
     try:
         times, xv, _ = reader(path)
         why = states_wrong(times, xv)
+        if not why and written is not None:
+            why = values_wrong(times, xv, path.read_text(errors="replace"), written)
         if why:
             return "silently_wrong", why
         why = trajectory_wrong(flyer(path), times, xv)
@@ -163,6 +215,7 @@ def judge(path: Path, reader=read_oem, flyer=load_oem_trajectory):
 
 def fuzz_oem(n: int, rng, workdir: Path, reader=read_oem, flyer=load_oem_trajectory) -> Tally:
     base = base_text(workdir)
+    written = written_states(base)
     tally = Tally()
     path = workdir / "fuzz.oem"
     with warnings.catch_warnings(), np.errstate(all="ignore"):
@@ -170,6 +223,6 @@ def fuzz_oem(n: int, rng, workdir: Path, reader=read_oem, flyer=load_oem_traject
         for _ in range(n):
             text = mutate(base, rng)
             path.write_text(text, errors="replace")
-            cls, why = judge(path, reader, flyer)
+            cls, why = judge(path, reader, flyer, written)
             tally.add(cls, what_changed(base, text), why)
     return tally
