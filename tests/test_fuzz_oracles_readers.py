@@ -18,7 +18,9 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.fuzzing import packets, tim  # noqa: E402
+from benchmarks.fuzzing import events, oem, packets, tim  # noqa: E402
+from sim.formats import ogip_events  # noqa: E402
+from sim.formats.oem import read_oem  # noqa: E402
 from hil_stub.event_packets import decode_events  # noqa: E402
 from sim.formats.tim import read_tim  # noqa: E402
 
@@ -52,3 +54,62 @@ def test_tim_one_ns_and_a_dropped_flag_seen_and_right_reader_clean(tmp_path):
         assert all(tag in e["why"] for e in bad.examples["silently_wrong"])
     good = tim.fuzz_tim(16, np.random.default_rng(5), tmp_path, pint_fraction=0)
     assert good.counts["silently_wrong"] == 0 and good.counts["ran_ok"] >= 8, good.counts
+
+
+def test_oem_values_off_by_3_mps_or_1_km_seen_and_right_reader_clean(tmp_path):
+    base = oem.base_text(tmp_path)
+    written = oem.written_states(base)
+    path = tmp_path / "w.oem"
+    path.write_text(base)
+
+    def doctored(c, dx):
+        def reader(p):
+            times, xv, cov = read_oem(p)
+            xv = xv.copy()
+            xv[:, c] = xv[:, c] * dx[0] + dx[1]
+            return times, xv, cov
+        return reader
+
+    assert oem.judge(path, written=written) == ("ran_ok", "")
+    for c, dx in ((3, (1.0001, 0.0)), (4, (1.0001, 0.0)), (0, (1.0, 1e3)), (2, (1.0, 1e3))):
+        cls, why = oem.judge(path, reader=doctored(c, dx), written=written)
+        assert cls == "silently_wrong" and "written" in why, (c, why)
+    # a line the mutation changed is not judged by its written values; the others still are
+    lines = base.splitlines()
+    k = lines.index(oem.data_lines(base)[5])
+    lines[k] = lines[k].replace(lines[k].split()[4], "1.0e+01")
+    path.write_text("\n".join(lines) + "\n")
+    assert oem.values_wrong(*read_oem(path, check_dynamics=False)[:2], path.read_text(),
+                            written) == ""
+
+
+def test_events_fixed_inputs_see_timezero_ignored_and_right_reader_clean(tmp_path, monkeypatch):
+    bases = events.base_files()
+    path = tmp_path / "e.fits"
+
+    def verdicts():
+        out = []
+        for what, b, edits in events.FIXED[:2]:         # TIMEZERO in EVENTS, in every table
+            raw = events.fixed_mutation(bases[b], edits)
+            path.write_bytes(raw)
+            out.append(events.judge(path, raw)[0])
+        return out
+
+    assert verdicts() == ["ran_ok", "ran_ok"]
+    real = ogip_events._decimal_keyword
+    monkeypatch.setattr(ogip_events, "_decimal_keyword", lambda path, hdu, primary, key, *a, **k:
+                        None if key == "TIMEZERO" else real(path, hdu, primary, key, *a, **k))
+    assert verdicts() == ["silently_wrong", "silently_wrong"]
+
+
+def test_events_split_timezero_is_in_the_oracle(tmp_path):
+    """TIMEZERI + TIMEZERF with no TIMEZERO (PINT's fits_utils reads the pair): the oracle's
+    times are those of the same file with TIMEZERO = TIMEZERI + TIMEZERF."""
+    base = events.base_files()[0]
+    split = events.hdul_from_bytes(events.fixed_mutation(base, events.FIXED[2][2]))
+    single = events.hdul_from_bytes(events.fixed_mutation(base, {"EVENTS": {"TIMEZERO": 100.5},
+                                                                 "GTI": {"TIMEZERO": 100.5}}))
+    t_split, t_single = events.expected_rows(split)[0], events.expected_rows(single)[0]
+    t_plain = events.expected_rows(events.hdul_from_bytes(base))[0]
+    assert np.allclose(t_split, t_single, rtol=0, atol=1e-6)
+    assert np.allclose(t_split - t_plain, 100.5, rtol=0, atol=1e-6)

@@ -5,8 +5,15 @@ Oracle (astropy, `fitsmut.astropy_seconds`): an accepted file's kept event times
 J2000 in its TIMESYS, equal astropy's reading of the same header (MJDREF + TIMEZERO + TIME) to
 TIME_TOL_S (the file's float64 TIME near 4e8 s rounds to 6e-8 s; astropy's two-double sum adds
 no more), and the kept rows are those inside a GTI by astropy's reading of the GTI tables
-(events within TIME_TOL_S of a GTI edge are not judged). A refusal is a FormatError (an
-InputError) with one line naming the file.
+(events within TIME_TOL_S of a GTI edge are not judged). Where a header has no TIMEZERO but
+TIMEZERI (+ TIMEZERF), OGIP's split TIMEZERO, the oracle adds TIMEZERI + TIMEZERF (in TIMEUNIT,
+as fitsmut's TIMEZERO) to astropy's reading, as PINT's `fits_utils` reads the pair. A refusal is
+a FormatError (an InputError) with one line naming the file.
+
+Inputs: the first len(FIXED) inputs are fixed header edits of the time keywords (TIMEZERO in
+EVENTS only or in every table, TIMEZERO split into TIMEZERI + TIMEZERF, MJDREFI + 1 d, MJDREFF
++ 0.25 d: a reader that ignores one of them is seen even in the quick run); the rest are the
+seeded `fitsmut.mutate_table_file` mutations.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ import warnings
 from pathlib import Path
 
 import numpy as np
+from astropy import units as u
 from astropy.io import fits
 
 from benchmarks.fuzzing.fitsmut import (astropy_seconds, hdul_from_bytes, mission_seconds,
@@ -50,17 +58,61 @@ def base_files() -> list[bytes]:
     return out
 
 
+# (description, base index, {HDU name: {key: value, or None to remove}})
+FIXED = [
+    ("[EVENTS] TIMEZERO = 2.5", 0, {"EVENTS": {"TIMEZERO": 2.5}}),
+    ("[EVENTS, GTI] TIMEZERO = -1.25", 1, {"EVENTS": {"TIMEZERO": -1.25},
+                                           "GTI": {"TIMEZERO": -1.25}}),
+    ("[EVENTS, GTI] TIMEZERO split: TIMEZERI = 100, TIMEZERF = 0.5", 0,
+     {h: {"TIMEZERO": None, "TIMEZERI": 100, "TIMEZERF": 0.5} for h in ("EVENTS", "GTI")}),
+    ("[all] MJDREFI + 1", 1, {h: {"MJDREFI": 51911} for h in ("PRIMARY", "EVENTS", "GTI")}),
+    ("[all] MJDREFF + 0.25", 0, {h: {"MJDREFF": 0.250777592592592593}
+                                for h in ("PRIMARY", "EVENTS", "GTI")}),
+]
+
+
+def fixed_mutation(raw: bytes, edits: dict) -> bytes:
+    hdul = hdul_from_bytes(raw)
+    for name, keys in edits.items():
+        header = hdul[0].header if name == "PRIMARY" else hdul[name].header
+        for key, value in keys.items():
+            if value is None:
+                header.remove(key, ignore_missing=True, remove_all=True)
+            else:
+                header[key] = value
+    return to_bytes(hdul)
+
+
+def split_timezero_s(hdu, primary) -> float:
+    """TIMEZERI + TIMEZERF in seconds where no TIMEZERO is given (else 0): OGIP's split
+    TIMEZERO, read as PINT's fits_utils reads it (TIMEZERI present), in TIMEUNIT."""
+    def key(name):
+        for h in (hdu.header, primary.header):
+            if name in h:
+                return h[name]
+        return None
+
+    if key("TIMEZERO") is not None or key("TIMEZERI") is None:
+        return 0.0
+    unit = u.Unit(str(key("TIMEUNIT") or "s").strip().lower() or "s")
+    return (float(key("TIMEZERI")) + float(key("TIMEZERF") or 0.0)) * float((1 * unit).to_value(u.s))
+
+
+def seconds(hdu, primary, column):
+    return astropy_seconds(hdu, primary, column) + split_timezero_s(hdu, primary)
+
+
 def expected_rows(hdul) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(event seconds, inside-GTI mask, near-an-edge mask) by astropy's reading."""
     primary, ev = hdul[0], hdul["EVENTS"]
-    t = astropy_seconds(ev, primary, "TIME")
+    t = seconds(ev, primary, "TIME")
     gtis = [h for h in hdul[1:] if h.name.upper().startswith(("GTI", "STDGTI"))]
     if not gtis:
         return t, np.ones(len(t), bool), np.zeros(len(t), bool)
     inside = np.zeros(len(t), bool)
     edge = np.zeros(len(t), bool)
     for g in gtis:
-        a, b = astropy_seconds(g, primary, "START"), astropy_seconds(g, primary, "STOP")
+        a, b = seconds(g, primary, "START"), seconds(g, primary, "STOP")
         for lo, hi in zip(a, b):
             inside |= (t >= lo) & (t < hi)
             edge |= (np.abs(t - lo) < TIME_TOL_S) | (np.abs(t - hi) < TIME_TOL_S)
@@ -105,8 +157,12 @@ def fuzz_events(n: int, rng, workdir: Path, reader=read_events) -> Tally:
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         for i in range(n):
-            raw, what = mutate_table_file(bases[i % len(bases)], rng, ("EVENTS",),
-                                          ("TIME", "PI", "ENERGY"))
+            if i < len(FIXED):
+                what, b, edits = FIXED[i]
+                raw = fixed_mutation(bases[b], edits)
+            else:
+                raw, what = mutate_table_file(bases[i % len(bases)], rng, ("EVENTS",),
+                                              ("TIME", "PI", "ENERGY"))
             path.write_bytes(raw)
             cls, why = judge(path, raw, reader)
             tally.add(cls, what, why)
