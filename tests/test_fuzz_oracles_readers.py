@@ -18,7 +18,8 @@ import numpy as np
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
-from benchmarks.fuzzing import events, oem, packets, tim  # noqa: E402
+from benchmarks.fuzzing import events, oem, packets, par, tim  # noqa: E402
+from ephemeris import par_astrometry  # noqa: E402
 from sim.formats import ogip_events  # noqa: E402
 from sim.formats.oem import read_oem  # noqa: E402
 from hil_stub.event_packets import decode_events  # noqa: E402
@@ -113,3 +114,22 @@ def test_events_split_timezero_is_in_the_oracle(tmp_path):
     t_plain = events.expected_rows(events.hdul_from_bytes(base))[0]
     assert np.allclose(t_split, t_single, rtol=0, atol=1e-6)
     assert np.allclose(t_split - t_plain, 100.5, rtol=0, atol=1e-6)
+
+
+def test_par_astrometry_sees_pmra_dropped_and_right_reader_clean(monkeypatch):
+    """Reference: PINT's AstrometryEquatorial.ssb_to_psb_xyz_ICRS of the same text."""
+    from sim.truth.pint_offline import setup_pint_offline
+
+    setup_pint_offline()
+    text = next(t for t in par.base_texts() if "PMRA" in t and "RAJ" in t)
+    want = par.pint_direction(text)
+    assert par.astro_wrong(text, want) == ""
+    real = par_astrometry.equatorial_astrometry
+    monkeypatch.setattr(par_astrometry, "equatorial_astrometry",
+                        lambda pf: real(pf)._replace(pmra_cosdec_mas_yr=0.0))
+    assert "direction off PINT's" in par.astro_wrong(text, want)
+    # the loop judges a mutated text by its base's PINT direction only if its astrometric
+    # lines are the base's, as written
+    other = text.replace("\nF0 ", "\n# a comment\nF0 ")
+    moved = "\n".join(ln if not ln.startswith("PMRA") else "PMRA 0" for ln in text.splitlines())
+    assert par.astro_lines(other) == par.astro_lines(text) != par.astro_lines(moved)

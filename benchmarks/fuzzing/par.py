@@ -17,7 +17,16 @@ takes them unmutated. Oracles, for every accepted file:
   equals ours to PINT_TOL_CYCLES + 1e-15 |phase| (PINT's
   long-double TDB has 0.3 ns spacing near MJD 61000: 2e-7 cycles at 700 Hz; 1e-15 relative: the
   long-double product F0 * dt, as `benchmarks/timing_model.py` measures). Where PINT refuses the
-  text, or gives a non-finite phase where ours is finite, that is counted, not compared.
+  text, or gives a non-finite phase where ours is finite, that is counted, not compared;
+- astrometry (the phase above is at SSB epochs: position and proper motion never enter it):
+  for every accepted file whose astrometric lines (first token RAJ DECJ PMRA PMDEC ELONG ELAT
+  LAMBDA BETA PMELONG PMELAT PMLAMBDA PMBETA ECL POSEPOCH PEPOCH PX UNITS, case-blind) are
+  those of its base, as written, our direction (`par_astrometry.direction_icrf`) at the three
+  epochs equals PINT's of the base text (`ssb_to_psb_xyz_ICRS` of its Astrometry component,
+  computed once per base) to ASTRO_TOL_RAD + (mu dt)^2 (the two agree to 1e-15 rad on the bases;
+  PINT moves the position rigorously, ours linearly: they differ by second order in mu dt; a
+  dropped PMRA of 5 mas/yr over 5 yr is 1e-7 rad); on the PINT-sampled share, the same against
+  PINT's reading of the mutated text itself (where mu dt < 1e-3 rad).
 A refusal must be an InputError (ParFileError is one) with a one-line message.
 """
 
@@ -32,6 +41,7 @@ import numpy as np
 from benchmarks.fuzzing.outcomes import Tally
 from benchmarks.fuzzing.textmut import mutate_lines, what_changed
 from ephemeris.errors import InputError
+from ephemeris.par_astrometry import direction_icrf, equatorial_astrometry
 from ephemeris.parfile import ParFile
 from ephemeris.timescales import MissionTime
 from ephemeris.timing_model import TimingModel
@@ -42,6 +52,10 @@ EPOCH_MJD_FRAC = np.array([0.25, 0.5, 0.75])
 F0_REL_EDIT = 1e-9
 PINT_TOL_CYCLES = 1e-5
 MAX_CYCLES = 2.0 ** 62
+ASTRO_TOL_RAD = 1e-12
+ASTRO_KEYS = {"RAJ", "DECJ", "PMRA", "PMDEC", "ELONG", "ELAT", "LAMBDA", "BETA", "PMELONG",
+              "PMELAT", "PMLAMBDA", "PMBETA", "ECL", "POSEPOCH", "PEPOCH", "PX", "UNITS"}
+MAS_YR_RAD_S = math.radians(1 / 3.6e6) / (365.25 * 86400)
 
 
 def base_texts() -> list[str]:
@@ -148,8 +162,55 @@ def pint_compare(text: str, k, f):
     return "disagree", f"ours - PINT = {d} cycles (tolerance {tol})"
 
 
+def astro_lines(text: str) -> list[str]:
+    """The astrometric lines of a text as written (ASTRO_KEYS first tokens), in order."""
+    return [ln for ln in text.splitlines() if ln.split()[:1] and ln.split()[0].upper() in ASTRO_KEYS]
+
+
+def pint_direction(text: str):
+    """PINT's SSB -> pulsar ICRS unit vectors at the fuzz epochs, shape (3, 3); raises where
+    PINT refuses the text."""
+    from astropy.time import Time
+
+    from sim.ground.par_pint import pint_model      # lazy: PINT costs seconds at import
+
+    model = pint_model(text)
+    comp = [c for name, c in model.components.items() if name.startswith("Astrometry")]
+    epochs_tdb = Time(EPOCH_MJD_INT.astype(np.float64), EPOCH_MJD_FRAC, format="mjd", scale="tdb")
+    return np.asarray(comp[0].ssb_to_psb_xyz_ICRS(epoch=epochs_tdb), dtype=np.float64)
+
+
+def astro_wrong(text: str, want, max_mu_dt: float = math.inf) -> str | None:
+    """'' when our direction of `text` equals `want` (PINT's, shape (3, 3)) to ASTRO_TOL_RAD +
+    (mu dt)^2; None when mu dt is above `max_mu_dt` (not judged)."""
+    pf = ParFile.parse(text, source="fuzz.par")
+    ours = direction_icrf(pf, epochs())
+    a = equatorial_astrometry(pf)
+    posepoch = pf.get_mjd("POSEPOCH" if "POSEPOCH" in pf else "PEPOCH")
+    n, f = epochs().diff_parts(posepoch)
+    mu_dt = math.hypot(a.pmra_cosdec_mas_yr, a.pmdec_mas_yr) * MAS_YR_RAD_S * np.abs(
+        n.astype(np.float64) + f)
+    if not np.all(mu_dt <= max_mu_dt):
+        return None
+    off = np.linalg.norm(ours - want, axis=1)
+    if np.all(off <= ASTRO_TOL_RAD + mu_dt ** 2):
+        return ""
+    return f"direction off PINT's by {off} rad at the epochs (PMRA {a.pmra_cosdec_mas_yr}, " \
+           f"PMDEC {a.pmdec_mas_yr} mas/yr)"
+
+
 def ex_name(exc):
     return type(exc).__name__
+
+
+def _astro_verdict(text, want, tally, counter, max_mu_dt=math.inf):
+    """None, or (class, why) of the astrometry oracle; counts what was judged."""
+    try:
+        why = astro_wrong(text, want, max_mu_dt)
+    except Exception as exc:  # noqa: BLE001 -- our direction of an accepted file raised
+        return "traceback", f"direction: {ex_name(exc)}: {exc}"
+    tally.extra[counter + ("skipped" if why is None else "compared")] += 1
+    return ("silently_wrong", "astrometry: " + why) if why else None
 
 
 def fuzz_par(n: int, rng, pint_fraction: float = 0.01, pint_max: int = 400,
@@ -157,6 +218,7 @@ def fuzz_par(n: int, rng, pint_fraction: float = 0.01, pint_max: int = 400,
     bases = base_texts()
     tally = Tally()
     pint_done = 0
+    base_dirs = {}              # base index: PINT's direction of the base text, or None
     with warnings.catch_warnings(), np.errstate(all="ignore"):
         warnings.simplefilter("ignore")
         for i in range(n):
@@ -182,12 +244,28 @@ def fuzz_par(n: int, rng, pint_fraction: float = 0.01, pint_max: int = 400,
                 bad = ("wrong_refusal", f"with a comment line: {exc}")
             except Exception as exc:  # noqa: BLE001
                 bad = ("traceback", f"{ex_name(exc)}: {exc}")
+            if bad is None and astro_lines(text) == astro_lines(base):
+                j = i % len(bases)
+                if j not in base_dirs:
+                    try:
+                        base_dirs[j] = pint_direction(base)
+                    except Exception:  # noqa: BLE001 -- PINT refusing a base: not judged
+                        base_dirs[j] = None
+                if base_dirs[j] is not None:
+                    bad = _astro_verdict(text, base_dirs[j], tally, "par_astro_")
             if bad is None and pint_done < pint_max and rng.random() < pint_fraction:
                 pint_done += 1
                 verdict, why = pint_compare(text, k, f)
                 tally.extra["par_pint_" + verdict] += 1
                 if verdict == "disagree":
                     bad = ("silently_wrong", "PINT: " + why)
+                if bad is None and verdict == "agree":
+                    try:
+                        want = pint_direction(text)
+                    except Exception:  # noqa: BLE001
+                        want = None
+                    if want is not None:
+                        bad = _astro_verdict(text, want, tally, "par_pint_astro_", 1e-3)
             if bad is None:
                 tally.add("ran_ok")
             else:
