@@ -66,8 +66,8 @@ def written_toas(text: str) -> dict[str, tuple[str, dict]]:
 def astropy_mjd2(t: MissionTime) -> list[Decimal]:
     """The exact MJD (TDB) of astropy's two-double JD of each epoch: JD 2451545.0 plus the whole
     seconds (exact as a double below 2^53) as a TimeDelta, which astropy divides by 86400 in two
-    doubles, plus the fraction as a TimeDelta (within 2e-17 d of the exact sum; `astropy_mjd`'s
-    seconds / 86400 in one double is 1e-12 d = 90 ns off)."""
+    doubles, plus the fraction as a TimeDelta (within 2e-17 d of the exact sum; the seconds / 86400
+    in one double that this oracle used before is up to 1e-12 d = 90 ns off)."""
     from astropy.time import TimeDelta
 
     jd = Time(np.full(len(t.sec), 2451545.0), format="jd", scale="tdb") \
@@ -90,16 +90,6 @@ def toa_as_written(toa, mjd_text: str, flags: dict, astropy_d: Decimal) -> str:
     return ""
 
 
-def astropy_mjd(t: MissionTime) -> np.ndarray:
-    """MJD (TDB) of each epoch by astropy.time: JD 2451545.0 + whole seconds / 86400, then the
-    fraction of a second added as a TimeDelta."""
-    from astropy.time import TimeDelta
-
-    jd = Time(np.full(len(t.sec), 2451545.0), t.sec / 86400.0, format="jd", scale="tdb") \
-        + TimeDelta(np.asarray(t.frac, np.float64), format="sec")
-    return (jd.jd1 - 2400000.5) + jd.jd2
-
-
 def toas_wrong(toas) -> str:
     for t in toas:
         if not (t.mjd.is_finite() and np.isfinite(t.error_us) and t.error_us > 0
@@ -109,7 +99,7 @@ def toas_wrong(toas) -> str:
 
 
 def pint_wrong(path: Path, toas) -> tuple[str, str]:
-    """(verdict, why) by PINT's reader: 'agree', 'disagree' or 'pint_refused'."""
+    """(verdict, why) by PINT's reader: 'agree', 'disagree', 'pint_refused' or 'not_comparable'."""
     from pint.toa import get_TOAs   # lazy: PINT costs seconds at import
 
     try:
@@ -134,7 +124,7 @@ def pint_wrong(path: Path, toas) -> tuple[str, str]:
     try:
         ours_keys = sorted(key(dict(t.flags)) for t in toas)
     except ValueError:                  # our -pn is no number: PINT's reading is not comparable
-        return "pint_refused", "pn"
+        return "not_comparable", "pn"
     if sorted(map(key, pflags)) != ours_keys:
         return "disagree", f"PINT reads the flags {pflags[:2]}..., ours {[t.flags for t in toas][:2]}..."
     return "agree", ""
