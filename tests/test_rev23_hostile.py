@@ -50,8 +50,9 @@ def oem_scenario(tmp_path_factory):
     return scn, oem
 
 
-@pytest.mark.xfail(strict=True, reason="--record is not checked against trajectory.oem_file")
 def test_record_onto_the_scenario_oem_is_refused(oem_scenario, tmp_path, capsys):
+    # reference: the rule --truth-oem already follows (sim/cli/paths.py check_outputs_apart): an
+    # output may not be an input; the OEM's bytes are compared before and after
     scn, oem = oem_scenario
     before = oem.read_bytes()
     try:
@@ -64,12 +65,14 @@ def test_record_onto_the_scenario_oem_is_refused(oem_scenario, tmp_path, capsys)
     assert after == before
 
 
-@pytest.mark.xfail(strict=True, reason="--record is not checked against the run's products")
 @pytest.mark.parametrize("product", ["summary.json", "trajectory.oem"])
 def test_record_onto_a_run_product_is_refused(tmp_path, capsys, product):
+    # reference: sim/loop/closed_loop.py writes summary.json and trajectory.oem into --out; the
+    # recording asked for would be overwritten by them
     out = tmp_path / "r"
-    one_line_error(capsys, ["run", "--days", "1", "--out", str(out), "--record",
-                            str(out / product), "--no-plots", "--quiet"])
+    err = one_line_error(capsys, ["run", "--days", "1", "--out", str(out), "--record",
+                                  str(out / product), "--no-plots", "--quiet"])
+    assert "--record" in err and product in err
 
 
 def _time_column_variant(tmp_path, fmt, array_of):

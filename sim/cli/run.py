@@ -46,8 +46,9 @@ def run(args) -> int:
     if changes:
         scn = scn.replace(scenario=changes)
     out = out_dir_for(args, scn.name)
-    if args.truth_oem:
-        _check_truth_oem_path(args.truth_oem, scn, out)
+    for flag, path in (("--truth-oem", args.truth_oem), ("--record", args.record)):
+        if path:
+            _check_output_path(flag, path, scn, out)
     bar = None if args.quiet else ProgressBar(f"xnav run {scn.name}", stream=sys.stderr)
     if bar is not None:
         show_cache_builds(sys.stderr)
@@ -76,9 +77,10 @@ def run(args) -> int:
 RUN_PRODUCTS = ("summary.json", "timeline.csv", "truth_errors.csv", "trajectory.oem")
 
 
-def _check_truth_oem_path(path: str, scn, out) -> None:
-    """--truth-oem may not be the scenario's own trajectory.oem_file (the truth it reads) nor
-    one of the run's products in --out (both were silently overwritten)."""
+def _check_output_path(flag: str, path: str, scn, out) -> None:
+    """--truth-oem / --record may not be the scenario's own trajectory.oem_file (the truth it
+    reads: equal, holding or inside it) nor one of the products the run writes into --out (both
+    were silently overwritten, the input or the recording lost)."""
     from pathlib import Path
 
     from sim.cli.checks import FlagError
@@ -87,11 +89,11 @@ def _check_truth_oem_path(path: str, scn, out) -> None:
     target = Path(path).resolve()
     if target.parent == Path(out).resolve() and (target.name in RUN_PRODUCTS
                                                   or target.suffix.lower() == ".png"):
-        raise FlagError(f"--truth-oem {path}: the run writes its own {target.name} there; "
+        raise FlagError(f"{flag} {path}: the run writes its own {target.name} there; "
                         "give another name")
     if scn.trajectory.kind == "oem" and scn.trajectory.oem_file:
         from sim.scenario.specs import truth_spec
         from sim.truth.world import oem_path
 
-        check_outputs_apart({"--truth-oem": path},
+        check_outputs_apart({flag: path},
                             {"trajectory.oem_file": str(oem_path(truth_spec(scn)))})
