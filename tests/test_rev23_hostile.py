@@ -91,22 +91,23 @@ def _time_column_variant(tmp_path, fmt, array_of):
     return out
 
 
-@pytest.mark.xfail(strict=True, reason="a vector TIME column gives a traceback")
 @pytest.mark.parametrize("cmd", ["phases", "template", "toa"])
 def test_vector_time_column_is_one_line(tmp_path, capsys, cmd):
+    # reference: FITS 4.0 sec. 7.3.1 (TFORM rT: r values a row); one time a photon is read
     ev = _time_column_variant(tmp_path, "2D", lambda t: np.stack([t, t], 1))
     argv = [cmd, "--events", str(ev), "--par", str(J0218_PAR)]
     if cmd != "toa":
         argv += ["--out", str(tmp_path / "o")]
-    one_line_error(capsys, argv)
+    err = one_line_error(capsys, argv)
+    assert "column TIME is a vector" in err and "time_2D.evt" in err
 
 
-@pytest.mark.xfail(strict=True, reason="a float32 TIME column (16 s resolution) is accepted")
 def test_float32_time_column_is_refused(tmp_path, capsys):
+    # reference: IEEE 754 binary32 has a 24-bit significand: spacing 2^(27-23) = 16 s at 2e8 s
     ev = _time_column_variant(tmp_path, "E", lambda t: t.astype(np.float32))
     err = one_line_error(capsys, ["phases", "--events", str(ev), "--par", str(J0218_PAR),
                                   "--out", str(tmp_path / "o.evt")])
-    assert "TIME" in err
+    assert "column TIME is TFORM E" in err and "time_E.evt" in err
 
 
 @pytest.mark.xfail(strict=True, reason="H3 under BINARY ELL1 is called modelled and ignored")
@@ -177,8 +178,8 @@ def _toa_mjd(capsys, events, tmp_path):
     return json.loads(capsys.readouterr().out)["toas"][0]["span_start_mjd"]
 
 
-@pytest.mark.xfail(strict=True, reason="TIMEZERI + TIMEZERF (OGIP split TIMEZERO) ignored")
 def test_timezeri_timezerf_are_read_or_refused(tmp_path, capsys):
+    # reference: OGIP/93-003 (TIMEZERO may be split into TIMEZERI + TIMEZERF), as PINT reads it
     split, single = tmp_path / "split.evt", tmp_path / "single.evt"
     with fits.open(NICER) as h:
         del h[1].header["TIMEZERO"]
@@ -188,8 +189,7 @@ def test_timezeri_timezerf_are_read_or_refused(tmp_path, capsys):
         h[1].header["TIMEZERO"] = 100.5
         h.writeto(single)
     capsys.readouterr()
-    if main(["toa", "--events", str(split), "--par", str(J0218_PAR), "--json"]) == 2:
-        return                                            # refused: fine
+    assert main(["toa", "--events", str(split), "--par", str(J0218_PAR), "--json"]) == 0
     import json
 
     got = json.loads(capsys.readouterr().out)["toas"][0]["span_start_mjd"]
@@ -228,3 +228,98 @@ def test_existing_vector_pulse_phase_is_one_line_or_replaced(tmp_path, capsys):
     if rc == 0:
         with fits.open(out) as h:
             assert h["EVENTS"].columns["PULSE_PHASE"].format == "D"
+
+
+def _split_timezero_file(tmp_path, timezero=None):
+    out = tmp_path / "split.evt"
+    with fits.open(NICER) as h:
+        del h[1].header["TIMEZERO"]
+        h[1].header["TIMEZERI"], h[1].header["TIMEZERF"] = 100, 0.5
+        if timezero is not None:
+            h[1].header["TIMEZERO"] = timezero
+        h.writeto(out)
+    return out
+
+
+def test_timezeri_timezerf_match_pint(tmp_path):
+    # reference: PINT's pint.fits_utils.read_fits_event_mjds (TIMEZERO absent: TIMEZERI +
+    # TIMEZERF) on the same generated file; PINT's float64 MJDs resolve 0.63 us at MJD 58900
+    from pint.fits_utils import read_fits_event_mjds
+
+    from ephemeris.constants import MJD_J2000
+    from sim.formats.ogip_events import read_events
+
+    path = _split_timezero_file(tmp_path)
+    with fits.open(path) as h:
+        theirs = read_fits_event_mjds(h["EVENTS"])
+    ev = read_events(path, apply_gti=False)
+    assert len(ev) == len(theirs)
+    ours_s = (ev.times.sec - (theirs[0] - MJD_J2000) * 86_400.0) + ev.times.frac
+    theirs_s = (theirs - theirs[0]) * 86_400.0
+    assert np.max(np.abs(ours_s - theirs_s)) < 2e-6
+
+
+@pytest.mark.parametrize("timezero", [0.0, 100.0])
+def test_timezero_disagreeing_with_timezeri_is_refused(tmp_path, capsys, timezero):
+    # reference: OGIP/93-003: TIMEZERO and TIMEZERI + TIMEZERF are one quantity; 100.0 differs
+    # from 100.5 by 0.5 s, far above the 1 ns agreement allowed
+    path = _split_timezero_file(tmp_path, timezero)
+    err = one_line_error(capsys, ["toa", "--events", str(path), "--par", str(J0218_PAR)])
+    assert "TIMEZERO" in err and "disagrees with TIMEZERI + TIMEZERF = 100.5" in err
+
+
+def test_timezero_agreeing_with_timezeri_is_read(tmp_path, capsys):
+    # reference: the same file with TIMEZERO alone (TIMEZERO = TIMEZERI + TIMEZERF = 100.5)
+    path = _split_timezero_file(tmp_path, 100.5)
+    capsys.readouterr()
+    single = tmp_path / "single"
+    single.mkdir()
+    with fits.open(NICER) as h:
+        h[1].header["TIMEZERO"] = 100.5
+        h.writeto(single / "s.evt")
+    assert _toa_mjd(capsys, path, tmp_path) == _toa_mjd(capsys, single / "s.evt", tmp_path)
+
+
+def _conflict_mjdref(hdr, primary):
+    hdr["MJDREF"] = 40000.0
+
+
+def _lone_mjdrefi(hdr, primary):
+    for h in (hdr, primary):                 # the reader falls back on the primary header
+        h.remove("MJDREFF", ignore_missing=True)
+
+
+def _lone_timezeri(hdr, primary):
+    del hdr["TIMEZERO"]
+    hdr["TIMEZERI"] = 3
+
+
+@pytest.mark.parametrize("edit,expect", [(_conflict_mjdref, "MJDREF = 40000.0 disagrees with "
+                                                            "MJDREFI + MJDREFF"),
+                                         (_lone_mjdrefi, "MJDREFI without MJDREFF"),
+                                         (_lone_timezeri, "TIMEZERI without TIMEZERF")])
+def test_split_keyword_conflicts_are_refused(tmp_path, capsys, edit, expect):
+    # reference: FITS 4.0 sec. 9.2.2 (MJDREF = MJDREFI + MJDREFF); PINT takes MJDREF over the
+    # pair silently (pint.fits_utils): a disagreement is a file we cannot tell how to read
+    path = tmp_path / "k.evt"
+    with fits.open(NICER) as h:
+        edit(h[1].header, h[0].header)
+        h.writeto(path)
+    err = one_line_error(capsys, ["toa", "--events", str(path), "--par", str(J0218_PAR)])
+    assert expect in err
+
+
+def test_int32_and_string_time_columns_are_refused(tmp_path, capsys):
+    # reference: FITS 4.0 table 18 (TFORM J = 32-bit integer, A = characters): not a 64-bit time
+    for fmt, arr in (("J", lambda t: t.astype(np.int32)), ("20A", lambda t: t.astype("U20"))):
+        ev = _time_column_variant(tmp_path, fmt, arr)
+        err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(J0218_PAR)])
+        assert f"column TIME is TFORM {fmt}" in err
+
+
+def test_vector_pi_column_is_refused(tmp_path, capsys):
+    # reference: FITS 4.0 sec. 7.3.1 (TFORM 2I: two values a row); PI is one channel a photon
+    ev = _with_column(tmp_path, "PI", "2I", lambda n: np.ones((n, 2), np.int16) * 100)
+    err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(J0218_PAR),
+                                  "--pi-range", "30", "1200"])
+    assert "column PI is a vector" in err

@@ -3,7 +3,10 @@
 Reads the EVENTS table (RXTE: XTE_SE; or any table with HDUCLAS1 = EVENTS) with astropy.io.fits
 and turns the TIME column into the project's time type without passing through a float MJD:
 
-    t = MJDREF + TIMEZERO + TIME   (TIMEUNIT s or d),   MJDREF = MJDREFI + MJDREFF or MJDREF
+    t = MJDREF + TIMEZERO + TIME   (TIMEUNIT s),   MJDREF = MJDREFI + MJDREFF or MJDREF,
+                                                    TIMEZERO = TIMEZERI + TIMEZERF or TIMEZERO
+
+(both forms of one keyword present: they must agree; TIME a 64-bit column, D or scaled K)
 
 The integer and fractional parts are carried separately (MJDREF from the keyword's decimal text),
 so the only rounding is the file's own float64 TIME (2^-24 s near 4e8 s). The result is a
@@ -95,6 +98,34 @@ def _where(path, hdu) -> str:
     return f"{path} [{hdu.name}]"
 
 
+def scalar_column(path, hdu, name):
+    """Column `name` (present) as a 1-D array: a vector column (TFORM 2D: several values a row)
+    is refused by name, not left to fail deep inside numpy."""
+    names = [c.upper() for c in hdu.columns.names]
+    col = hdu.columns[names.index(name.upper())]
+    if col.format.repeat != 1 or col.dim:
+        raise FormatError(f"{_where(path, hdu)}: column {col.name} is a vector (TFORM "
+                          f"{col.format}{', TDIM ' + str(col.dim) if col.dim else ''}): one "
+                          "value a row is read")
+    return hdu.data[col.name]
+
+
+def _check_time_format(path, hdu, name) -> None:
+    """A time column must be 64-bit: TFORM D (float64), or K (int64) scaled by TSCAL (a
+    fixed-point time). A 32-bit float (E) has a 16 s step at 2e8 s, an int32 (J) or an unscaled
+    int64 a whole second: too coarse for pulse timing, refused by name."""
+    names = [c.upper() for c in hdu.columns.names]
+    col = hdu.columns[names.index(name.upper())]
+    letter = col.format.format
+    if letter == "D" or (letter == "K" and col.bscale not in (None, 1, 1.0)):
+        return
+    why = {"E": "32-bit float: a 16 s step at 2e8 s", "J": "32-bit integer: whole seconds",
+           "I": "16-bit integer", "K": "64-bit integer without TSCAL: whole seconds"}
+    raise FormatError(f"{_where(path, hdu)}: column {col.name} is TFORM {col.format} "
+                      f"({why.get(letter, 'not a number of 64 bits')}): a time column must be "
+                      "64-bit float (D) or a 64-bit integer scaled by TSCAL (K)")
+
+
 def _keyword(path, hdu, primary, key, required=True):
     for h in (hdu.header, primary.header):
         if key in h:
@@ -122,17 +153,47 @@ def _decimal_keyword(path, hdu, primary, key) -> Decimal | None:
     return None
 
 
+# two values of one quantity (MJDREF against MJDREFI + MJDREFF, TIMEZERO against TIMEZERI +
+# TIMEZERF) closer than this agree: 1 ns, far below a photon time's own float64 rounding
+SPLIT_AGREE_S = 1e-9
+
+
+def split_keyword(path, hdu, primary, key, unit_s) -> Decimal | None:
+    # MJDREF -> MJDREFI/MJDREFF, TIMEZERO -> TIMEZERI/TIMEZERF (8-character FITS keywords)
+    """A keyword the OGIP/FITS time conventions may write whole (KEY) or split into an integer
+    and a fractional part (KEYI + KEYF: OGIP/93-003, FITS 4.0 sec. 9.2.2; PINT's
+    pint.fits_utils.read_fits_event_mjds reads TIMEZERI + TIMEZERF when TIMEZERO is absent).
+    Both forms present and disagreeing by more than SPLIT_AGREE_S (`unit_s` seconds per unit):
+    refused naming both (PINT would silently take the whole form, we cannot tell which is
+    meant); one half of the split pair alone: refused naming the missing half."""
+    stem = key[:7]
+    kint, kfrac = stem + "I", stem + "F"
+    whole = _decimal_keyword(path, hdu, primary, key)
+    ipart = _decimal_keyword(path, hdu, primary, kint)
+    fpart = _decimal_keyword(path, hdu, primary, kfrac)
+    if (ipart is None) != (fpart is None):
+        given, missing = (kint, kfrac) if fpart is None else (kfrac, kint)
+        raise FormatError(f"{_where(path, hdu)}: keyword {given} without {missing} (the split "
+                          f"{key} needs both parts)")
+    if ipart is None:
+        return whole
+    for name, v in ((kint, ipart), (kfrac, fpart)):
+        if not v.is_finite():
+            raise FormatError(f"{_where(path, hdu)}: keyword {name} = {v} is not finite")
+    split = ipart + fpart
+    if whole is not None and (not whole.is_finite()
+                              or abs(whole - split) * Decimal(unit_s) > Decimal(SPLIT_AGREE_S)):
+        raise FormatError(f"{_where(path, hdu)}: keyword {key} = {whole} disagrees with "
+                          f"{kint} + {kfrac} = {split} (which one is meant?)")
+    return split
+
+
 def reference_epoch(path, hdu, primary) -> tuple[int, float]:
     """MJDREF (MJDREFI + MJDREFF, or MJDREF) as (int seconds, fraction) since J2000.0."""
-    mjdi = _decimal_keyword(path, hdu, primary, "MJDREFI")
-    mjdf = _decimal_keyword(path, hdu, primary, "MJDREFF")
-    if mjdi is not None and mjdf is not None:
-        mjd = mjdi + mjdf
-    else:
-        mjd = _decimal_keyword(path, hdu, primary, "MJDREF")
-        if mjd is None:
-            raise FormatError(f"{_where(path, hdu)}: keyword MJDREF (or MJDREFI + MJDREFF) "
-                              "missing")
+    mjd = split_keyword(path, hdu, primary, "MJDREF", 86_400)
+    if mjd is None:
+        raise FormatError(f"{_where(path, hdu)}: keyword MJDREF (or MJDREFI + MJDREFF) "
+                          "missing")
     if not (mjd.is_finite() and MJD_RANGE[0] <= mjd <= MJD_RANGE[1]):
         raise FormatError(f"{_where(path, hdu)}: MJDREF = {mjd} outside MJD "
                           f"{MJD_RANGE[0]:.0f} .. {MJD_RANGE[1]:.0f} (1960-2100)")
@@ -169,7 +230,7 @@ def column_times(path, hdu, primary, column="TIME") -> MissionTime:
                           "float64 time in days is too coarse for pulse timing)")
     scale = TIMEUNIT_S[unit]
     ref_sec, ref_frac = reference_epoch(path, hdu, primary)
-    tz_dec = _decimal_keyword(path, hdu, primary, "TIMEZERO")
+    tz_dec = split_keyword(path, hdu, primary, "TIMEZERO", scale)
     tz = 0.0 if tz_dec is None else float(tz_dec) * scale
     if not math.isfinite(tz):
         raise FormatError(f"{_where(path, hdu)}: keyword TIMEZERO = {tz_dec} is not finite")
@@ -179,7 +240,8 @@ def column_times(path, hdu, primary, column="TIME") -> MissionTime:
         # every photon next to MJDREF, status ok)
         raise FormatError(f"{_where(path, hdu)}: column {column} in {col_unit!r}: only seconds "
                           "(TUNIT s) are read")
-    t = np.asarray(hdu.data[column], dtype=np.float64) * scale
+    _check_time_format(path, hdu, column)
+    t = np.asarray(scalar_column(path, hdu, column), dtype=np.float64) * scale
     if not np.all(np.isfinite(t)):
         raise FormatError(f"{_where(path, hdu)}: column {column} has non-finite values")
     _check_epochs(path, hdu, column, ref_sec + tz, t)
@@ -230,7 +292,7 @@ def _gti_mask(path, hdul, primary, evt_hdu, times: MissionTime, apply_gti=True):
             MissionTime(np.zeros(0, np.int64))
     ccd = None
     if len(gtis) > 1 and "CCDNR" in [c.upper() for c in evt_hdu.columns.names]:
-        ccd = np.asarray(evt_hdu.data["CCDNR"])
+        ccd = np.asarray(scalar_column(path, evt_hdu, "CCDNR"))
     mask = np.zeros(len(times.sec), bool)
     starts, stops = [], []
     evt_sys = str(_keyword(path, evt_hdu, primary, "TIMESYS")).strip().upper()
@@ -301,9 +363,10 @@ def _energies_kev(path, hdu, telescope):
         if unit not in ENERGY_UNIT_KEV:
             raise FormatError(f"{_where(path, hdu)}: column ENERGY unit {col.unit!r} not "
                               f"understood (eV, keV, MeV, GeV)")
-        return np.asarray(hdu.data[names["ENERGY"]], np.float64) * ENERGY_UNIT_KEV[unit], None
+        return (np.asarray(scalar_column(path, hdu, "ENERGY"), np.float64)
+                * ENERGY_UNIT_KEV[unit], None)
     if "PI" in names:
-        pi = np.asarray(hdu.data[names["PI"]])
+        pi = np.asarray(scalar_column(path, hdu, "PI"))
         scale = PI_KEV_PER_CHANNEL.get(telescope)
         return (pi * scale if scale else None), pi
     return None, None
@@ -331,7 +394,7 @@ def _weights(path, hdu, column):
     if column.upper() not in names:
         raise FormatError(f"{_where(path, hdu)}: weight column {column} missing "
                           f"(columns: {', '.join(hdu.columns.names)})")
-    w = np.asarray(hdu.data[names[column.upper()]], np.float64)
+    w = np.asarray(scalar_column(path, hdu, column), np.float64)
     if not np.all(np.isfinite(w)) or np.any(w < 0) or np.any(w > 1):
         raise FormatError(f"{_where(path, hdu)}: weight column {column} has values outside "
                           "[0, 1]")
