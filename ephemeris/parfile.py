@@ -61,6 +61,33 @@ BINARY_REQUIRED = {
     "DDK": ("A1", "T0", "ECC", "OM", "KIN", "KOM"),
 }
 BINARY_REFUSED: dict = {}
+# The model-specific binary keys each model evaluates (ephemeris/binary_models.py,
+# binary_ddk.py); PB/PBDOT/FBn/A1/A1DOT/ORBWAVE* are every model's. A model-specific key that the
+# par's model does not evaluate would be listed as modelled and have no effect: refused by name,
+# as PINT refuses it ("recognized by PINT, but not used in the current timing model"; PINT 1.1.8,
+# checked by tests/test_rev23_hostile.py against PINT's own acceptance).
+_ELL1_KEYS = ("TASC", "EPS1", "EPS2", "EPS1DOT", "EPS2DOT")
+_DD_KEYS = ("T0", "ECC", "EDOT", "OM", "OMDOT", "GAMMA", "M2", "SINI", "DR", "DTH", "A0", "B0")
+BINARY_MODEL_KEYS = {
+    "ELL1": _ELL1_KEYS + ("M2", "SINI"),
+    "ELL1H": _ELL1_KEYS + ("H3", "H4", "STIGMA", "NHARMS"),
+    "DD": _DD_KEYS,
+    "DDK": _DD_KEYS + ("KIN", "KOM", "K96"),
+    "BT": ("T0", "ECC", "EDOT", "OM", "OMDOT", "GAMMA"),
+}
+BINARY_SPECIFIC_KEYS = frozenset(k for keys in BINARY_MODEL_KEYS.values() for k in keys)
+# why a key is not one of a model's, where more can be said than "not used"
+_NOT_USED_HINT = {
+    ("ELL1", "H3"): "the orthometric Shapiro delay is binary model ELL1H: give BINARY ELL1H",
+    ("ELL1", "H4"): "the orthometric Shapiro delay is binary model ELL1H: give BINARY ELL1H",
+    ("ELL1", "STIGMA"): "the orthometric Shapiro delay is binary model ELL1H: give BINARY ELL1H",
+    ("ELL1", "NHARMS"): "the orthometric Shapiro delay is binary model ELL1H: give BINARY ELL1H",
+    ("ELL1", "ECC"): "ELL1's eccentricity is EPS1/EPS2 (PINT replaces a given ECC by the value "
+                     "derived from them)",
+    ("ELL1", "OM"): "ELL1's periastron is in EPS1/EPS2 (PINT replaces a given OM by the value "
+                    "derived from them)",
+    ("ELL1", "T0"): "ELL1's epoch is TASC",
+}
 BINARY_KEYS = ("PB", "A1", "TASC", "T0", "FB0", "H3", "EPS1", "EPS2", "ECC", "OM", "KIN", "KOM",
                "K96", "ORBWAVE_OM", "ORBWAVE_EPOCH", "ORBWAVEC0", "ORBWAVES0")
 KNOWN_UNITS = ("TDB", "TCB")
@@ -340,6 +367,15 @@ class ParFile:
                     raise ParFileError(self.source, self.entries[key].line, key,
                                        "not allowed with ELL1H (Shapiro delay from H3 with "
                                        "H4 or STIGMA)")
+        used = BINARY_MODEL_KEYS[model]
+        for key, entry in self.entries.items():
+            if key in BINARY_SPECIFIC_KEYS and key not in used and not (
+                    model == "DDK" and key == "SINI"):        # binary_ddk.py says why
+                family = "ELL1" if model == "ELL1H" else model
+                hint = _NOT_USED_HINT.get((family, key), f"binary model {model} uses "
+                                                         f"{', '.join(used)}")
+                raise ParFileError(self.source, entry.line, key,
+                                   f"not used by binary model {model} ({hint})")
         if "PB" in self.entries and self.get_float("PB") <= 0.0:
             raise ParFileError(self.source, self.entries["PB"].line, "PB", "must be positive")
         if "FB0" in self.entries and self.get_float("FB0") <= 0.0:

@@ -110,13 +110,13 @@ def test_float32_time_column_is_refused(tmp_path, capsys):
     assert "column TIME is TFORM E" in err and "time_E.evt" in err
 
 
-@pytest.mark.xfail(strict=True, reason="H3 under BINARY ELL1 is called modelled and ignored")
 def test_h3_under_ell1_is_refused(tmp_path, capsys):
+    # reference: PINT 1.1.8 refuses H3 under BINARY ELL1 (H3 is BinaryELL1H's); see the loop below
     par = tmp_path / "h3.par"
     par.write_text(J0218_PAR.read_text().replace("PEPOCH", "H3 1e-6\nPEPOCH", 1))
     err = one_line_error(capsys, ["phases", "--events", str(NICER), "--par", str(par),
                                   "--out", str(tmp_path / "o.evt")])
-    assert "H3" in err
+    assert "field H3: not used by binary model ELL1" in err and "BINARY ELL1H" in err
 
 
 @pytest.mark.xfail(strict=True, reason="compare --out may be an input run folder")
@@ -323,3 +323,77 @@ def test_vector_pi_column_is_refused(tmp_path, capsys):
     err = one_line_error(capsys, ["toa", "--events", str(ev), "--par", str(J0218_PAR),
                                   "--pi-range", "30", "1200"])
     assert "column PI is a vector" in err
+
+
+# keys we refuse although PINT 1.1.8 reads the par, each for a stated reason: under ELL1/ELL1H
+# PINT replaces a given ECC/OM by the values derived from EPS1/EPS2 and drops EDOT/OMDOT (value
+# None); under DDK SINI is not the inclination (KIN is; ephemeris/binary_ddk.py)
+STRICTER_THAN_PINT = {(m, k) for m in ("ELL1", "ELL1H") for k in ("ECC", "OM", "EDOT", "OMDOT")}
+STRICTER_THAN_PINT |= {("DDK", "SINI")}
+_BINARY_VALUES = dict(PBDOT="0", A1DOT="0", EPS1DOT="0", EPS2DOT="0", EDOT="0", OMDOT="0",
+                      GAMMA="0", M2="0.2", SINI="0.9", DR="0", DTH="0", A0="0", B0="0",
+                      H3="1e-7", H4="1e-8", STIGMA="0.1", NHARMS="7", KIN="60", KOM="30",
+                      K96="1", T0="49148.58", TASC="49148.58", ECC="1e-5", OM="45",
+                      EPS1="1e-6", EPS2="1e-6")
+
+
+def _model_par(model):
+    import re
+
+    keep = ("PSRJ", "RAJ", "DECJ", "F0", "F1", "PEPOCH", "POSEPOCH", "PMRA", "PMDEC", "PB",
+            "A1", "TASC", "EPS1", "EPS2", "TZRMJD", "TZRFRQ", "TZRSITE", "UNITS")
+    lines = [ln for ln in J0218_PAR.read_text().splitlines() if ln.split()[:1]
+             and ln.split()[0] in keep]
+    text = "\n".join(lines) + f"\nBINARY {model}\n"
+    if model in ("DD", "BT", "DDK"):
+        text = re.sub(r"^TASC.*$", "T0 49148.58", text, flags=re.M)
+        text = re.sub(r"^EPS1 .*$", "ECC 1e-5", text, flags=re.M)
+        text = re.sub(r"^EPS2 .*$", "OM 45.0", text, flags=re.M)
+    if model == "ELL1H":
+        text += "H3 1e-7\n"
+    if model == "DDK":
+        text += "KIN 60\nKOM 30\nPX 1.0\n"
+    return text
+
+
+def test_binary_keys_accepted_as_pint_accepts_them():
+    # reference: PINT 1.1.8's get_model on the same par text (its acceptance of each binary key
+    # under each model); ours may be stricter only where STRICTER_THAN_PINT says why
+    import io
+    import warnings
+
+    from loguru import logger
+    from pint.models import get_model
+
+    from ephemeris.par_keys import ParFileError
+    from ephemeris.parfile import BINARY_MODEL_KEYS, ParFile
+    from ephemeris.timing_model import TimingModel
+
+    logger.remove()
+    checked = 0
+    for model in BINARY_MODEL_KEYS:
+        for key, value in _BINARY_VALUES.items():
+            base = _model_par(model)
+            if any(ln.split()[0] == key for ln in base.splitlines() if ln.split()):
+                continue
+            text = base + f"{key} {value}\n"
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    get_model(io.StringIO(text))
+                    pint_ok = True
+                except Exception:            # noqa: BLE001 -- PINT's refusals vary in type
+                    pint_ok = False
+            try:
+                TimingModel(ParFile.parse(text, "x.par"))
+                ours_ok, why = True, ""
+            except ParFileError as exc:
+                ours_ok, why = False, str(exc)
+            checked += 1
+            if (model, key) in STRICTER_THAN_PINT:
+                assert pint_ok and not ours_ok and f"field {key}" in why, (model, key)
+            else:
+                assert ours_ok == pint_ok, (model, key, pint_ok, why)
+                if not ours_ok:
+                    assert f"field {key}" in why, (model, key, why)
+    assert checked > 100
