@@ -157,9 +157,10 @@ def test_tim_flag_given_twice_is_not_dropped(tmp_path):
     assert "NICER" in str(toa.flags)         # carried, not dropped
 
 
-@pytest.mark.xfail(strict=True, reason="a recording cut by whole FITS blocks: traceback")
 @pytest.mark.parametrize("blocks", [1, 3])
 def test_recording_cut_by_whole_blocks_is_one_line(tmp_path, capsys, blocks):
+    # reference: FITS 4.0 sec. 3.3.2: a table's data is NAXIS1 x NAXIS2 + PCOUNT bytes in whole
+    # 2880-byte blocks; cutting whole blocks off the end leaves the last table short
     rec = tmp_path / "rec.fits"
     assert main(["run", "--days", "1", "--out", str(tmp_path / "r"), "--record", str(rec),
                  "--no-plots", "--quiet"]) == 0
@@ -168,7 +169,7 @@ def test_recording_cut_by_whole_blocks_is_one_line(tmp_path, capsys, blocks):
     cut.write_bytes(data[:len(data) - 2880 * blocks])
     capsys.readouterr()
     err = one_line_error(capsys, ["replay", str(cut), "--out", str(tmp_path / "p")])
-    assert "cut.fits" in err
+    assert "cut.fits" in err and "table UPLINKS: truncated" in err
 
 
 def _toa_mjd(capsys, events, tmp_path):

@@ -209,12 +209,34 @@ def _check_formats(path, hdul) -> None:
 def _check_sums(path, hdul) -> None:
     """Each table's FITS DATASUM and CHECKSUM (written by `Recorder.save`) must match."""
     if len(hdul) != len(TABLES):
+        cut = "; a recording cut short loses its last tables" if len(hdul) < len(TABLES) else ""
         raise RecordingError(f"{path}: {len(hdul)} HDUs, an xnav recording has {len(TABLES)} "
-                             f"({', '.join(TABLES)})")
+                             f"({', '.join(TABLES)}){cut}")
     for name, hdu in zip(TABLES, hdul):
         if "CHECKSUM" not in hdu.header or "DATASUM" not in hdu.header:
             raise RecordingError(f"{path}: table {name}: no CHECKSUM/DATASUM keywords "
                                  f"(written before format 2, or stripped)")
-        if hdu.verify_datasum() != 1 or hdu.verify_checksum() != 1:
+        _check_whole(path, name, hdu)
+        try:
+            ok = hdu.verify_datasum() == 1 and hdu.verify_checksum() == 1
+        except (ValueError, OSError, TypeError) as exc:  # astropy on data it cannot read
+            raise RecordingError(f"{path}: table {name}: data unreadable, the recording is "
+                                 f"truncated or corrupted ({type(exc).__name__})") from None
+        if not ok:
             raise RecordingError(f"{path}: table {name}: FITS checksum mismatch, the recording "
                                  f"is corrupted")
+
+
+def _check_whole(path, name, hdu) -> None:
+    """The table's data, as its header declares it (FITS 4.0 sec. 3.3.2: NAXIS1 x NAXIS2 +
+    PCOUNT bytes, padded to 2880-byte blocks), lies inside the file: a recording cut by whole
+    blocks is named here, not left to astropy's reshape error."""
+    size = Path(path).stat().st_size
+    info = hdu.fileinfo()
+    if info is None:
+        return
+    start, span = int(info["datLoc"]), int(info["datSpan"])
+    if start + span > size:
+        raise RecordingError(f"{path}: table {name}: truncated, its header declares "
+                             f"{span} bytes of data from byte {start}, the file ends at byte "
+                             f"{size} (the recording is cut)")
