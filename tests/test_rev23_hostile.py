@@ -129,8 +129,8 @@ def test_compare_out_into_an_input_run_is_refused(tmp_path, capsys):
                             str(tmp_path / "a")])
 
 
-@pytest.mark.xfail(strict=True, reason="read_tim opens a FIFO and blocks")
 def test_tim_reader_refuses_a_fifo(tmp_path):
+    # reference: POSIX open(2) of a FIFO with no writer blocks; a subprocess with a timeout
     fifo = tmp_path / "x.tim"
     os.mkfifo(fifo)
     code = ("import sys; sys.path.insert(0, %r)\nfrom sim.formats import FormatError\n"
@@ -143,18 +143,62 @@ def test_tim_reader_refuses_a_fifo(tmp_path):
     assert rc == 2
 
 
-@pytest.mark.xfail(strict=True, reason="a flag given twice keeps the last value only")
 def test_tim_flag_given_twice_is_not_dropped(tmp_path):
+    # reference: PINT's pint.toa.read_toa_file keeps one value per flag (a dict: the last, XTI);
+    # we refuse the line rather than silently lose the other value as PINT does
+    from pint.toa import read_toa_file
+
     from sim.formats import FormatError
     from sim.formats.tim import read_tim
 
     path = tmp_path / "x.tim"
-    path.write_text("FORMAT 1\na 0.0 61000.5 1.0 @ -i NICER -i XTI\n")
+    path.write_text("FORMAT 1\ntoa1 0.0 61000.5 1.0 @ -i NICER -i XTI\n")
+    pint_toas, _ = read_toa_file(str(path))
+    assert pint_toas[0].flags["i"] == "XTI"              # PINT: NICER is lost
+    with pytest.raises(FormatError, match=r"line 2: flag -i given twice \(NICER and XTI\)"):
+        read_tim(path)
+
+
+@pytest.mark.parametrize("mjd,pint_reads", [("1e300", False), ("1e5", False), ("-5", True),
+                                            ("99999.5", True)])
+def test_tim_implausible_mjd_is_refused(tmp_path, mjd, pint_reads):
+    # reference: PINT's read_toa_file parses the MJD as int(integer part) + fraction: it
+    # refuses 1e300 and 1e5, reads -5 and 99999.5 (outside every clock file and ephemeris);
+    # we refuse all four by line and field (MJD range 15020 .. 85000, the par reader's)
+    from pint.toa import read_toa_file
+
+    from sim.formats import FormatError
+    from sim.formats.tim import read_tim
+
+    path = tmp_path / "x.tim"
+    path.write_text(f"FORMAT 1\ntoa1 0.0 {mjd} 1.0 @\n")
     try:
-        (toa,) = read_tim(path)
-    except FormatError:
-        return                               # refused naming the line: fine
-    assert "NICER" in str(toa.flags)         # carried, not dropped
+        read_toa_file(str(path))
+        pint_ok = True
+    except ValueError:
+        pint_ok = False
+    assert pint_ok == pint_reads
+    with pytest.raises(FormatError, match=f"line 2: TOA 'toa1': MJD {mjd} is not an MJD in"):
+        read_tim(path)
+
+
+@pytest.mark.parametrize("target", ["/dev/zero", "dir"])
+def test_tim_reader_refuses_devices_and_folders(tmp_path, target):
+    # reference: os.stat: /dev/zero is a character device (reading it filled memory), a folder
+    # raised IsADirectoryError; run in a child capped at 1 GB of address space and 30 s, so a
+    # reader without the check fails here (MemoryError, rc 1) instead of exhausting the machine
+    path = target if target.startswith("/") else str(tmp_path)
+    code = ("import resource, sys; resource.setrlimit(resource.RLIMIT_AS, (2**30, 2**30))\n"
+            "sys.path.insert(0, %r)\nfrom sim.formats import FormatError\n"
+            "from sim.formats.tim import read_tim\ntry:\n    read_tim(%r)\n"
+            "except FormatError as e:\n    sys.exit(2 if 'not a regular file' in str(e) else 3)\n"
+            % (str(ROOT), path))
+    try:
+        rc = subprocess.run([sys.executable, "-c", code], timeout=30,
+                            capture_output=True).returncode
+    except subprocess.TimeoutExpired:
+        rc = "hang"
+    assert rc == 2
 
 
 @pytest.mark.parametrize("blocks", [1, 3])

@@ -16,14 +16,23 @@ is negative or not finite.
 from __future__ import annotations
 
 import math
+import re
 from dataclasses import dataclass, field
 from decimal import Decimal
 from pathlib import Path
 
+from ephemeris.par_keys import MJD_RANGE
 from ephemeris.parfile import mission_to_mjd_decimal
+from ephemeris.text_files import read_utf8_text
 from sim.formats import FormatError
 
 MJD_DECIMALS = Decimal("1e-16")
+# a .tim of a million TOAs (~100 bytes a line) is ~100 MB; the reader holds the text in memory
+MAX_TIM_BYTES = 256 * 1024**2
+# TOA epochs read: MJD 15020 (1900) .. 85000 (2091), the par reader's epoch range
+# (ephemeris.par_keys.MJD_RANGE); PINT parses any integer.fraction MJD (-5 too) but no clock
+# or ephemeris covers such a TOA, and 1e300 or 1e5 it refuses (int() of the integer part)
+_MJD_TEXT_RE = re.compile(r"^\d+(\.\d*)?$")
 ACCEPTED_COMMANDS = ("FORMAT", "MODE")
 
 
@@ -82,11 +91,14 @@ def write_tim(path, toas: list[dict], name_prefix: str = "xnav", telescope: str 
 
 
 def read_tim(path) -> list[TimToa]:
-    """Read FORMAT 1 TOA lines; unsupported commands are refused naming the line."""
+    """Read FORMAT 1 TOA lines; unsupported commands are refused naming the line. A missing,
+    non-regular (FIFO, device, directory), oversized or non-UTF-8 file is refused by name."""
     path = Path(path)
+    text = read_utf8_text(path, lambda why: FormatError(f".tim file {path}: {why}"),
+                          MAX_TIM_BYTES)
     out = []
     fmt1 = False
-    for lineno, line in enumerate(path.read_text().splitlines(), start=1):
+    for lineno, line in enumerate(text.splitlines(), start=1):
         s = line.strip()
         if not s or s.startswith("#") or s.startswith("C "):
             continue
@@ -109,9 +121,20 @@ def read_tim(path) -> list[TimToa]:
             raise FormatError(f"{path}, line {lineno}: TOA {parts[0]!r} needs a finite MJD, a "
                               f"finite positive error and a frequency >= 0 (MHz; 0 = infinite)"
                               f", got {parts[2]}, {parts[3]}, {parts[1]}")
+        if not (_MJD_TEXT_RE.match(parts[2]) and MJD_RANGE[0] <= mjd <= MJD_RANGE[1]):
+            raise FormatError(f"{path}, line {lineno}: TOA {parts[0]!r}: MJD {parts[2]} is not "
+                              f"an MJD in {MJD_RANGE[0]:.0f} .. {MJD_RANGE[1]:.0f} (1900-2091) "
+                              "written as integer.fraction")
         rest = parts[5:]
         if len(rest) % 2:
             raise FormatError(f"{path}, line {lineno}: flags must come in -key value pairs")
-        flags = {rest[k].lstrip("-"): rest[k + 1] for k in range(0, len(rest), 2)}
+        flags = {}
+        for k in range(0, len(rest), 2):
+            key = rest[k].lstrip("-")
+            if key in flags:
+                # PINT (pint.toa) and Tempo2 keep one value per flag: the other would be lost
+                raise FormatError(f"{path}, line {lineno}: flag -{key} given twice ({flags[key]} "
+                                  f"and {rest[k + 1]}): a flag has one value")
+            flags[key] = rest[k + 1]
         out.append(TimToa(parts[0], freq, mjd, err, parts[4], flags))
     return out
