@@ -442,3 +442,22 @@ def test_binary_keys_accepted_as_pint_accepts_them():
                 if not ours_ok:
                     assert f"field {key}" in why, (model, key, why)
     assert checked > 100
+
+
+@pytest.mark.parametrize("cmd", ["toa", "template"])
+def test_par_without_tzr_is_warned_about(tmp_path, capsys, cmd):
+    # reference: the par text itself (its TZR* lines removed: no reference TOA); the same par
+    # with its TZR lines: no warning
+    par = tmp_path / "notzr.par"
+    par.write_text("".join(ln for ln in J0218_PAR.read_text().splitlines(keepends=True)
+                           if not ln.startswith("TZR")))
+    for p, warned in ((par, True), (J0218_PAR, False)):
+        argv = [cmd, "--events", str(NICER), "--par", str(p)]
+        if cmd == "template":
+            argv += ["--out", str(tmp_path / f"t{warned}.fourier")]
+        capsys.readouterr()
+        assert main(argv) == 0
+        err = capsys.readouterr().err
+        assert ("has no TZRMJD: phase zero is the model's PEPOCH term" in err) == warned, err
+        if warned:
+            assert err.count("no TZRMJD") == 1

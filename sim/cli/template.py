@@ -15,7 +15,7 @@ import sys
 
 from ephemeris.errors import InputError
 from ephemeris.offline import configure_astropy
-from sim.cli.toa_real import add_product_arguments, phases_of, with_par_limits
+from sim.cli.toa_real import add_product_arguments, phases_of, warn_no_tzr, with_par_limits
 
 HELP = ("a Fourier pulse template from a real event file (harmonics by the H-test), as PINT's "
         "LCEmpiricalFourier file, for `xnav toa --template`")
@@ -55,6 +55,7 @@ def _run(args) -> int:
     if len(events) == 0:
         raise InputError(f"{args.events}: no photons left after the GTI/band/weight cuts")
     phot = phases_of(args, events)
+    warn_no_tzr("template", args.par, phot.model.par)
     tpl = profile_from_phases(phot.phase_frac, events.weights, args.harmonics,
                               source=args.events)
     grid = np.arange(PEAK_GRID) / PEAK_GRID

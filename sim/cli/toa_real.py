@@ -76,6 +76,16 @@ def phases_of(args, events):
     return phot
 
 
+def warn_no_tzr(command: str, par_path, par) -> None:
+    """A par without TZRMJD is phased from its PEPOCH term alone (phase 0 at PEPOCH + PHOFF):
+    PINT instead puts the reference at the first TOA, so absolute phases and TOAs differ from
+    PINT's by a constant (the review saw up to 544 us). Say so, one line."""
+    if "TZRMJD" not in par:
+        print(f"xnav {command}: warning: {par_path} has no TZRMJD: phase zero is the model's "
+              "PEPOCH term, not a TZR reference TOA (PINT puts its reference at the first TOA: "
+              "absolute phases differ from PINT's by a constant)", file=sys.stderr)
+
+
 def _bare_name(name: str) -> str:
     """J0218+4232 of 'PSR J0218+4232', 'PSRJ0218+4232', 'j0218+4232' (case and prefix apart)."""
     s = name.strip().upper().replace(" ", "").replace("_", "")
@@ -142,6 +152,7 @@ def _run_real_data(args) -> int:
             raise FlagError(f"--span {args.span:g}: {n_spans:.3g} spans over the "
                             f"{args.events} photons, above the limit {MAX_TOA_SPANS}")
     phot = phases_of(args, events)
+    warn_no_tzr("toa", args.par, phot.model.par)
     if args.template:
         template = read_template(args.template)
     else:
