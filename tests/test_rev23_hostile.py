@@ -461,3 +461,43 @@ def test_par_without_tzr_is_warned_about(tmp_path, capsys, cmd):
         assert ("has no TZRMJD: phase zero is the model's PEPOCH term" in err) == warned, err
         if warned:
             assert err.count("no TZRMJD") == 1
+
+
+@pytest.mark.parametrize("cmd,flags,expect", [
+    ("toa", ["--energy-kev", "10", "1"], "--energy-kev 10 1: the band is [LO, HI)"),
+    ("toa", ["--pi-range", "500", "100"], "--pi-range 500 100: the band is [LO, HI)"),
+    ("template", ["--energy-kev", "2", "2"], "--energy-kev 2 2: the band is [LO, HI)"),
+    ("toa", ["--min-weight", "0.5"], "--min-weight 0.5: only with --weight-column"),
+    ("template", ["--min-weight", "0.5"], "--min-weight 0.5: only with --weight-column")])
+def test_reversed_band_and_orphan_min_weight_are_refused(tmp_path, capsys, cmd, flags, expect):
+    # reference: the help text: a band cut is [LO, HI) (empty when LO >= HI: every photon
+    # dropped); --min-weight cuts on the --weight-column values (without one it did nothing)
+    argv = [cmd, "--events", str(NICER), "--par", str(J0218_PAR)] + flags
+    if cmd == "template":
+        argv += ["--out", str(tmp_path / "t.fourier")]
+    err = one_line_error(capsys, argv)
+    assert expect in err
+
+
+def test_step_s_without_oem_is_refused(capsys):
+    # reference: the help text of --step-s ("with --oem: seconds between states"), the rule
+    # --tof-days without --launch already follows
+    err = one_line_error(capsys, ["trajectory", "--step-s", "100"])
+    assert "--step-s: only with --oem" in err
+
+
+def test_template_of_one_photon_is_refused(tmp_path, capsys):
+    # reference: a standard error of a profile from n photons needs n >= 2 (one photon gave
+    # sigma 0 and a RuntimeWarning, S/N inf); the limit is the TOA's MIN_PHOTONS_PER_TOA
+    with fits.open(NICER) as h:
+        ev = fits.BinTableHDU(h[1].data[:1], header=h[1].header)
+        one = tmp_path / "one.evt"
+        fits.HDUList([h[0].copy(), ev, h[2].copy()]).writeto(one)
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        err = one_line_error(capsys, ["template", "--events", str(one), "--par",
+                                      str(J0218_PAR), "--no-gti", "--out",
+                                      str(tmp_path / "t.fourier")])
+    assert "1 photons after the GTI/band/weight cuts: a template needs at least 20" in err

@@ -123,6 +123,16 @@ def check_args(args) -> None:
     _int_in("--harmonics", get("harmonics"), 1, MAX_HARMONICS)
     _check_simulated_time(args)
     _float_in("--min-weight", get("min_weight"), 0.0, 1.0, lo_open=False)
+    if get("min_weight") and hasattr(args, "weight_column") and not get("weight_column"):
+        raise FlagError(f"--min-weight {get('min_weight'):g}: only with --weight-column NAME "
+                        "(the weights it cuts on)")
+    for name, flag in (("energy_kev", "--energy-kev"), ("pi_range", "--pi-range")):
+        band = get(name)
+        if isinstance(band, (list, tuple)) and len(band) == 2:
+            lo, hi = band
+            if not (math.isfinite(lo) and math.isfinite(hi) and 0 <= lo < hi):
+                raise FlagError(f"{flag} {lo:g} {hi:g}: the band is [LO, HI): LO and HI finite, "
+                                "0 <= LO < HI")
     _float_in("--span", get("span"), 0.0, 1e10)
     if isinstance(get("seeds"), str) and _seed_count(get("seeds")) > MAX_SEEDS:
         raise FlagError(f"--seeds {get('seeds')}: {_seed_count(get('seeds'))} seeds, above the "

@@ -15,7 +15,8 @@ import sys
 
 from ephemeris.errors import InputError
 from ephemeris.offline import configure_astropy
-from sim.cli.toa_real import add_product_arguments, phases_of, warn_no_tzr, with_par_limits
+from sim.cli.toa_real import (MIN_PHOTONS_PER_TOA, add_product_arguments, phases_of,
+                              warn_no_tzr, with_par_limits)
 
 HELP = ("a Fourier pulse template from a real event file (harmonics by the H-test), as PINT's "
         "LCEmpiricalFourier file, for `xnav toa --template`")
@@ -54,6 +55,10 @@ def _run(args) -> int:
                          apply_gti=not args.no_gti)
     if len(events) == 0:
         raise InputError(f"{args.events}: no photons left after the GTI/band/weight cuts")
+    if len(events) < MIN_PHOTONS_PER_TOA:
+        # a profile of a handful of photons has no standard error (one photon: sigma 0, S/N inf)
+        raise InputError(f"{args.events}: {len(events)} photons after the GTI/band/weight cuts: "
+                         f"a template needs at least {MIN_PHOTONS_PER_TOA} (as a TOA does)")
     phot = phases_of(args, events)
     warn_no_tzr("template", args.par, phot.model.par)
     tpl = profile_from_phases(phot.phase_frac, events.weights, args.harmonics,

@@ -30,10 +30,16 @@ def add_arguments(parser) -> None:
                         help="write the cruise (SOI exit to SOI entry) as a CCSDS OEM (KVN; SSB, ICRF, "
                              "TDB; none unless asked) under the filter's force model (nominal "
                              "Cr, DE421 point masses), corrected to the design's SOI entry")
-    parser.add_argument("--step-s", type=float, default=DEFAULT_STEP_S, metavar="S",
+    parser.add_argument("--step-s", type=float, default=None, metavar="S",
                         help=f"with --oem: seconds between states (default {DEFAULT_STEP_S:g})")
     parser.add_argument("--redesign", action="store_true",
                         help="redo the design (porkchop, Lambert, truth correction) and rewrite the cache")
+
+
+def _year(date) -> int | None:
+    """The year of an ISO 8601 --launch date (None: no date, or no leading year)."""
+    text = str(date or "").strip()
+    return int(text[:4]) if len(text) >= 4 and text[:4].isdigit() else None
 
 
 def plot_cruise(cruise, path) -> str:
@@ -92,8 +98,11 @@ def run(args) -> int:
         raise FlagError("--tof-days: only with --launch DATE (the 2026 design's is its own)")
     if args.tof_days is not None and not 30.0 <= args.tof_days <= 1500.0:
         raise FlagError(f"--tof-days {args.tof_days:g}: expected 30 .. 1500 days")
-    if not 60.0 <= args.step_s <= 86400.0:
-        raise FlagError(f"--step-s {args.step_s:g}: expected 60 .. 86400 s")
+    if args.step_s is not None and args.oem is None:
+        raise FlagError("--step-s: only with --oem FILE.oem (the spacing of the OEM's states)")
+    step_s = DEFAULT_STEP_S if args.step_s is None else args.step_s
+    if not 60.0 <= step_s <= 86400.0:
+        raise FlagError(f"--step-s {step_s:g}: expected 60 .. 86400 s")
     with warnings.catch_warnings(record=True) as caught:
         warnings.filterwarnings("always", message=".*dubious year")
         if args.launch is not None:
@@ -106,15 +115,19 @@ def run(args) -> int:
             title = "Earth-to-Mars cruise (2026 window, minimum C3)"
         out = cruise.summary()
         out["plot"] = plot_cruise(cruise, args.plot) if args.plot else None
-        out["oem"], out["oem_flight_model"] = (_write_oem(cruise, args.oem, args.step_s)
+        out["oem"], out["oem_flight_model"] = (_write_oem(cruise, args.oem, step_s)
                                                if args.oem else (None, None))
     for w in caught:
         if "dubious year" not in str(w.message):
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     if any("dubious year" in str(w.message) for w in caught):
         # ERFA's "dubious year": UTC past the leap-second table's last entry
-        print("xnav trajectory: note: UTC dates beyond the leap-second table assume no new leap "
-              "second (ERFA)", file=sys.stderr)
+        if _year(args.launch) is not None and _year(args.launch) < 1960:
+            print("xnav trajectory: note: UTC dates before 1960 are before the leap-second table "
+                  "(and UTC itself): ERFA extrapolates the earliest offset", file=sys.stderr)
+        else:
+            print("xnav trajectory: note: UTC dates beyond the leap-second table assume no new "
+                  "leap second (ERFA)", file=sys.stderr)
     if args.json:
         print(json.dumps(out))
     else:
