@@ -501,3 +501,11 @@ def test_template_of_one_photon_is_refused(tmp_path, capsys):
                                       str(J0218_PAR), "--no-gti", "--out",
                                       str(tmp_path / "t.fourier")])
     assert "1 photons after the GTI/band/weight cuts: a template needs at least 20" in err
+
+
+def test_launch_before_1960_note_says_before(capsys):
+    # reference: the IERS leap-second table (astropy/ERFA) starts in 1960 (UTC's start): 1900 is
+    # before it, not beyond it
+    assert main(["trajectory", "--launch", "1900-01-01", "--json"]) == 0
+    err = capsys.readouterr().err
+    assert "before 1960 are before the leap-second table" in err and "beyond" not in err
