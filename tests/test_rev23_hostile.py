@@ -1,5 +1,9 @@
-"""Hostile review of issue 23 (rev23): defects found, as regression tests (xfail strict: still
-broken at 9c2a688). Each names what should happen instead.
+"""Hostile review of issue 23 (rev23): defects found, as regression tests. Each names what should
+happen instead. Fixed on branch fix23 (marker removed, assertion sharpened, and further tests
+added below): --record onto inputs/products, vector and float32 TIME, H3 under ELL1 (and every
+binary key a model ignores, against PINT), TIMEZERI + TIMEZERF, a recording cut by whole
+blocks, read_tim's FIFO and repeated flag. Still xfail strict (another branch's files):
+compare --out into an input, the string ABS_PHASE and vector PULSE_PHASE columns.
 
 - `xnav run --record FILE` onto the scenario's own trajectory.oem_file: the input is overwritten
   by the FITS recording (exit 0); --truth-oem has this check (rev24), --record not.
