@@ -132,9 +132,9 @@ def mutate_table_file(raw: bytes, rng, table_names, column_names) -> tuple[bytes
     return to_bytes(hdul), what
 
 
-def astropy_seconds(hdu, primary, column: str):
-    """Seconds since J2000.0 of TIMESYS, by astropy (see module), or raises where astropy cannot
-    interpret the header (the reader should then have refused it too)."""
+def astropy_times(hdu, primary, column: str):
+    """The column's times as an astropy `Time` in the file's TIMESYS (two doubles: ps-exact),
+    by astropy (see module), or raises where astropy cannot interpret the header."""
     def key(name, default=None):
         for h in (hdu.header, primary.header):
             if name in h:
@@ -153,9 +153,15 @@ def astropy_seconds(hdu, primary, column: str):
     t = np.asarray(hdu.data[column], np.float64) * to_s
     if not (np.all(np.isfinite(t)) and np.isfinite(tz) and np.isfinite(ref.jd1 + ref.jd2)):
         raise ValueError("non-finite time")
-    j2000 = Time(2451545.0, format="jd", scale=scale)
-    got = (ref + TimeDelta(tz, format="sec") + TimeDelta(t, format="sec")) - j2000
-    return np.asarray(got.sec, np.float64)
+    return ref + TimeDelta(tz, format="sec") + TimeDelta(t, format="sec")
+
+
+def astropy_seconds(hdu, primary, column: str):
+    """Seconds since J2000.0 of TIMESYS, by astropy (see module), or raises where astropy cannot
+    interpret the header (the reader should then have refused it too)."""
+    got = astropy_times(hdu, primary, column)
+    j2000 = Time(2451545.0, format="jd", scale=got.scale)
+    return np.asarray((got - j2000).sec, np.float64)
 
 
 def mission_seconds(times) -> np.ndarray:

@@ -2,7 +2,8 @@
 `photonphase --outfile` writes it (column PULSE_PHASE; ABS_PHASE with --absphase).
 
 Every row of the events table is phased (PINT's photonphase applies no GTI or band cut either);
-the phases are the par's absolute phases (from its TZR reference, as PINT's with abs_phase).
+the phases are the par's absolute phases (from its TZR reference, as PINT's with abs_phase); a par
+without TZRMJD is refused by name, as PINT's photonphase refuses it.
 """
 
 from __future__ import annotations
@@ -43,6 +44,12 @@ def _run(args) -> int:
     if len(events) == 0:
         raise InputError(f"{args.events}: no photons in the events table")
     phot = phases_of(args, events)
+    if not phot.model.has_absolute_phase:
+        # without a TZR reference TOA the phase counts from PEPOCH: not the absolute phase
+        # these columns hold (PINT's photonphase refuses such a model too)
+        raise InputError(f"{args.par}: no TZRMJD (the absolute phase's reference TOA): "
+                         "PULSE_PHASE would count from PEPOCH, not from the pulsar's own zero "
+                         "(PINT's photonphase refuses such a par too); add the TZR* lines")
     n = write_phase_columns(args.events, args.out, events.rows, phot.phase_frac,
                             phot.phase_int if args.absphase else None)
     frac = np.mod(phot.phase_frac, 1.0)

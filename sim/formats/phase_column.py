@@ -19,6 +19,14 @@ from sim.formats import FormatError
 from sim.formats.ogip_events import EVENT_EXTNAMES, open_fits
 
 NOT_PHASED = -1          # PINT's value for rows outside its selection
+RECFORMAT = {"D": "f8", "K": "i8"}       # numpy's type of a scalar FITS D, K column
+
+
+def _same_type(column, fmt: str) -> bool:
+    """True when an existing column holds the values of FITS type `fmt` unchanged: a scalar of
+    that type, unscaled."""
+    return (column.format.recformat == RECFORMAT[fmt] and column.bscale in (None, 1)
+            and column.bzero in (None, 0) and not column.dim)
 
 
 def _event_index(path, hdul) -> int:
@@ -42,16 +50,19 @@ def write_phase_columns(src, out, rows, phase_frac, phase_int=None) -> int:
         i = _event_index(src, hdul)
         table = hdul[i]
         n = table.header["NAXIS2"]
-        new_cols = []
+        new_cols, retyped = [], []
         for name, (values, fmt, dtype) in add.items():
-            if name in table.columns.names:
+            if name in table.columns.names and _same_type(table.columns[name], fmt):
                 table.data[name][rows] = values       # PINT: overwrite the phased rows
                 continue
+            if name in table.columns.names:
+                retyped.append(name)
             full = np.full(n, NOT_PHASED, dtype=dtype)
             full[rows] = values
             new_cols.append(fits.Column(name=name, format=fmt, array=full))
         if new_cols:
-            hdul[i] = fits.BinTableHDU.from_columns(table.columns + fits.ColDefs(new_cols),
+            kept = [c for c in table.columns if c.name not in retyped]
+            hdul[i] = fits.BinTableHDU.from_columns(fits.ColDefs(kept) + fits.ColDefs(new_cols),
                                                     header=table.header, name=table.name)
         hdul.writeto(Path(out), overwrite=True, checksum=True, output_verify="warn")
     return int(np.asarray(rows).size)
