@@ -42,7 +42,8 @@ def load_run(folder) -> dict:
         raise InputError(f"{folder}/summary.json: not JSON ({exc})") from None
     if not isinstance(summary, dict):
         raise InputError(f"{folder}/summary.json: not a run summary (a JSON object)")
-    run = {"name": f"{summary.get('scenario', d.name)} ({d.name})", "summary": summary}
+    run = {"name": f"{summary.get('scenario', d.name)} ({d.name})", "summary": summary,
+           "folder": str(folder)}
     try:
         _load_columns(d, run)
     except (KeyError, ValueError) as exc:
@@ -57,7 +58,7 @@ def _load_columns(d: Path, run: dict) -> None:
     run["t_days"] = np.array(tl["t_days"], float)
     run["sigma_r_m"] = np.linalg.norm(
         np.array([tl[f"sigma_r_{a}_m"] for a in "xyz"], float), axis=0)
-    acc = np.array([r == "accepted" for r in tl["meas_reason"]])
+    acc = np.array([r == "accepted" for r in tl["meas_reason"]], bool)
     run["nis_utc"] = [u for u, a in zip(tl["t_utc"], acc) if a]
     run["nis"] = np.array(tl["meas_nis"], float)[acc]
     te = d / "truth_errors.csv"
@@ -78,7 +79,12 @@ def _columns(path) -> dict:
         raise InputFileMissing(f"{path}: missing (the run folder is incomplete)") from None
     if not rows:
         raise InputError(f"{path}: empty")
-    return {name: [r[i] for r in rows[1:]] for i, name in enumerate(rows[0])}
+    header, body = rows[0], [r for r in rows[1:] if r]        # blank lines hold no row
+    for n, r in enumerate(rows[1:], start=2):
+        if r and len(r) != len(header):
+            # a cell short or more: which column a value belongs to is not known
+            raise InputError(f"{path}, line {n}: {len(r)} cells, the header has {len(header)}")
+    return {name: [r[i] for r in body] for i, name in enumerate(header)}
 
 
 def table(a: dict, b: dict) -> list[tuple]:
@@ -94,10 +100,11 @@ def table(a: dict, b: dict) -> list[tuple]:
 def _figure(run: dict, key: str, value, scale: float):
     if value is None:
         return None
-    try:
-        return float(value) * scale
-    except (TypeError, ValueError):
-        raise InputError(f"{run['name']}: summary.json {key} = {value!r} is not a number") from None
+    # a JSON number, as `xnav run` writes it: float() would also take true (1.0) and "1_000"
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise InputError(f"{run['folder']}/summary.json: {key} = {json.dumps(value)} is not a "
+                         "number")
+    return float(value) * scale
 
 
 def format_table(a: dict, b: dict) -> str:
