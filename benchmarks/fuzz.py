@@ -6,8 +6,11 @@ files and orbit files (astropy's reading of the same header; Earth-orbit physics
 (solar-system physics, velocities against finite differences, the trajectory flown), .tim
 files (PINT's reader, astropy's MJD), scenarios (equivalent edits change nothing, written values
 are not dropped), checkpoints with a valid CRC (restored only if physically valid), event
-packets and recordings (the sender's bytes), and the `xnav` command in subprocesses (inputs
-never overwritten, `par convert` against PINT, dask schedulers that answer garbage).
+packets and recordings (the sender's bytes), the `xnav` command in subprocesses (inputs
+never overwritten, `par convert` against PINT, dask schedulers that answer garbage), and in
+process: multi-segment OEMs (a hand parse per CCSDS 502.0-B-3, physics, joins), `xnav phases`
+and `xnav template` (PINT's phases of astropy's times), `xnav compare` (json and numpy's
+reading) and `xnav run --truth-oem` (the scenario's start, physics, the run's own outputs).
 
 Outcomes per class (benchmarks/fuzzing/outcomes.py): clear_error, ran_ok (accepted and the
 oracle agreed), traceback, hang, silently_wrong (accepted and the oracle disagreed),
@@ -36,15 +39,19 @@ from ephemeris.offline import configure_astropy  # noqa: E402
 
 # inputs per class: the in-process ones high, the subprocess ones low (one core, < 30 min)
 FULL = {"par": 110_000, "packets": 75_000, "scenarios": 5_000, "tim": 6_000, "oem": 3_000,
-        "events": 1_500, "orbits": 1_500, "checkpoints": 4_000, "recordings": 200, "cli": 110}
+        "events": 1_500, "orbits": 1_500, "checkpoints": 4_000, "recordings": 200, "cli": 110,
+        "oem_segments": 3_000, "phases": 600, "template": 600, "compare": 3_000,
+        "truth_oem": 150}
 QUICK = {"par": 600, "packets": 500, "scenarios": 120, "tim": 100, "oem": 60, "events": 30,
-         "orbits": 30, "checkpoints": 100, "recordings": 0, "cli": 0}
+         "orbits": 30, "checkpoints": 100, "recordings": 0, "cli": 0, "oem_segments": 10,
+         "phases": 2, "template": 2, "compare": 6, "truth_oem": 1}
 
 
 def runners(args, work: Path):
     """(class name, callable(n, rng) -> Tally), cheapest first."""
-    from benchmarks.fuzzing import (checkpoint, cli, events, oem, orbit, packets, par,
-                                    recordings, scenarios, tim)
+    from benchmarks.fuzzing import (checkpoint, cli, compare, events, oem, oem_segments, orbit,
+                                    packets, par, phases, recordings, scenarios, template, tim,
+                                    truth_oem)
 
     return [
         ("packets", packets.fuzz_packets),
@@ -57,6 +64,13 @@ def runners(args, work: Path):
         ("checkpoints", checkpoint.fuzz_checkpoints),
         ("recordings", lambda n, rng: recordings.fuzz_recordings(n, rng, work)),
         ("cli", lambda n, rng: cli.fuzz_cli(n, rng, work, args.cli_timeout_s)),
+        # the commands added later, in process; after the others so that their streams stay
+        ("oem_segments", lambda n, rng: oem_segments.fuzz_oem_segments(n, rng, work)),
+        ("phases", lambda n, rng: phases.fuzz_phases(n, rng, work, args.cli_timeout_s)),
+        ("template", lambda n, rng: template.fuzz_template(n, rng, work, args.cli_timeout_s)),
+        ("compare", lambda n, rng: compare.fuzz_compare(n, rng, work, args.cli_timeout_s)),
+        ("truth_oem", lambda n, rng: truth_oem.fuzz_truth_oem(n, rng, work,
+                                                              2 * args.cli_timeout_s)),
     ]
 
 

@@ -194,7 +194,8 @@ def test_quick_benchmark_runs_and_counts_every_class():
     out = subprocess.run([sys.executable, str(ROOT / "benchmarks/fuzz.py"), "--quick", "--json"],
                          capture_output=True, text=True, timeout=600, check=True)
     result = json.loads(out.stdout)
-    for name in ("par", "packets", "scenarios", "tim", "oem", "events", "orbits", "checkpoints"):
+    for name in ("par", "packets", "scenarios", "tim", "oem", "events", "orbits", "checkpoints",
+                 "oem_segments", "phases", "template", "compare", "truth_oem"):
         assert result[name]["inputs"] > 0
     assert result["total"]["inputs"] == sum(r["inputs"] for k, r in result.items()
                                             if isinstance(r, dict) and k != "total")

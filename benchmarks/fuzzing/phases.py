@@ -25,6 +25,7 @@ A refusal: exit 2, one `error:` line naming the file or flag that was changed.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import warnings
@@ -72,16 +73,23 @@ def retype_phase_column(raw: bytes, rng) -> tuple[bytes, str]:
     return to_bytes(hdul), what
 
 
+@functools.lru_cache(maxsize=2)
+def _base(base_raw: bytes):
+    """PINT's model of the base par, astropy's times of the base file and PINT's phases of them
+    (once per base: `xnav template`'s class shares `xnav phases`')."""
+    model = pp.pint_model_of(pp.par_text())
+    h = hdul_from_bytes(base_raw)
+    times = astropy_times(h["EVENTS"], h[0], "TIME")
+    return model, times, pp.pint_phases(model, times)
+
+
 class Reference:
     """PINT's phases of the base file with the base par (computed once), and PINT's model of a
     par text (cached for the base)."""
 
     def __init__(self, base_raw: bytes, pint_max: int):
         self.base_par = pp.par_text()
-        self.model = pp.pint_model_of(self.base_par)
-        h = hdul_from_bytes(base_raw)
-        self.base_times = astropy_times(h["EVENTS"], h[0], "TIME")
-        self.base_phase = pp.pint_phases(self.model, self.base_times)
+        self.model, self.base_times, self.base_phase = _base(base_raw)
         self.calls_left = pint_max
 
     def phases(self, par_text: str, times, obs: str, tally: Tally):

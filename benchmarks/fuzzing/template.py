@@ -1,5 +1,5 @@
 """`xnav template` (events + par -> a Fourier template file), in process (`inproc`), on mutated
-copies of the real NICER file of J0218+4232 (its first 400 events, every column, its GTIs)
+copies of the real NICER file of J0218+4232 (its first 300 events, every column, its GTIs)
 with the fixed par, and fuzzed flags (--harmonics, --energy-kev, --pi-range, --min-weight,
 --weight-column, --no-gti) and hostile --out paths.
 
@@ -38,7 +38,7 @@ from benchmarks.fuzzing.inproc import judge_exit, run_xnav
 from benchmarks.fuzzing.outcomes import Tally
 from benchmarks.fuzzing.phases import Reference
 
-N_ROWS = 400
+N_ROWS = 300
 NICER_KEV_PER_PI = 0.01      # NICER's PI channel: 10 eV (the mission's calibration)
 GRID = 4096
 FLAGS = {
