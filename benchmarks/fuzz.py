@@ -83,7 +83,8 @@ def main(argv=None) -> int:
                     help="share of accepted par files also compared with PINT")
     ap.add_argument("--cli-timeout-s", type=float, default=60.0)
     for name in FULL:
-        ap.add_argument(f"--{name}", type=int, default=None, help=f"inputs (default {FULL[name]})")
+        ap.add_argument(f"--{name.replace('_', '-')}", dest=name, type=int, default=None,
+                        help=f"inputs (default {FULL[name]})")
     args = ap.parse_args(argv)
     counts = {k: (QUICK if args.quick else FULL)[k] if getattr(args, k) is None
               else getattr(args, k) for k in FULL}
