@@ -10,7 +10,6 @@ the par's TZR reference), as its `photonphase` does.
 
 from __future__ import annotations
 
-import io
 import warnings
 from pathlib import Path
 
@@ -71,17 +70,3 @@ def wrapped(d):
 
 def par_text() -> str:
     return NICER_PAR.read_text()
-
-
-def fits_equal_columns(a, b) -> str:
-    """'' when every column of table `a` is in `b` with the same bytes, else what differs."""
-    for name in a.columns.names:
-        if name not in b.columns.names:
-            return f"column {name} dropped"
-        if np.asarray(a.data[name]).tobytes() != np.asarray(b.data[name]).tobytes():
-            return f"column {name} changed"
-    return ""
-
-
-def open_bytes(raw: bytes):
-    return fits.open(io.BytesIO(raw), memmap=False)

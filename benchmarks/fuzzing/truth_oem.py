@@ -33,7 +33,6 @@ import warnings
 from pathlib import Path
 
 import numpy as np
-from astropy.time import Time
 
 from benchmarks.fuzzing import oem as single
 from benchmarks.fuzzing.inproc import judge_exit, run_xnav
