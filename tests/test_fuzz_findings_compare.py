@@ -8,9 +8,9 @@
   the file (and the line);
 - a refusal of a summary value named the scenario, not the folder.
 
-References: the `json` module's types (a JSON number is int or float, not bool), numpy's
-reading of the same CSV (`np.genfromtxt(names=True)` refuses a ragged row), and the fuzz
-oracle, which sees each of these.
+References: the `json` module's types (a JSON number is int or float, not bool), a hand split
+of the same CSV per RFC 4180 (every record has the header's cell count), and the fuzz oracle,
+which sees each of these.
 """
 
 from __future__ import annotations
@@ -65,8 +65,8 @@ def test_a_ragged_csv_row_is_refused_naming_the_line(runs, tmp_path, capsys, edi
     lines = path.read_text().splitlines()
     lines[3] = lines[3] + ",0" if edit == "more" else lines[3].rsplit(",", 1)[0]
     path.write_text("\n".join(lines) + "\n")
-    with pytest.raises(ValueError):                     # numpy: not a table either
-        fuzz_compare._numpy_table(path)
+    with pytest.raises(ValueError):                     # RFC 4180: not a table either
+        fuzz_compare.rfc4180_table(path)
     err = _error(capsys, a, b)
     assert f"{path}, line 4" in err
 

@@ -11,10 +11,12 @@ Oracle of an accepted call (exit 0):
 - the table: each figure is the summary's JSON number (the `json` module's reading; a JSON
   boolean, string, list or object is not a number: accepted, silently wrong) times the row's
   scale, None where the summary has none, B - A their difference;
-- the columns compare reads (`sim.analysis.compare.load_run`, the plots' data) equal numpy's
-  reading of the same CSVs (`np.genfromtxt(names=True)`): t_days, |sigma_r|, the NIS of the rows
-  whose meas_reason is 'accepted', |err_r|; a CSV numpy cannot read as a table (ragged rows)
-  accepted is silently wrong.
+- the columns compare reads (`sim.analysis.compare.load_run`, the plots' data) equal those of
+  the same CSVs split by hand per RFC 4180 (`rfc4180_table`; quoted fields, the header's cell
+  count in every record) and converted by numpy (`astype(float64)`): t_days, |sigma_r|, the
+  NIS of the rows whose meas_reason is 'accepted', |err_r|; a CSV that is not a table by RFC
+  4180 (a record a cell short or more) accepted is silently wrong. (numpy's genfromtxt knows no
+  quoting and trips on columns compare does not read, so it is not the splitter.)
 A refusal: exit 2, one `error:` line naming the folder (or file) changed.
 """
 
@@ -173,11 +175,47 @@ def table_wrong(a: Path, b: Path, out: dict) -> str:
     return ""
 
 
-def _numpy_table(path: Path):
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")             # a ragged row is numpy's error, not a warning
-        return np.genfromtxt(path, delimiter=",", names=True, dtype=None, encoding="utf-8",
-                             deletechars="", autostrip=False)
+def rfc4180_table(path: Path) -> dict:
+    """{column: [cell, ...]} of a CSV split by hand per RFC 4180 (comma-separated fields, a
+    field in double quotes may hold commas, line breaks and "" for a quote; blank lines hold no
+    record); ValueError on a record whose cell count is not the header's."""
+    text = Path(path).read_text()
+    records, fields, cell, quoted, i = [], [], [], False, 0
+    while i < len(text):
+        ch = text[i]
+        if quoted:
+            if ch == '"' and text[i + 1:i + 2] == '"':
+                cell.append('"')
+                i += 1
+            elif ch == '"':
+                quoted = False
+            else:
+                cell.append(ch)
+        elif ch == '"' and not cell:
+            quoted = True
+        elif ch == ",":
+            fields.append("".join(cell))
+            cell = []
+        elif ch in "\r\n":
+            if ch == "\r" and text[i + 1:i + 2] == "\n":
+                i += 1
+            fields.append("".join(cell))
+            records.append(fields)
+            fields, cell = [], []
+        else:
+            cell.append(ch)
+        i += 1
+    if cell or fields:
+        fields.append("".join(cell))
+        records.append(fields)
+    records = [r for r in records if r != [""]]
+    if not records:
+        raise ValueError("no header")
+    header = records[0]
+    for n, r in enumerate(records[1:], start=2):
+        if len(r) != len(header):
+            raise ValueError(f"record {n}: {len(r)} cells, the header {len(header)}")
+    return {name: [r[j] for r in records[1:]] for j, name in reversed(list(enumerate(header)))}
 
 
 def columns_wrong(folder: Path) -> str:
@@ -185,18 +223,22 @@ def columns_wrong(folder: Path) -> str:
 
     run = load_run(folder)
     try:
-        tl = np.atleast_1d(_numpy_table(folder / "timeline.csv"))
-        te = np.atleast_1d(_numpy_table(folder / "truth_errors.csv")) \
+        tl = rfc4180_table(folder / "timeline.csv")
+        te = rfc4180_table(folder / "truth_errors.csv") \
             if (folder / "truth_errors.csv").is_file() else None
-    except Exception as exc:  # noqa: BLE001
-        return f"{folder.name}: accepted a CSV numpy cannot read as a table: {str(exc)[:150]}"
+    except ValueError as exc:
+        return f"{folder.name}: accepted a CSV that is not a table by RFC 4180: {exc}"
+
+    def num(table, name):
+        return np.asarray(table[name], dtype=str).astype(np.float64)
+
     try:
-        t_days = np.asarray(tl["t_days"], np.float64)
-        sig = np.linalg.norm(np.array([tl[f"sigma_r_{c}_m"] for c in "xyz"], np.float64), axis=0)
-        acc = np.asarray(tl["meas_reason"]).astype(str) == "accepted"
-        nis = np.asarray(tl["meas_nis"], np.float64)[acc]
+        t_days = num(tl, "t_days")
+        sig = np.linalg.norm(np.array([num(tl, f"sigma_r_{c}_m") for c in "xyz"]), axis=0)
+        acc = np.array([x == "accepted" for x in tl["meas_reason"]], bool)
+        nis = num(tl, "meas_nis")[acc]
         err = None if te is None else np.linalg.norm(
-            np.array([te[f"err_r_{c}_m"] for c in "xyz"], np.float64), axis=0)
+            np.array([num(te, f"err_r_{c}_m") for c in "xyz"]), axis=0)
     except (ValueError, TypeError, KeyError) as exc:
         return f"{folder.name}: accepted columns numpy cannot read as numbers: {str(exc)[:150]}"
     for name, ours, want in (("t_days", run["t_days"], t_days), ("|sigma_r|", run["sigma_r_m"], sig),

@@ -151,6 +151,14 @@ def output_wrong(src_raw: bytes, out: Path, summary: dict, absphase: bool) -> tu
     return "", [phased, ph, np.asarray(b.data["ABS_PHASE"]) if absphase else None]
 
 
+def observatory(hdul):
+    """PINT's observatory for the events' TIMEREF: '@' (SOLARSYSTEM), 'geocenter' (GEOCENTRIC),
+    None for times PINT cannot place without the craft's orbit."""
+    ev = hdul["EVENTS"]
+    timeref = str(ev.header.get("TIMEREF", hdul[0].header.get("TIMEREF", ""))).strip().upper()
+    return {"SOLARSYSTEM": "@", "GEOCENTRIC": "geocenter"}.get(timeref)
+
+
 def phase_wrong(ref: Reference, src_raw: bytes, par_text: str, phased, ph, abs_int,
                 tally: Tally) -> str:
     h = hdul_from_bytes(src_raw)
@@ -159,8 +167,7 @@ def phase_wrong(ref: Reference, src_raw: bytes, par_text: str, phased, ph, abs_i
         times = astropy_times(ev, h[0], "TIME")
     except Exception as exc:  # noqa: BLE001 -- we accepted what astropy cannot place
         return f"accepted; astropy cannot interpret the times: {type(exc).__name__}: {exc}"
-    timeref = str(ev.header.get("TIMEREF", h[0].header.get("TIMEREF", ""))).strip().upper()
-    obs = {"SOLARSYSTEM": "@", "GEOCENTRIC": "geocenter"}.get(timeref)
+    obs = observatory(h)
     if obs is None:
         tally.extra["phases_not_pint_checked"] += 1
         return ""

@@ -8,7 +8,8 @@ Oracle of an accepted call (exit 0), each part independent of the code under tes
 - the photons: the rows astropy's reading of the mutated file selects (inside a GTI by astropy's
   START/STOP unless --no-gti, lo <= PI < hi, NICER's 10 eV PI channels for a keV band; rows
   within 1e-6 s of a GTI edge make the input unjudged) are the summary's n_photons;
-- their phases are PINT's (`pint_photons`, astropy's times; the base file's computed once) and
+- their phases are PINT's (`pint_photons`, astropy's times at the barycentre for TIMEREF
+  SOLARSYSTEM, the geocentre for GEOCENTRIC, else not judged; the base's computed once) and
   the file's harmonics (read by hand per PINT's LCEmpiricalFourier format: '#' lines skipped,
   'alpha beta' per harmonic) are the Hann-tapered trigonometric moments of those phases with
   the H-test's harmonic count, derived from the papers the code cites: Z^2_m = 2/n sum_{k<=m}
@@ -36,7 +37,7 @@ from benchmarks.fuzzing.events import expected_rows
 from benchmarks.fuzzing.fitsmut import astropy_times, hdul_from_bytes, mutate_table_file
 from benchmarks.fuzzing.inproc import judge_exit, run_xnav
 from benchmarks.fuzzing.outcomes import Tally
-from benchmarks.fuzzing.phases import Reference
+from benchmarks.fuzzing.phases import Reference, observatory
 
 N_ROWS = 300
 NICER_KEV_PER_PI = 0.01      # NICER's PI channel: 10 eV (the mission's calibration)
@@ -169,7 +170,13 @@ def judge_ok(ref: Reference, raw, flags, inputs, before, out, stdout, tally: Tal
         return "silently_wrong", f"peak_phase {summary.get('peak_phase')}, the file's peak {peak}"
     h = hdul_from_bytes(raw)
     times = astropy_times(h["EVENTS"], h[0], "TIME")
-    ph = ref.phases(pp.par_text(), times, "@", tally)
+    obs = observatory(h)
+    if obs is None:
+        tally.extra["phases_not_pint_checked"] += 1
+        return "ran_ok", ""
+    if obs == "@" and times.scale != "tdb":
+        times = times.tdb
+    ph = ref.phases(pp.par_text(), times, obs, tally)
     if ph is None:
         return "ran_ok", ""
     frac = np.mod(ph[1][rows], 1.0)

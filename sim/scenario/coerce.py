@@ -19,6 +19,11 @@ def coerce(kind, value, where: str):
     if kind is float:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             fail(f"must be a number, got {type(value).__name__} {value!r}")
+        if isinstance(value, int) and (abs(value) > 2**1023 or float(value) != value):
+            # TOML integers are exact; past 2^53 float() rounds one (99999999999999999999 to
+            # 1e20) and the run would use another value than the file's
+            fail(f"the integer {value} has no exact float value (above 2^53); write it as a "
+                 "float if that is meant")
         value = float(value)
         if not math.isfinite(value):
             fail(f"must be finite, got {value}")
