@@ -90,3 +90,28 @@ def test_the_truth_oem_oracle_passes_a_run_and_sees_a_moved_start(tmp_path):
     lines[i] = " ".join(parts)
     path.write_text("\n".join(lines) + "\n")
     assert "start" in truth_oem.truth_wrong(path, out)
+
+
+def test_the_phase_oracle_places_geocentric_times(tmp_path, capsys):
+    """TIMEREF GEOCENTRIC: PINT at the geocentre (with the par's planetary Shapiro delays) and
+    `xnav phases` agree to the oracle's 1e-5 cycles; without the planets they differ by 30 ns
+    (so the oracle's PINT must carry them)."""
+    pytest.importorskip("pint")
+    from benchmarks.fuzzing import pint_photons as pp
+    from benchmarks.fuzzing.fitsmut import astropy_times, hdul_from_bytes, to_bytes
+    from sim.cli import main
+    from sim.truth.pint_offline import setup_pint_offline
+
+    setup_pint_offline()
+    h = hdul_from_bytes(pp.nicer_cut(40))
+    h["EVENTS"].header["TIMEREF"] = "GEOCENTRIC"
+    src, out = tmp_path / "geo.fits", tmp_path / "out.fits"
+    src.write_bytes(to_bytes(h))
+    assert main(["phases", "--events", str(src), "--par", str(pp.NICER_PAR), "--out",
+                 str(out)]) == 0
+    from astropy.io import fits
+
+    ours = fits.getdata(out, "EVENTS")["PULSE_PHASE"]
+    _, f = pp.pint_phases(pp.pint_model_of(pp.par_text()),
+                          astropy_times(h["EVENTS"], h[0], "TIME"), obs="geocenter")
+    assert np.max(np.abs(pp.wrapped(ours - f))) < pp.PHASE_TOL_CYCLES

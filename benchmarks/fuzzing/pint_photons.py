@@ -54,10 +54,14 @@ def pint_phases(model, times, obs: str = "@"):
     astropy Time, two doubles, in its scale: TDB at the barycentre), observed at `obs`."""
     from pint.toa import get_TOAs_array
 
+    # away from the barycentre PINT adds the planets' Shapiro delays when the par asks
+    # (PLANET_SHAPIRO Y), and needs their positions in the TOAs for it
+    planets = obs != "@" and bool(getattr(model, "PLANET_SHAPIRO", None)
+                                  and model.PLANET_SHAPIRO.value)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         toas = get_TOAs_array(times, obs=obs, scale=times.scale if obs == "@" else None,
-                              ephem="de421", include_bipm=False, planets=False)
+                              ephem="de421", include_bipm=False, planets=planets)
         ph = model.phase(toas, abs_phase=True)
     return (np.asarray(ph.int.value, np.float64).astype(np.int64),
             np.asarray(ph.frac.value, np.float64))
