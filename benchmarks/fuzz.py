@@ -9,7 +9,7 @@ are not dropped), checkpoints with a valid CRC (restored only if physically vali
 packets and recordings (the sender's bytes), the `xnav` command in subprocesses (inputs
 never overwritten, `par convert` against PINT, dask schedulers that answer garbage), and in
 process: multi-segment OEMs (a hand parse per CCSDS 502.0-B-3, physics, joins), `xnav phases`
-and `xnav template` (PINT's phases of astropy's times), `xnav compare` (json and numpy's
+and `xnav template` (PINT's phases of astropy's times; Fermi FT1 and FT2 files read by PINT), `xnav compare` (json and numpy's
 reading) and `xnav run --truth-oem` (the scenario's start, physics, the run's own outputs).
 
 Outcomes per class (benchmarks/fuzzing/outcomes.py): clear_error, ran_ok (accepted and the
@@ -41,17 +41,17 @@ from ephemeris.offline import configure_astropy  # noqa: E402
 FULL = {"par": 110_000, "packets": 75_000, "scenarios": 5_000, "tim": 6_000, "oem": 3_000,
         "events": 1_500, "orbits": 1_500, "checkpoints": 4_000, "recordings": 200, "cli": 110,
         "oem_segments": 3_000, "phases": 600, "template": 600, "compare": 3_000,
-        "truth_oem": 150}
+        "truth_oem": 150, "phases_fermi": 600}
 QUICK = {"par": 600, "packets": 500, "scenarios": 120, "tim": 100, "oem": 60, "events": 30,
          "orbits": 30, "checkpoints": 100, "recordings": 0, "cli": 0, "oem_segments": 10,
-         "phases": 2, "template": 2, "compare": 6, "truth_oem": 1}
+         "phases": 2, "template": 2, "compare": 6, "truth_oem": 1, "phases_fermi": 2}
 
 
 def runners(args, work: Path):
     """(class name, callable(n, rng) -> Tally), cheapest first."""
     from benchmarks.fuzzing import (checkpoint, cli, compare, events, oem, oem_segments, orbit,
-                                    packets, par, phases, recordings, scenarios, template, tim,
-                                    truth_oem)
+                                    packets, par, phases, phases_fermi, recordings, scenarios,
+                                    template, tim, truth_oem)
 
     return [
         ("packets", packets.fuzz_packets),
@@ -71,6 +71,8 @@ def runners(args, work: Path):
         ("compare", lambda n, rng: compare.fuzz_compare(n, rng, work, args.cli_timeout_s)),
         ("truth_oem", lambda n, rng: truth_oem.fuzz_truth_oem(n, rng, work,
                                                               2 * args.cli_timeout_s)),
+        ("phases_fermi", lambda n, rng: phases_fermi.fuzz_phases_fermi(n, rng, work,
+                                                                       args.cli_timeout_s)),
     ]
 
 

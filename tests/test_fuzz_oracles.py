@@ -195,7 +195,7 @@ def test_quick_benchmark_runs_and_counts_every_class():
                          capture_output=True, text=True, timeout=600, check=True)
     result = json.loads(out.stdout)
     for name in ("par", "packets", "scenarios", "tim", "oem", "events", "orbits", "checkpoints",
-                 "oem_segments", "phases", "template", "compare", "truth_oem"):
+                 "oem_segments", "phases", "template", "compare", "truth_oem", "phases_fermi"):
         assert result[name]["inputs"] > 0
     assert result["total"]["inputs"] == sum(r["inputs"] for k, r in result.items()
                                             if isinstance(r, dict) and k != "total")

@@ -115,3 +115,34 @@ def test_the_phase_oracle_places_geocentric_times(tmp_path, capsys):
     _, f = pp.pint_phases(pp.pint_model_of(pp.par_text()),
                           astropy_times(h["EVENTS"], h[0], "TIME"), obs="geocenter")
     assert np.max(np.abs(pp.wrapped(ours - f))) < pp.PHASE_TOL_CYCLES
+
+
+def test_the_fermi_phase_oracle_reads_the_mutated_orbit(tmp_path, capsys):
+    """PINT reads the FT2 it is given: the craft moved by 0.1 % of its geocentric radius (~7 km,
+    23 us of light time, several of J0030's cycles) moves PINT's phases, and `xnav phases` with
+    the same moved orbit agrees with PINT's reading of it, not of the original."""
+    pytest.importorskip("pint")
+    from astropy.io import fits
+
+    from benchmarks.fuzzing import phases_fermi as pf
+    from benchmarks.fuzzing import pint_photons as pp
+    from sim.cli import main
+    from sim.truth.pint_offline import setup_pint_offline
+
+    setup_pint_offline()
+    ft1, ft2, moved = tmp_path / "ft1.fits", tmp_path / "ft2.fits", tmp_path / "moved.fits"
+    ft1.write_bytes(pf.base_ft1())
+    ft2.write_bytes(pf.FT2.read_bytes())
+    with fits.open(pf.FT2) as h:
+        h["SC_DATA"].data["SC_POSITION"] *= 1.001
+        h.writeto(moved)
+    _, f_base = pf.pint_fermi_phases(ft1, ft2)
+    _, f_moved = pf.pint_fermi_phases(ft1, moved)
+    assert np.max(np.abs(pp.wrapped(f_moved - f_base))) > 100 * pp.PHASE_TOL_CYCLES
+    out = tmp_path / "out.fits"
+    assert main(["phases", "--events", str(ft1), "--par", str(pf.PAR), "--orbit", str(moved),
+                 "--out", str(out)]) == 0
+    with fits.open(out) as h:
+        t = np.asarray(h["EVENTS"].data["TIME"], float)
+        ours = np.asarray(h["EVENTS"].data["PULSE_PHASE"], float)[np.argsort(t, kind="stable")]
+    assert np.max(np.abs(pp.wrapped(ours - f_moved))) < pp.PHASE_TOL_CYCLES
