@@ -97,3 +97,21 @@ def test_the_oracle_sees_a_cast_phase(tmp_path, capsys, cut):
     phased, ph, _ = got
     cast = np.floor(ph)                                # what a J column kept of them
     assert "PINT" in fuzz_phases.phase_wrong(ref, cut, pp.par_text(), phased, cast, None, Tally())
+
+
+def test_an_event_outside_the_orbit_names_both_files(tmp_path, capsys):
+    """A Fermi event time moved outside its FT2's span was refused naming the orbit file
+    alone, though the event file was the one changed; now both (either may be wrong).
+    Reference: astropy's reading of the FT2's START/STOP span."""
+    from benchmarks.fuzzing import phases_fermi as pf
+
+    h = hdul_from_bytes(pf.base_ft1())
+    h["EVENTS"].data["TIME"][1] = 4.0e8
+    ft1 = tmp_path / "ft1.fits"
+    h.writeto(ft1)
+    with fits.open(pf.FT2) as o:
+        assert 4.0e8 < o["SC_DATA"].data["START"].min()          # outside the orbit's span
+    assert main(["phases", "--events", str(ft1), "--par", str(pf.PAR), "--orbit", str(pf.FT2),
+                 "--out", str(tmp_path / "o.fits")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert str(ft1) in err[-1] and str(pf.FT2) in err[-1] and "event 1" in err[-1]

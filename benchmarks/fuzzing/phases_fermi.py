@@ -72,7 +72,7 @@ def pint_fermi_phases(ft1: Path, ft2: Path):
 
 
 def fuzz_phases_fermi(n: int, rng, workdir: Path, timeout_s: float = 60.0,
-                      pint_max: int = 80) -> Tally:
+                      pint_max: int = 1000) -> Tally:
     ft1_raw, ft2_raw = base_ft1(), FT2.read_bytes()
     tally = Tally()
     work = workdir / "phases_fermi"

@@ -75,8 +75,9 @@ class OrbitFile:
     def span(self):
         return self._t0 + self._x[0], self._t0 + self._x[-1]
 
-    def check_coverage(self, t: MissionTime) -> None:
-        """Refuse epochs outside the orbit's span or in a gap longer than `max_gap_s`."""
+    def check_coverage(self, t: MissionTime, events_path=None) -> None:
+        """Refuse epochs outside the orbit's span or in a gap longer than `max_gap_s` (naming
+        `events_path`, the file the epochs are from, when given: either file may be wrong)."""
         x = np.atleast_1d(t - self._t0)
         i = np.clip(np.searchsorted(self._x, x), 1, len(self._x) - 1)
         gap = np.minimum(np.abs(self._x[i] - x), np.abs(x - self._x[i - 1]))
@@ -85,14 +86,15 @@ class OrbitFile:
             k = int(np.argmax(outside))
             first, last = self.span
             raise FormatError(
-                f"{self.path}: orbit does not cover event {k} ({outside.sum()} of {len(x)} "
+                f"{self.path}: orbit does not cover event {k}"
+                f"{f' of {events_path}' if events_path else ''} ({outside.sum()} of {len(x)} "
                 f"events outside): event at {float(x[k] - self._x[0]):.1f} s from the orbit "
                 f"start, orbit span {float(last - first):.1f} s, nearest sample {gap[k]:.1f} s "
                 f"away (max {self.max_gap_s:g} s)")
 
-    def position_m(self, t: MissionTime) -> np.ndarray:
+    def position_m(self, t: MissionTime, events_path=None) -> np.ndarray:
         """Earth-centred position (m, GCRS axes) at epochs `t` (same scale as the file)."""
-        self.check_coverage(t)
+        self.check_coverage(t, events_path)
         return self._spline(np.asarray(t - self._t0))
 
 

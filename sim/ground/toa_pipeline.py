@@ -93,8 +93,8 @@ def barycentre(events: EventList, par: ParFile, orbit=None, ephemeris=None,
                               "an orbit file (--orbit) for the observer position")
         if orbit.timesys != events.timesys:
             raise FormatError(f"{orbit.path}: orbit TIMESYS {orbit.timesys} differs from the "
-                              f"events' {events.timesys}")
-        r_geo = orbit.position_m(events.times)
+                              f"events' {events.timesys} ({events.path})")
+        r_geo = orbit.position_m(events.times, events.path)
         t_obs = (tt_to_mission_at_observer(jd1, jd2, r_geo, eph) if events.timesys == "TT"
                  else events.times)
     else:
