@@ -2,8 +2,9 @@
 happen instead. Fixed on branch fix23 (marker removed, assertion sharpened, and further tests
 added below): --record onto inputs/products, vector and float32 TIME, H3 under ELL1 (and every
 binary key a model ignores, against PINT), TIMEZERI + TIMEZERF, a recording cut by whole
-blocks, read_tim's FIFO and repeated flag. Still xfail strict (another branch's files):
-compare --out into an input, the string ABS_PHASE and vector PULSE_PHASE columns.
+blocks, read_tim's FIFO and repeated flag; compare --out into an input (sim/cli/compare.py);
+the string ABS_PHASE and vector PULSE_PHASE columns (replaced by a D / K column, fuzz2's
+sim/formats/phase_column.py).
 
 - `xnav run --record FILE` onto the scenario's own trajectory.oem_file: the input is overwritten
   by the FITS recording (exit 0); --truth-oem has this check (rev24), --record not.
@@ -256,7 +257,6 @@ def _with_column(tmp_path, name, fmt, array):
     return out
 
 
-@pytest.mark.xfail(strict=True, reason="an existing string ABS_PHASE is kept, said written")
 def test_existing_string_abs_phase_is_replaced_or_refused(tmp_path, capsys):
     ev = _with_column(tmp_path, "ABS_PHASE", "8A", lambda n: np.array(["x"] * n))
     out = tmp_path / "o.evt"
@@ -267,7 +267,6 @@ def test_existing_string_abs_phase_is_replaced_or_refused(tmp_path, capsys):
         assert h["EVENTS"].columns["ABS_PHASE"].format == "K"
 
 
-@pytest.mark.xfail(strict=True, reason="an existing vector PULSE_PHASE column: traceback")
 def test_existing_vector_pulse_phase_is_one_line_or_replaced(tmp_path, capsys):
     ev = _with_column(tmp_path, "PULSE_PHASE", "3D", lambda n: np.zeros((n, 3)))
     out = tmp_path / "o.evt"
