@@ -74,7 +74,7 @@ from sim.analysis.lincov_propagation import Propagation
 from sim.analysis.lincov_reference import reference_stms
 from sim.analysis.lincov_schedule import EVENT_END, EVENT_MID, SunOnly, schedule_events
 from sim.analysis.lincov_toa import ExpectedToa
-from sim.analysis.lincov_toa_errors import dwell_noise
+from sim.analysis.lincov_toa_errors import dwell_noise, faint_dwell_errors
 
 # parts of the random share of the true covariance
 PART_INITIAL, PART_PROCESS, PART_TOA = 0, 1, 2
@@ -269,8 +269,9 @@ def _setup(inp, ephemeris_for_schedule=None) -> _Setup:
     n_dwell = sched.n_dwell
     names = tuple(p.name for p in inp.pulsars)
     toa = ExpectedToa(inp.templates, inp.rate_src_hz, inp.rate_bkg_hz,
-                      [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s,
-                      toa_model=inp.toa_model)
+                      [float(p.f0_hz) for p in inp.pulsars], n_dwell * cycle_s)
+    if inp.toa_model == "estimator":
+        toa.errors = faint_dwell_errors(toa, inp.templates)
     K_tot = inp.n_cycles
     x0 = np.zeros(n)
     x0[:ns] = inp.x_ref0[:ns]

@@ -152,11 +152,11 @@ def detection_certain(template, n_src: float, n_bkg: float) -> bool:
 
 class ExpectedToa:
     """Per pulsar: the expected TOA sigma (s) and detection probability of a full dwell, and
-    with `toa_model="estimator"`, where detection is not certain, the flight estimator's
-    simulated errors (`errors[i]`, `sim.analysis.lincov_toa_errors`; None: the Fisher sigma)."""
+    `errors[i]`: None (the Fisher sigma), or with the TOA model "estimator", where detection is
+    not certain, the flight estimator's simulated errors (set by
+    `sim.analysis.lincov_toa_errors.faint_dwell_errors`, which builds on this module)."""
 
-    def __init__(self, templates, rate_src_hz, rate_bkg_hz, f0_hz, dwell_s: float,
-                 toa_model: str = "fisher"):
+    def __init__(self, templates, rate_src_hz, rate_bkg_hz, f0_hz, dwell_s: float):
         self.n_src = np.asarray(rate_src_hz, float) * dwell_s
         self.n_bkg = np.asarray(rate_bkg_hz, float) * dwell_s
         self.sigma_cycles = np.array([fisher_sigma_cycles(t, s, b) for t, s, b
@@ -167,10 +167,3 @@ class ExpectedToa:
         # a sigma beyond the estimator's limit is refused, whatever the detection
         self.p_detect[~(self.sigma_cycles <= MAX_SIGMA_CYCLES)] = 0.0
         self.errors = [None] * len(self.n_src)
-        if toa_model == "estimator":
-            # lazy: the flight estimator's simulation, only where a dwell is faint
-            from sim.analysis.lincov_toa_errors import estimator_errors
-
-            for i, (t, s, b) in enumerate(zip(templates, self.n_src, self.n_bkg)):
-                if s > 0 and not detection_certain(t, s, b):
-                    self.errors[i] = estimator_errors(t, s, b)

@@ -46,7 +46,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from flightnav.toa import ToaEstimator
-from sim.analysis.lincov_toa import MAX_FALSE_ALARM, MAX_SIGMA_CYCLES
+from sim.analysis.lincov_toa import MAX_FALSE_ALARM, MAX_SIGMA_CYCLES, detection_certain
 
 ERROR_TRIALS = 20_000            # simulated dwells per (template, counts): ~30 s once, cached
 ERRORS_CACHE_SUBDIR = "lincov_toa_errors"
@@ -125,6 +125,13 @@ def estimator_errors(template, n_src: float, n_bkg: float,
             pass
     _ERRORS_CACHE[key] = out
     return out
+
+
+def faint_dwell_errors(toa, templates) -> list:
+    """Per pulsar of `toa` (`sim.analysis.lincov_toa.ExpectedToa`): the estimator's simulated
+    errors where detection is not certain, else None (the Fisher sigma stands)."""
+    return [estimator_errors(t, s, b) if s > 0 and not detection_certain(t, s, b) else None
+            for t, s, b in zip(templates, toa.n_src, toa.n_bkg)]
 
 
 def dwell_noise(errors: EstimatorErrors, f0_hz: float, r_other_filter_m2: float,
