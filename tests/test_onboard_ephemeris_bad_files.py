@@ -34,3 +34,23 @@ def test_coefficients_of_the_wrong_shape_are_refused_by_name(tmp_path, shape):
     assert str(path) in text and f"coef_{name} has shape {shape}" in text
     assert "expected (segments, 3, degree+1)" in text
 
+
+
+def test_bodies_or_series_out_of_order_are_refused_naming_what_was_found_and_expected(tmp_path):
+    # reference: docs/interfaces.md (rows in ephemeris.planets.GRAVITY_BODIES order, one
+    # coef_<series> per series); a file with its lists reordered, signed as a builder would sign
+    # it, must be refused with the file, the list found and the one expected, in one line
+    from ephemeris.planets import GRAVITY_BODIES
+
+    with np.load(SHIPPED, allow_pickle=False) as z:
+        bodies = [str(b) for b in z["bodies"]]
+        series = [str(s) for s in z["series"]]
+    for name, found in (("bodies", bodies[::-1]), ("series", series[::-1])):
+        path = _damaged(tmp_path, **{name: np.array(found)})
+        with pytest.raises(OnboardEphemerisFileError) as err:
+            OnboardEphemeris(path)
+        text = str(err.value)
+        assert "\n" not in text and str(path) in text
+        assert f"{name} {tuple(found)}" in text
+        expected = tuple(GRAVITY_BODIES) if name == "bodies" else tuple(series)
+        assert str(expected) in text

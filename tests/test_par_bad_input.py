@@ -62,6 +62,15 @@ def test_missing_position_says_what_is_accepted():
     assert err.key == "RAJ" and "ELONG/ELAT" in str(err) and "LAMBDA/BETA" in str(err)
 
 
+def test_unsupported_units_says_what_is_accepted_and_whose_conversion_tcb_gets():
+    # reference: README "Timing models": UNITS TCB files are converted to TDB on reading as
+    # PINT's convert_tcb_tdb converts them; the refusal of any other scale says so, in one line
+    err = _error(BASE + "UNITS TT\n")
+    assert (err.key, err.line) == ("UNITS", 6)
+    assert str(err) == ("bad.par, line 6: field UNITS: time units 'TT' not supported (TDB, or "
+                        "TCB: converted to TDB on reading, as PINT converts it)")
+
+
 def test_fortran_d_exponents_are_numbers():
     d = TimingModel(ParFile.parse(BASE + "F1 -1.25D-15 1 2.0D-21\nF2 3.0d-26\n"))
     e = TimingModel(ParFile.parse(BASE + "F1 -1.25E-15\nF2 3.0e-26\n"))
