@@ -25,7 +25,9 @@ result and the diff of each survivor); `--json` prints every recorded run ("reco
 the equivalents file applied as it is now) besides what `mutants/` holds for the scope asked.
 `--rerun LABEL` runs again the survivors of a recorded run (after new tests, say) and records
 them under `--label`. A recorded run says whether tests were written for its survivors before
-it was taken (`--chose-tests`): such a sample is no estimate of the whole.
+it was taken (`--chose-tests`): such a sample is no estimate of the whole. `--exclude-seen`
+draws the sample from the mutants no recorded run examined (the run records which runs and how
+many were left out): its score estimates the mutants nobody looked at or wrote a test for.
 """
 
 from __future__ import annotations
@@ -228,7 +230,8 @@ def suite_commit() -> str:
 
 
 def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: dict,
-               chosen: set[str], commit: str, started: str) -> None:
+               chosen: set[str], commit: str, started: str,
+               excluded: dict | None = None) -> None:
     """Store the chosen mutants' results (and survivors' diffs) under `label` (replacing it)."""
     packages = {}
     for pkg, codes in results.items():
@@ -241,6 +244,9 @@ def record_run(label: str, seed, sample, chose_tests: bool, rerun_of, results: d
            "commit": commit,
            "tests_written_for_this_sample": chose_tests, "rerun_of": rerun_of,
            "packages": packages}
+    if excluded is not None:
+        # the sample was drawn from the mutants no earlier recorded run had examined
+        run["excluded_seen"] = excluded
     runs = [r for r in load_record() if r["label"] != label] + [run]
     RECORD.write_text(json.dumps({"runs": runs}, indent=1, ensure_ascii=False) + "\n",
                       encoding="utf-8")
@@ -250,6 +256,9 @@ def summarise_record(run: dict, equivalents: dict) -> dict:
     coverage = "sample" if run["sample_per_package"] and not run["rerun_of"] else "part"
     out = {k: run[k] for k in ("label", "seed", "sample_per_package", "date", "commit",
                                "tests_written_for_this_sample", "rerun_of")}
+    if "excluded_seen" in run:
+        out["excluded_seen"] = {"runs": run["excluded_seen"]["runs"],
+                                "excluded": run["excluded_seen"]["excluded"]}
     out["packages"] = {pkg: summarise(d["status"], d["described"], equivalents, coverage,
                                       d["mutants_in_package"])
                        for pkg, d in run["packages"].items()}
@@ -267,10 +276,32 @@ def generate() -> None:
     subprocess.run([sys.executable, "-c", code], cwd=ROOT, check=True, stdout=sys.stderr)
 
 
-def choose(results: dict, packages, files, sample: int | None, seed: int) -> set[str]:
+def seen_mutants(results: dict, packages) -> tuple[dict[str, set[str]], list[str]]:
+    """({package: mutants some recorded run examined}, those runs' labels): every name a run
+    gave a result, and each recorded survivor's mutation under its name now (an edit of its
+    function renumbers the mutants; a killed one's diff is not recorded, so a killed mutant
+    renumbered since is not recognised)."""
+    seen = {pkg: set() for pkg in packages}
+    labels = []
+    for run in load_record():
+        labels.append(run["label"])
+        for pkg in packages:
+            d = run["packages"].get(pkg)
+            if not d:
+                continue
+            seen[pkg].update(n for n in d["status"] if n in results[pkg])
+            for info in d["described"].values():
+                now = same_mutation(info, results[pkg])
+                if now is not None:
+                    seen[pkg].add(now)
+    return seen, labels
+
+
+def choose(results: dict, packages, files, sample: int | None, seed: int,
+           exclude: dict[str, set[str]] | None = None) -> set[str]:
     chosen = set()
     for pkg in packages:
-        names = sorted(results[pkg])
+        names = sorted(set(results[pkg]) - (exclude or {}).get(pkg, set()))
         if files:
             names = [n for n in names
                      if any(fnmatch.fnmatch(str(source_path(n)), f) for f in files)]
@@ -316,6 +347,9 @@ def main(argv=None) -> int:
     ap.add_argument("--generate", action="store_true",
                     help="only let mutmut (re)generate the mutants of changed files, then stop")
     ap.add_argument("--label", help="record the chosen mutants' results under this label")
+    ap.add_argument("--exclude-seen", action="store_true",
+                    help="with --sample: draw only from the mutants no recorded run examined "
+                         "(recorded with the run: which runs, how many left out)")
     ap.add_argument("--chose-tests", action="store_true",
                     help="with --label: tests were written for this sample's survivors")
     args = ap.parse_args(argv)
@@ -341,6 +375,10 @@ def main(argv=None) -> int:
               "run with --run first", file=sys.stderr)
         return 2
     chosen = None
+    excluded = None
+    if args.exclude_seen and args.sample is None:
+        print("benchmarks/mutation.py: --exclude-seen needs --sample", file=sys.stderr)
+        return 2
     if args.rerun:
         runs = {r["label"]: r for r in recorded}
         if args.rerun not in runs:
@@ -357,7 +395,13 @@ def main(argv=None) -> int:
                 else:
                     chosen.add(now)
     elif args.files or args.sample is not None:
-        chosen = choose(results, packages, args.files, args.sample, args.seed)
+        exclude = None
+        if args.exclude_seen:
+            exclude, labels = seen_mutants(results, packages)
+            excluded = {"runs": labels, "excluded": {p: len(exclude[p]) for p in packages},
+                        "population": {p: len(results[p]) - len(exclude[p]) for p in packages},
+                        "names": {p: sorted(exclude[p]) for p in packages}}
+        chosen = choose(results, packages, args.files, args.sample, args.seed, exclude)
     if args.mutants:
         unknown = [n for n in args.mutants if not any(n in results[p] for p in packages)]
         if unknown:
@@ -375,7 +419,7 @@ def main(argv=None) -> int:
                   file=sys.stderr)
             return 2
         record_run(args.label, args.seed if args.sample else None, args.sample,
-                   args.chose_tests, args.rerun, results, chosen, commit, started)
+                   args.chose_tests, args.rerun, results, chosen, commit, started, excluded)
         recorded = [summarise_record(r, equivalents) for r in load_record()]
     current = None
     scoped = chosen is not None or not recorded
@@ -392,9 +436,11 @@ def main(argv=None) -> int:
         print(json.dumps(report, indent=1, ensure_ascii=False))
     else:
         for r in recorded:
+            excl = (f", excluding {r['excluded_seen']['excluded']} seen"
+                    if "excluded_seen" in r else "")
             _print_text(f"{r['label']} (seed {r['seed']}, n {r['sample_per_package']}, "
                         f"{r['date']}, tests written for it: "
-                        f"{r['tests_written_for_this_sample']})", r["packages"])
+                        f"{r['tests_written_for_this_sample']}{excl})", r["packages"])
         if current:
             _print_text(f"mutants/ now: {current['scope']}", current["packages"])
     return 0
