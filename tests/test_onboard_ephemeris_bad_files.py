@@ -54,3 +54,22 @@ def test_bodies_or_series_out_of_order_are_refused_naming_what_was_found_and_exp
         assert f"{name} {tuple(found)}" in text
         expected = tuple(GRAVITY_BODIES) if name == "bodies" else tuple(series)
         assert str(expected) in text
+
+
+def test_coefficients_short_of_the_window_or_not_finite_are_refused_by_name(tmp_path):
+    # reference: docs/interfaces.md (each series covers the product's window, inclusive); a
+    # series one segment short, or with a NaN, signed by its builder, is refused by its name
+    with np.load(SHIPPED, allow_pickle=False) as z:
+        name = str(z["series"][-1])
+        coef = z[f"coef_{name}"]
+    short = _damaged(tmp_path, **{f"coef_{name}": coef[:-1]})
+    with pytest.raises(OnboardEphemerisFileError) as err:
+        OnboardEphemeris(short)
+    assert f"onboard ephemeris file {short}: coef_{name} does not cover the window;" in str(err.value)
+    bad = coef.copy()
+    bad[len(bad) // 2, 1, 0] = np.nan
+    nan = _damaged(tmp_path, **{f"coef_{name}": bad})
+    with pytest.raises(OnboardEphemerisFileError) as err:
+        OnboardEphemeris(nan)
+    assert f"onboard ephemeris file {nan}: coef_{name} holds non-finite values;" in str(err.value)
+    assert "recreate it with" in str(err.value)

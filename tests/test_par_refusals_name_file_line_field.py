@@ -124,3 +124,14 @@ def test_a_verbatim_line_is_read_as_a_number_only_when_it_is_one():
     with pytest.raises(ParFileError) as err:
         bad.get_float_any_line("DM")
     assert str(err.value) == "bad.par: field DM: bad number 'abc'"
+
+
+def test_a_tzr_epoch_without_its_site_is_refused_at_the_tzrmjd_line():
+    # reference: TEMPO/PINT's TZR reference is an arrival time at a site (TZRMJD, TZRSITE,
+    # TZRFRQ): without the site the epoch cannot be placed, so it is refused, not guessed
+    from ephemeris.timing_model import TimingModel
+
+    text = EQUATORIAL + "TZRMJD 58000.1\nTZRFRQ inf\n"
+    with pytest.raises(ParFileError) as err:
+        TimingModel(ParFile.parse(text, source="bad.par"))
+    assert str(err.value) == "bad.par, line 6: field TZRSITE: missing: TZRMJD needs TZRSITE"
