@@ -37,3 +37,21 @@ def test_neither_is_infinite():
     par, lines = _par(None)
     text = "\n".join(ln for ln in lines if ln.split()[:1] != ["DIST_KPC"]) + "\n"
     assert distance_m(ParFile.parse(text, "d.par")) == math.inf
+
+
+def test_the_timings_inverse_distance_follows_the_same_order():
+    # reference: astropy's kpc and parallax equivalency, as above; the timing's 1/D is PX / kpc
+    # (a negative fitted PX kept as it is), else 1 / DIST_KPC, else 0 (no curvature)
+    from ephemeris.par_astrometry import inverse_distance_per_m
+
+    par, lines = _par("PX 6.37")
+    want = 1.0 / (6.37 * u.mas).to_value(u.m, equivalencies=u.parallax())
+    assert inverse_distance_per_m(par) == pytest.approx(want, rel=1e-12, abs=0.0)
+    par, _ = _par("PX -0.5")
+    assert inverse_distance_per_m(par) == pytest.approx(-0.5 / (1.0 * u.kpc).to_value(u.m),
+                                                        rel=1e-12, abs=0.0)
+    par, lines = _par("PX 0")
+    want = 1.0 / (_dist_kpc(lines) * u.kpc).to_value(u.m)
+    assert inverse_distance_per_m(par) == pytest.approx(want, rel=1e-12, abs=0.0)
+    text = "\n".join(ln for ln in lines if ln.split()[:1] != ["DIST_KPC"]) + "\n"
+    assert inverse_distance_per_m(ParFile.parse(text, "d.par")) == 0.0

@@ -135,3 +135,21 @@ def test_a_tzr_epoch_without_its_site_is_refused_at_the_tzrmjd_line():
     with pytest.raises(ParFileError) as err:
         TimingModel(ParFile.parse(text, source="bad.par"))
     assert str(err.value) == "bad.par, line 6: field TZRSITE: missing: TZRMJD needs TZRSITE"
+
+
+@pytest.mark.parametrize("extra, key, line, reason", [
+    ("GLEP_1 57900\nGLF0D_1 1e-8\n", "GLF0D_1", 7, "a decaying glitch term needs a non-zero GLTD_1"),
+    ("GLEP_1 57900\nGLF0D_1 1e-8\nGLTD_1 0\n", "GLF0D_1", 7,
+     "a decaying glitch term needs a non-zero GLTD_1"),
+    ("WAVE_OM 0.01\nWAVE1 1e-4 1e-4\nWAVE3 1e-4 1e-4\n", "WAVE3", None,
+     "WAVE terms must run WAVE1..WAVEn without gaps, got [1, 3]"),
+])
+def test_glitch_and_wave_refusals_of_the_timing_model(extra, key, line, reason):
+    # reference: a decaying glitch term GLF0D exp(-t / GLTD) needs its time constant (TEMPO2,
+    # PINT); WAVE harmonics are numbered 1..n (TEMPO2's WAVE_OM series)
+    from ephemeris.timing_model import TimingModel
+
+    with pytest.raises(ParFileError) as err:
+        TimingModel(ParFile.parse(EQUATORIAL + extra, source="bad.par"))
+    where = "bad.par" if line is None else f"bad.par, line {line}"
+    assert str(err.value) == f"{where}: field {key}: {reason}"
