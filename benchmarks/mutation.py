@@ -220,8 +220,8 @@ def load_record() -> list[dict]:
 
 
 def suite_commit() -> str:
-    """HEAD, marked when flightnav, ephemeris or tests differ from it (taken as a run starts:
-    mutmut copies the tests then)."""
+    """HEAD, marked when flightnav, ephemeris or tests differ from it (taken just before mutmut
+    runs: it copies the tests then)."""
     commit = subprocess.run(["git", "rev-parse", "HEAD"], cwd=ROOT, capture_output=True,
                             text=True).stdout.strip()
     dirty = bool(subprocess.run(["git", "status", "--porcelain", "--", "flightnav", "ephemeris",
@@ -410,6 +410,10 @@ def main(argv=None) -> int:
             return 2
         chosen = (chosen or set()) | set(args.mutants)
     if args.run:
+        # mutmut copies the tests into mutants/ as its run starts, after the minutes generate()
+        # took: the suite is the one at this moment (the run of 12:29Z recorded HEAD from before
+        # generating, older than the tests it ran)
+        commit = suite_commit()
         run_mutmut(chosen if chosen is not None else
                    {n for p in packages for n in results[p]})
         results = load_results(packages)
