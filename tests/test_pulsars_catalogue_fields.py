@@ -56,3 +56,55 @@ def test_bad_x_ray_field_is_refused_by_file_line_and_field(tmp_path, key, value)
         pulsar_from_files(par, profile)
     assert err.value.line == lineno and err.value.key == key
     assert f"line {lineno}" in str(err.value) and str(par) in str(err.value)
+
+
+@pytest.mark.parametrize("key", ["XFLUX", "TYPE", "XDUTY"])
+def test_a_missing_catalogue_field_is_refused_naming_the_file_and_field(tmp_path, key):
+    # reference: the catalogue file format (docs/interfaces.md: a navigation pulsar's .par holds
+    # its X-ray fields); the error-message spec: one line naming the file and the field
+    src = get_pulsar("J0437-4715")
+    lines = open(src.par.source, encoding="utf-8").read().splitlines()
+    par = tmp_path / "J0437-4715.par"
+    par.write_text("\n".join(ln for ln in lines if ln.split()[:1] != [key]) + "\n",
+                   encoding="utf-8")
+    profile = tmp_path / "J0437-4715.prof"
+    shutil.copy(_profile_path(src.par.source), profile)
+    with pytest.raises(ParFileError) as err:
+        pulsar_from_files(par, profile)
+    assert (err.value.source, err.value.line, err.value.key) == (str(par), None, key)
+    assert str(err.value) == f"{par}: field {key}: missing catalogue field"
+
+
+def test_without_px_the_distance_field_is_required(tmp_path):
+    src = get_pulsar("J0437-4715")
+    lines = open(src.par.source, encoding="utf-8").read().splitlines()
+    par = tmp_path / "J0437-4715.par"
+    par.write_text("\n".join(ln for ln in lines if ln.split()[:1] not in (["PX"], ["DIST_KPC"]))
+                   + "\n", encoding="utf-8")
+    profile = tmp_path / "J0437-4715.prof"
+    shutil.copy(_profile_path(src.par.source), profile)
+    with pytest.raises(ParFileError) as err:
+        pulsar_from_files(par, profile)
+    assert str(err.value) == f"{par}: field DIST_KPC: missing catalogue field"
+
+
+@pytest.mark.parametrize("key, value, refused", [("XPULSEDFRAC", "1.0", False),
+                                                 ("XPULSEDFRAC", "1e-9", False),
+                                                 ("XDUTY", "0.0", True), ("XDUTY", "0.999", False),
+                                                 ("XDUTY", "1e-9", False)])
+def test_x_ray_field_bounds(tmp_path, key, value, refused):
+    # reference: the documented ranges, pulsed fraction in (0, 1] (all of the flux may be
+    # pulsed), duty cycle in (0, 1) (a pulse that fills the cycle is no pulse)
+    src = get_pulsar("J0437-4715")
+    lines = [f"{key} {value}" if ln.split()[:1] == [key] else ln
+             for ln in open(src.par.source, encoding="utf-8").read().splitlines()]
+    par = tmp_path / "J0437-4715.par"
+    par.write_text("\n".join(lines) + "\n", encoding="utf-8")
+    profile = tmp_path / "J0437-4715.prof"
+    shutil.copy(_profile_path(src.par.source), profile)
+    if refused:
+        with pytest.raises(ParFileError, match=f"field {key}: duty cycle {float(value)} outside"):
+            pulsar_from_files(par, profile)
+    else:
+        psr = pulsar_from_files(par, profile)
+        assert psr.par.get_float(key) == float(value)
