@@ -109,8 +109,17 @@ def test_ddk_is_refused_for_navigation_by_name(tmp_path):
                                 "POSERR_MAS 0.05\nSIGMAZ 1e-14\n")
     (tmp_path / "J0437.par").write_text(text)
     profile = Path(__file__).resolve().parents[1] / "ephemeris" / "data" / "profiles"
-    with pytest.raises(ParFileError, match="binary model DDK"):
+    with pytest.raises(ParFileError, match="binary model DDK") as err:
         pulsar_from_files(tmp_path / "J0437.par", profile / "J0437-4715.prof")
+    # one line naming the file, the BINARY line, what a navigation pulsar may use instead and
+    # where a DDK file is timed (the error-message spec: file and field, in one line)
+    line = next(n for n, ln in enumerate(text.splitlines(), 1) if ln.split()[:1] == ["BINARY"])
+    assert (err.value.line, err.value.key) == (line, "BINARY")
+    assert str(err.value) == (
+        f"{tmp_path / 'J0437.par'}, line {line}: field BINARY: binary model DDK: its "
+        "annual-orbital parallax depends on the observer's position, which the flight's SSB "
+        "timing model does not take; a navigation pulsar needs ELL1, ELL1H, DD or BT (xnav par "
+        "and xnav toa time DDK files)")
 
 
 @pytest.mark.slow
