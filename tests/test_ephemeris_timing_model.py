@@ -158,3 +158,17 @@ def test_agrees_with_pint_at_a_few_epochs(cat):
         # PINT holds TDB as a long-double MJD: ~0.3 ns resolution; we must be within 2 ns.
         assert r["max_phase_error_ns"] < 2.0, (name, r)
         assert r["max_delay_difference_ns"] < 1.0, (name, r)
+
+
+def test_spin_derivative_count_is_at_least_three_and_counts_gaps():
+    # reference: its docstring, "number of spin terms F0..Fn used (at least 3, F0..F2); gaps
+    # count as zero": F0 alone uses F0..F2, F5 alone F0..F5
+    from ephemeris.timing_model import spin_derivative_count
+
+    base = "PSR J1000+2000\nRAJ 10:00:00.0\nDECJ +20:00:00.0\nF0 100.0\nPEPOCH 58000\n"
+    assert spin_derivative_count(ParFile.parse(base)) == 3
+    assert spin_derivative_count(ParFile.parse(base + "F1 -1e-15\n")) == 3
+    assert spin_derivative_count(ParFile.parse(base + "F2 1e-26\n")) == 3
+    assert spin_derivative_count(ParFile.parse(base + "F3 1e-36\n")) == 4
+    assert spin_derivative_count(ParFile.parse(base + "F5 1e-50\n")) == 6
+    assert TimingModel(ParFile.parse(base)).n_spin == 3

@@ -153,3 +153,14 @@ def test_glitch_and_wave_refusals_of_the_timing_model(extra, key, line, reason):
         TimingModel(ParFile.parse(EQUATORIAL + extra, source="bad.par"))
     where = "bad.par" if line is None else f"bad.par, line {line}"
     assert str(err.value) == f"{where}: field {key}: {reason}"
+
+
+@pytest.mark.parametrize("equatorial_key, value", [("PMRA", "1.0"), ("PMDEC", "-2.0"),
+                                                   ("RAJ", "10:00:00.0")])
+def test_an_equatorial_field_in_an_ecliptic_file_is_refused_as_mixed(equatorial_key, value):
+    # reference: PINT 1.1.8 refuses astrometry given both ways (README "Timing models"); the
+    # refusal names the first ecliptic field's line and lists every field involved
+    text = ECLIPTIC + f"{equatorial_key} {value}\n"
+    err = _refusal(text)
+    assert str(err) == (f"bad.par, line 2: field ELONG: ecliptic and equatorial astrometry mixed "
+                        f"({equatorial_key}, ELONG, ELAT)")

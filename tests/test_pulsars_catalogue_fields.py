@@ -108,3 +108,16 @@ def test_x_ray_field_bounds(tmp_path, key, value, refused):
     else:
         psr = pulsar_from_files(par, profile)
         assert psr.par.get_float(key) == float(value)
+
+
+def test_with_a_positive_px_no_distance_field_is_needed(tmp_path):
+    # reference: the catalogue's distance is 1 / PX when PX > 0 (docs: DIST_KPC only without it)
+    src = get_pulsar("J0437-4715")
+    lines = open(src.par.source, encoding="utf-8").read().splitlines()
+    assert any(ln.split()[:1] == ["PX"] and float(ln.split()[1]) > 0 for ln in lines)
+    par = tmp_path / "J0437-4715.par"
+    par.write_text("\n".join(ln for ln in lines if ln.split()[:1] != ["DIST_KPC"]) + "\n",
+                   encoding="utf-8")
+    profile = tmp_path / "J0437-4715.prof"
+    shutil.copy(_profile_path(src.par.source), profile)
+    assert pulsar_from_files(par, profile).distance_m > 0.0
