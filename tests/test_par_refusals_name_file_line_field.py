@@ -164,3 +164,15 @@ def test_an_equatorial_field_in_an_ecliptic_file_is_refused_as_mixed(equatorial_
     err = _refusal(text)
     assert str(err) == (f"bad.par, line 2: field ELONG: ecliptic and equatorial astrometry mixed "
                         f"({equatorial_key}, ELONG, ELAT)")
+
+
+@pytest.mark.parametrize("extra, key, line, reason", [
+    ("F1\n", "F1", 6, "no value given"),
+    ("WAVE_OM 0.1\nWAVE1 1e-4\n", "WAVE1", 7, "needs two values (sine and cosine amplitudes, s)"),
+    ("F1 -1e-15 1 2e-21 3e-21\n", "F1", 6, "unexpected extra tokens '2e-21 3e-21'"),
+    ("F1 -1e-15 1 big\n", "F1", 6, "uncertainty 'big' is not a number"),
+])
+def test_a_line_that_is_not_key_value_fit_uncertainty_is_refused_whole(extra, key, line, reason):
+    # reference: TEMPO's line layout KEY VALUE [FIT] [UNCERTAINTY], WAVEn with two values
+    err = _refusal(EQUATORIAL + extra)
+    assert str(err) == f"bad.par, line {line}: field {key}: {reason}"

@@ -65,3 +65,16 @@ def test_the_domain_edges_inside_are_read(tmp_path):
     assert repr(PulseProfile([VonMises(0.2, 0.1, 1.0)], name="x")) == "PulseProfile('x', 1 components)"
     with pytest.raises(ValueError, match="n_bins must be >= 1"):
         flat.sample(0)
+
+
+def test_a_template_with_a_constant_is_written_and_read_back(tmp_path):
+    # reference: the format of the module docstring ('vonmises c w weight', 'constant weight',
+    # # notes): to_text then read gives the same normalised components, constant and notes
+    p = PulseProfile([VonMises(0.2, 0.1, 3.0), VonMises(0.7, 0.3, 1.0)], constant=1.0,
+                     name="x", source="made up\nfor the test")
+    text = p.to_text()
+    assert "constant 0.2\n" in text and text.startswith("# made up\n# for the test\n")
+    path = _read(tmp_path, text)
+    q = PulseProfile.read(path)
+    assert q.constant == p.constant and q.components == p.components
+    assert q.source == p.source
