@@ -276,3 +276,20 @@ def test_scalar_update_after_a_vector_update_uses_its_own_buffers():
     np.testing.assert_allclose(f.x, g.x, rtol=1e-12)
     np.testing.assert_allclose(f.P, g.P, rtol=1e-12, atol=1e-14)
     np.testing.assert_allclose(f.K, g.K, rtol=1e-12)
+
+
+@pytest.mark.parametrize("bad", [np.nan, np.inf])
+@pytest.mark.parametrize("where", ["z", "H", "R", "hx"])
+def test_vector_update_with_a_non_finite_input_is_refused_and_leaves_the_state(where, bad):
+    # reference: the update's contract (BAD_INPUT, prior kept) for any non-finite z, H, R or hx,
+    # here on the vector path (2 measurements), each array spoiled alone
+    f, rng, F, Q = _filter(n=6, seed=21)
+    x0, P0 = f.x.copy(), f.P.copy()
+    args = {"z": rng.normal(size=2), "H": rng.normal(size=(2, 6)), "R": np.eye(2),
+            "hx": np.zeros(2)}
+    spoiled = args[where].copy()
+    spoiled.flat[1] = bad
+    args[where] = spoiled
+    st = f.update(args["z"], args["H"], args["R"], hx=args["hx"], gate=False)
+    assert st == EkfStatus.BAD_INPUT
+    assert f.x.tobytes() == x0.tobytes() and f.P.tobytes() == P0.tobytes()
