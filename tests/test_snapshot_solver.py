@@ -172,3 +172,14 @@ def test_paper_noise_levels_resolve_or_say_ambiguous_but_never_pick_wrongly():
         assert np.mean(statuses == SnapshotStatus.OK) >= min_ok
         if prior == 1000e3:
             assert np.mean(statuses == SnapshotStatus.AMBIGUOUS) > 0.5
+
+
+@pytest.mark.parametrize("short", ["periods", "phases", "sigmas"])
+def test_one_per_pulsar_array_of_the_wrong_length_is_bad_input(short):
+    # reference: the solve's contract (docs: per-pulsar arrays of the unit vectors' length;
+    # anything else is a BAD_INPUT status, never an exception), each array shortened alone
+    args = {"periods": PERIODS_S[:4], "phases": [0.1, 0.2, 0.3, 0.4], "sigmas": [0.01] * 4}
+    args[short] = list(args[short])[:3]
+    sol = SnapshotSolver().solve(N_ALL[:4], args["periods"], args["phases"], args["sigmas"],
+                                 np.zeros(3), np.eye(3), estimate_clock=False)
+    assert sol.status == SnapshotStatus.BAD_INPUT
