@@ -73,3 +73,36 @@ def test_plots_may_not_go_into_or_around_a_run_folder(two_runs, capsys, where):
                                   "--out", str(two_runs / where)])
     assert "--out" in err and "may not overwrite or hold an input" in err
     assert sorted(p.name for p in (two_runs / "a").iterdir()) == before
+
+
+def test_each_curve_is_its_own_runs_data(two_runs, monkeypatch, tmp_path):
+    # the plotted data against each run's CSVs read here with csv and numpy: A's curves are A's,
+    # B's are B's (a copy-paste that plotted A twice kept the PNG's size and passed before)
+    import csv
+
+    import numpy as np
+
+    from sim.analysis import compare
+
+    drawn = {}
+
+    def keep_lines(plt, fig, ax, ylabel, title, path):
+        for line in ax.get_lines():
+            drawn[(title, line.get_label())] = np.asarray(line.get_ydata(), float)
+        plt.close(fig)
+        return str(path)
+
+    monkeypatch.setattr(compare, "_finish", keep_lines)
+    a, b = compare.load_run(two_runs / "a"), compare.load_run(two_runs / "b")
+    compare.figures(tmp_path, a, b)
+    for run, name in ((a, "a"), (b, "b")):
+        with open(two_runs / name / "truth_errors.csv") as f:
+            rows = list(csv.DictReader(f))
+        err_km = np.linalg.norm([[float(r[f"err_r_{x}_m"]) for x in "xyz"] for r in rows],
+                                axis=1) / 1e3
+        np.testing.assert_allclose(drawn[("position error, A and B", f"{run['name']}: |error|")],
+                                   np.maximum(err_km, 1e-6), rtol=1e-12)
+        with open(two_runs / name / "timeline.csv") as f:
+            nis = [float(r["meas_nis"]) for r in csv.DictReader(f) if r["meas_reason"] == "accepted"]
+        label = next(k for k in drawn if k[0] == "NIS, A and B" and k[1].startswith(run["name"]))
+        np.testing.assert_allclose(drawn[label], nis, rtol=1e-12)

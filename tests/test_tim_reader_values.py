@@ -31,3 +31,13 @@ def test_a_good_line_is_read_as_written(tmp_path):
     (toa,) = read_tim(path)
     assert toa.mjd == Decimal("61000.5000000000000000") and toa.error_us == 1.0
     assert toa.freq_mhz == 0.0 and toa.site == "@"
+
+
+def test_every_flag_is_read_as_written(tmp_path):
+    # Tempo2 FORMAT 1: after the site, -key value pairs, each kept (PINT keeps them in a dict
+    # keyed without the dash); a reader that dropped one, or all, passed every test before
+    path = tmp_path / "x.tim"
+    path.write_text(f"FORMAT 1\n{GOOD} -fe NICER -be XTI -pn 12 -i 7\n{GOOD}\n")
+    flagged, plain = read_tim(path)
+    assert flagged.flags == {"fe": "NICER", "be": "XTI", "pn": "12", "i": "7"}
+    assert plain.flags == {}
