@@ -88,6 +88,9 @@ _NOT_USED_HINT = {
                     "derived from them)",
     ("ELL1", "T0"): "ELL1's epoch is TASC",
 }
+# the whole reason where the model's own check said it first (binary_models.py: BT's Shapiro)
+_NOT_USED_REASON = {("BT", k): "binary model BT has no Shapiro delay; use DD for M2/SINI"
+                    for k in ("M2", "SINI")}
 BINARY_KEYS = ("PB", "A1", "TASC", "T0", "FB0", "H3", "EPS1", "EPS2", "ECC", "OM", "KIN", "KOM",
                "K96", "ORBWAVE_OM", "ORBWAVE_EPOCH", "ORBWAVEC0", "ORBWAVES0")
 KNOWN_UNITS = ("TDB", "TCB")
@@ -374,8 +377,8 @@ class ParFile:
                 family = "ELL1" if model == "ELL1H" else model
                 hint = _NOT_USED_HINT.get((family, key), f"binary model {model} uses "
                                                          f"{', '.join(used)}")
-                raise ParFileError(self.source, entry.line, key,
-                                   f"not used by binary model {model} ({hint})")
+                raise ParFileError(self.source, entry.line, key, _NOT_USED_REASON.get(
+                    (family, key), f"not used by binary model {model} ({hint})"))
         if "PB" in self.entries and self.get_float("PB") <= 0.0:
             raise ParFileError(self.source, self.entries["PB"].line, "PB", "must be positive")
         if "FB0" in self.entries and self.get_float("FB0") <= 0.0:
