@@ -109,8 +109,14 @@ def test_a_socket_that_is_not_a_scheduler_is_a_boundedone_line_error(monkeypatch
 
 @needs_dask
 def test_a_real_scheduler_still_connects_through_the_bounded_path():
+    import gc
+
     from dask.distributed import Client, LocalCluster
 
+    # the refused connections of the tests before leave dask Clients to be collected; one
+    # finalised inside LocalCluster's loop start takes the loop's lock again and deadlocks
+    # (seen under pytest-xdist: Client.__del__ -> LoopRunner.stop inside LoopRunner.start)
+    gc.collect()
     with LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
                       dashboard_address=None) as cluster:
         client = engines._remote_client(Client, cluster.scheduler_address)
