@@ -10,7 +10,6 @@ No TCM epochs are configured, so no targeter is built.
 import math
 import types
 
-import numpy as np
 import pytest
 
 from flightnav.config import NavigatorConfig

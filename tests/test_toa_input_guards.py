@@ -8,7 +8,6 @@ NONFINITE; EMPTY with no events); PulseTemplate needs ">= 8 finite samples with 
 its offset found within its sigma.
 """
 
-import math
 import types
 
 import numpy as np

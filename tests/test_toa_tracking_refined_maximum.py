@@ -11,7 +11,6 @@ survivor toa_tracking.py:161 (the refinement skipped).
 """
 
 import numpy as np
-import pytest
 from scipy.optimize import minimize
 
 from ephemeris.pulsars import get_pulsar
