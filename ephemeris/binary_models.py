@@ -377,11 +377,9 @@ class BTBinary(_Orbit):
     name = "BT"
 
     def __init__(self, par: ParFile):
+        # M2/SINI (no Shapiro delay in BT) are refused by ParFile.validate, with every key
+        # a model does not use (ephemeris.parfile.BINARY_MODEL_KEYS)
         super().__init__(par, "T0")
-        for key in ("M2", "SINI"):
-            if key in par:
-                raise ParFileError(par.source, par.entry(key).line, key,
-                                   "binary model BT has no Shapiro delay; use DD for M2/SINI")
         self.ecc0 = par.get_float("ECC", 0.0)
         self.edot = tempo_float(par, "EDOT")
         self.om_rad = np.deg2rad(par.get_float("OM", 0.0))
