@@ -26,7 +26,7 @@ VARIANTS = {
     "pulsars_j0218": ("cruise_to_mars",
                       {"schedule": {"pulsars": ["B1937+21", "J0218+4232", "J0437-4715"]}}),
     "dwell_25k": ("cruise_to_mars", {"schedule": {"dwell_s": 2.5e4}}),
-    "tcm": ("cruise_to_mars_tcm", {}),
+    "tcm": ("cruise_to_mars_tcm_idealised", {}),
 }
 
 

@@ -25,7 +25,7 @@ from sim.scenario import schema
 
 @pytest.fixture(scope="module")
 def short_tcm():
-    scn = schema.load("cruise_to_mars_tcm").replace(scenario={"days": 12.0})
+    scn = schema.load("cruise_to_mars_tcm_idealised").replace(scenario={"days": 12.0})
     res = run_lincov(build_inputs(scn))
     return res, lb.bplane_history(res, every_days=4.0)
 
@@ -92,7 +92,7 @@ def test_mapped_at_last_tcm_equals_delivery():
     covariance `bplane_delivery` maps directly from that epoch."""
     from sim.analysis import lincov_products as lp
 
-    res = run_lincov(build_inputs(schema.load("cruise_to_mars_tcm")))
+    res = run_lincov(build_inputs(schema.load("cruise_to_mars_tcm_idealised")))
     burn = res.burns[-1]
     k = int(burn.k)
     h = lb.bplane_history(res, every_days=(res.t_s[k] - res.t_s[0]) / 86400.0)

@@ -228,7 +228,7 @@ def _cov_close(got, want):
     return float(np.max(diff[norm > 0] / norm[norm > 0]))
 
 
-@pytest.mark.parametrize("name, days", [("default", 40.0), ("cruise_to_mars_tcm", 70.0)])
+@pytest.mark.parametrize("name, days", [("default", 40.0), ("cruise_to_mars_tcm_idealised", 70.0)])
 def test_run_lincov_equals_the_plain_per_cycle_loop(name, days):
     base = schema.load_default() if name == "default" else schema.load(name)
     # the default with the ephemeris offsets as consider parameters: the forced columns of S

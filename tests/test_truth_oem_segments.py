@@ -22,7 +22,7 @@ def _tcm_run(tmp_path):
     """The TCM scenario for 3 days, its one TCM at day 1.5 of the run (departure + 4.6 days; the
     run starts at Earth's SOI exit, 3.1 days after departure)."""
     scn_file = tmp_path / "tcm_short.toml"
-    scn_file.write_text('[scenario]\nextends = "cruise_to_mars_tcm"\nname = "tcm_short"\n'
+    scn_file.write_text('[scenario]\nextends = "cruise_to_mars_tcm_idealised"\nname = "tcm_short"\n'
                         'days = 3\n[guidance]\ntcm_days = [4.6]\n')
     return closed_loop.run_scenario(scenario.load(str(scn_file)), out_dir=tmp_path / "run",
                                     plots=False)

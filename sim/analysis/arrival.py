@@ -10,7 +10,12 @@ unless the scenario gives one. Quantities (B.T, B.R in km):
   true state, same propagator with the TRUE SRP scale, no unmodelled acceleration: stated
   approximation); knowledge error = filter - truth, predicted delivery = truth - aim;
 * at arrival: the truth's actual B-plane (the truth trajectory itself at t_b, every burn
-  executed), delivery error = truth - aim; the filter's final estimate propagated to t_b
+  executed), delivery error = truth - aim;
+* the truth's B-planes are taken about the truth's Mars: DE421's plus the seed's ephemeris offset
+  in the realistic world, about which the true craft moves; the filter's about DE421's, the Mars
+  it carries. So the knowledge and delivery errors include the error of the flight's and the
+  ground's Mars, as they would in flight. `delivery_error_vs_de421_mars_km` gives the delivery
+  error about DE421's Mars for comparison (equal in the idealised world); the filter's final estimate propagated to t_b
   (knowledge error); the predicted delivery covariance = the B-plane covariance of the filter
   right after the last burn (it includes the burn's execution covariance); the normalised
   delivery error d' C^-1 d (chi-square, 2 dof, if the filter is consistent).
@@ -100,12 +105,22 @@ def _row(b, C):
             "cov_km2": [[float(C[0, 0]), float(C[0, 1])], [float(C[1, 0]), float(C[1, 1])]]}
 
 
+def truth_mars_offset(world, t_b):
+    """(position m, velocity m/s) of the truth's Mars minus DE421's at t_b; None: the same Mars."""
+    real = world.mismatch
+    if real is None or not real.has_ephemeris_offset:
+        return None
+    return real.ephemeris_offset_m("mars", t_b), real.ephemeris_offset_rate_mps("mars", t_b)
+
+
 def _truth_predicted(nav, world, t_s, t_b):
     """The truth's B-plane as of t_s (post-burn true state, onboard model with the true SRP)."""
     r, v = world.trajectory.state(np.array([t_s]))
     prop = _propagator(nav, srp_scale=world.srp_scale_true)
     xb, _ = _to_bplane(prop, np.concatenate([r[0], v[0]]), t_s, t_b)
-    return None if xb is None else bplane_km(xb[:3], xb[3:6], t_b)[0]
+    if xb is None:
+        return None
+    return bplane_km(xb[:3], xb[3:6], t_b, truth_mars_offset(world, t_b))[0]
 
 
 def _burn_rows(nav, world, t_b, aim):
@@ -136,7 +151,9 @@ def arrival_products(world, nav, records) -> dict:
     aim = np.array([g.aim_b_t_m, g.aim_b_r_m]) / 1e3
     rows, C_del = _burn_rows(nav, world, t_b, aim)
     r, v = world.trajectory.state(np.array([t_b]))
-    b_true, _ = bplane_km(r[0], v[0], t_b)
+    mars_off = truth_mars_offset(world, t_b)
+    b_true, _ = bplane_km(r[0], v[0], t_b, mars_off)
+    b_true_de421, _ = bplane_km(r[0], v[0], t_b)
     t_end = float(records["t_sec"][-1]) + float(records["t_frac"][-1])
     b_fin, C_fin = filter_bplane(nav, records["x"][-1], records["P"][-1], t_end, t_b)
     d = b_true - aim
@@ -146,6 +163,10 @@ def arrival_products(world, nav, records) -> dict:
            "dv_total_commanded_mps": float(sum(r_["dv_commanded_mps"] for r_ in rows)),
            "truth_b_t_km": float(b_true[0]), "truth_b_r_km": float(b_true[1]),
            "delivery_error_km": d.tolist(), "delivery_error_norm_km": float(np.hypot(*d)),
+           "truth_mars": ("DE421 plus this seed's offset" if mars_off is not None else "DE421"),
+           "truth_mars_offset_km": (0.0 if mars_off is None
+                                    else float(np.linalg.norm(mars_off[0])) / 1e3),
+           "delivery_error_vs_de421_mars_km": (b_true_de421 - aim).tolist(),
            "final_filter": _row(b_fin, C_fin)}
     if b_fin is not None:
         out["final_knowledge_error_km"] = (b_fin - b_true).tolist()

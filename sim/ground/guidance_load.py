@@ -35,9 +35,14 @@ def _mars(t_s):
     return rb[i], vb[i], float(de.gm_m3s2[i])
 
 
-def bplane_km(r, v, t_b):
-    """(B.T, B.R) km of an SSB state at t_b, and the BPlane."""
+def bplane_km(r, v, t_b, mars_offset=None):
+    """(B.T, B.R) km of an SSB state at t_b, and the BPlane.
+
+    Relative to DE421's Mars (the flight's and the ground's), or, with `mars_offset` = (position
+    m, velocity m/s) of some Mars minus DE421's, relative to that Mars (the truth's, say)."""
     mr, mv, gm = _mars(t_b)
+    if mars_offset is not None:
+        mr, mv = mr + mars_offset[0], mv + mars_offset[1]
     bp = planet_relative_bplane(r, v, mr, mv, gm, REFERENCE, t_b)
     return np.array([bp.b_dot_t_m, bp.b_dot_r_m]) / 1e3, bp
 
