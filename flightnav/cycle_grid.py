@@ -34,11 +34,21 @@ class CycleGrid:
         self.cycle_ns = int(round(cycle_s * 1e9))
         self._t0_sec = int(t0.sec)          # the parts as Python numbers: `epoch` then does the
         self._t0_frac = float(t0.frac)      # same int64 / float64 operations without numpy scalars
+        # the last two epochs made: a cycle asks for G_k, G_k+1 (its window) and G_k+1 (its
+        # record), then G_k+1, G_k+2; MissionTime is never altered in place, so one object serves
+        self._memo = [(None, None), (None, None)]
 
     def epoch(self, k: int):
         """G_k as a MissionTime (exact: whole ns from t0)."""
-        whole_s, rem_ns = divmod(int(k) * self.cycle_ns, 1_000_000_000)
-        return MissionTime(self._t0_sec + whole_s, self._t0_frac + rem_ns * 1e-9)
+        k = int(k)
+        memo = self._memo
+        for key, t in memo:
+            if key == k:
+                return t
+        whole_s, rem_ns = divmod(k * self.cycle_ns, 1_000_000_000)
+        t = MissionTime(self._t0_sec + whole_s, self._t0_frac + rem_ns * 1e-9)
+        memo[0], memo[1] = memo[1], (k, t)
+        return t
 
     def seconds(self, k: int) -> float:
         return self.t0_s + k * self.cycle_s

@@ -73,6 +73,8 @@ class StateModel:
         self._x_dyn = np.zeros(self.propagator.n)
         self._x_new = np.zeros(n)
         self._phi = np.eye(n)
+        self._phi.flags.writeable = False   # handed out: a caller cannot alter the kept entries
+        self._phi_dt_s = None               # the dt_s of Phi's constant part (see step)
         self._q = np.zeros((n, n))
         self._q6 = np.zeros((6, 6))
         self._q2 = np.zeros((2, 2))
@@ -111,24 +113,41 @@ class StateModel:
         x_new[:6] = xd[:6]
         x_new[6] = x[6] + x[7] * dt_s
         x_new[7] = x[7]
-        phi[:] = 0.0
-        phi[:6, :6] = phid[:6, :6]
-        phi[6, 6] = phi[7, 7] = 1.0
-        phi[6, 7] = dt_s
         if n > ns:
             x_new[ns:] = x[ns:]
-            np.fill_diagonal(phi[ns:, ns:], 1.0)
         if self.estimate_srp:
             x_new[8] = xd[6]
-            phi[:6, 8] = phid[:6, 6]
-            phi[8, 8] = 1.0
         ia = self.idx_aging
         if ia is not None:              # c a drives the drift, and the bias through it
             x_new[6] += 0.5 * x[ia] * dt_s * dt_s
             x_new[7] += x[ia] * dt_s
+        phi.flags.writeable = True
+        if dt_s != self._phi_dt_s:
+            self._phi_constant_part(dt_s)
+        phi[:6, :6] = phid[:6, :6]
+        if self.estimate_srp:
+            phi[:6, 8] = phid[:6, 6]
+        phi.flags.writeable = False
+        return 0, x_new, phi, float(d_i)
+
+    def _phi_constant_part(self, dt_s: float) -> None:
+        """The entries of Phi that depend on `dt_s` only (clock, direction states, aging);
+        kept between steps of the same `dt_s` (the constant cycle): `step` then writes the
+        dynamics' blocks alone."""
+        phi, ns = self._phi, self.n_state
+        self._phi_dt_s = None
+        phi[:] = 0.0
+        phi[6, 6] = phi[7, 7] = 1.0
+        phi[6, 7] = dt_s
+        if self.n_filter > ns:
+            np.fill_diagonal(phi[ns:, ns:], 1.0)
+        if self.estimate_srp:
+            phi[8, 8] = 1.0
+        ia = self.idx_aging
+        if ia is not None:
             phi[6, ia] = 0.5 * dt_s * dt_s
             phi[7, ia] = dt_s
-        return 0, x_new, phi, float(d_i)
+        self._phi_dt_s = dt_s
 
     def process_noise(self, dt_s: float):
         """Q over `dt_s` for the filter state (the direction-error states have none).

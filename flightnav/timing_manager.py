@@ -151,6 +151,8 @@ class TimingModelManager:
     # -- per cycle -------------------------------------------------------------------------------
     def advance(self, t_s: float) -> bool:
         """Make current every pending upload due by TDB `t_s`; True if any was applied."""
+        if not self._p_used.any():      # nothing pending (nearly every cycle): one test
+            return False
         applied = False
         for i in range(len(self.names)):
             if not self._p_used[i].any():
