@@ -136,27 +136,26 @@ class PhasePredictor:
         return ""
 
     def fold(self, x, out):
-        """Fractional phases in [0, 1) of sorted offsets x into `out` (same length)."""
+        """Fractional phases in [0, 1) of sorted offsets x into `out` (same length).
+
+        Horner over all events at once, each with its segment's coefficients: per event the
+        same operations as segment by segment, without a loop of small array calls."""
         n = x.shape[0]
         starts = np.searchsorted(x, self.edges_s[1:-1], side="left")
-        bounds = np.concatenate([[0], starts, [n]])
+        counts = np.diff(np.concatenate([[0], starts, [n]]))
+        seg = np.repeat(np.arange(self.n_segments), counts)        # each event's segment
         half = 0.5 * self.seg_len_s
-        for s in range(self.n_segments):
-            i0, i1 = bounds[s], bounds[s + 1]
-            if i1 <= i0:
-                continue
-            u = x[i0:i1] - (self.edges_s[s] + half)
-            u *= 1.0 / half
-            p = self.coeffs[s]
-            o = out[i0:i1]
-            o.fill(p[-1])
-            for pk in p[-2:0:-1]:
-                o *= u
-                o += pk
-            o *= u
-            o += p[0] + self.base_frac[s]
-            np.floor(o, out=u)
-            o -= u
+        u = x - (self.edges_s[:-1] + half)[seg]
+        u *= 1.0 / half
+        c = self.coeffs[seg]
+        out[:] = c[:, -1]
+        for j in range(self.degree - 1, 0, -1):
+            out *= u
+            out += c[:, j]
+        out *= u
+        out += (self.coeffs[:, 0] + self.base_frac)[seg]
+        np.floor(out, out=u)
+        out -= u
         return out
 
     def phase_cycles(self, x):

@@ -64,14 +64,30 @@ class PulseTemplate:
         """Sample a callable f(phase) at k/n."""
         return cls(func(np.arange(n) / n), n_table=n_table)
 
-    def _lookup(self, table, phase):
+    def position(self, phase):
+        """(i, i + 1, w): the table cells and weight of float64 phases, for `*_at` (one
+        position serves the three tables of a likelihood with its derivatives)."""
         u = phase - np.floor(phase)
         pos = u * self.n_table
         i = pos.astype(np.int64)
         np.minimum(i, self.n_table - 1, out=i)
-        w = pos - i
+        return i, i + 1, pos - i
+
+    @staticmethod
+    def _at(table, position):
+        i, i1, w = position
         t0 = table[i]
-        return t0 + w * (table[i + 1] - t0)
+        return t0 + w * (table[i1] - t0)
+
+    def _lookup(self, table, phase):
+        return self._at(table, self.position(phase))
+
+    def evaluate_at(self, position):
+        return self._at(self._f, position)
+
+    def derivatives_at(self, position):
+        """(f', f'') at a `position`."""
+        return self._at(self._df, position), self._at(self._d2f, position)
 
     def evaluate(self, phase):
         return self._lookup(self._f, np.asarray(phase, dtype=np.float64))

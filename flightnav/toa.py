@@ -351,7 +351,8 @@ class ToaEstimator:
     def _loglike(self, ph, w, theta, alpha, derivs):
         u = ph - theta
         tpl = self.template
-        f = tpl.evaluate(u)
+        pos = tpl.position(u)
+        f = tpl.evaluate_at(pos)
         g = (1.0 - alpha) + alpha * f
         if np.any(g <= 0):
             return -np.inf, None, None
@@ -359,8 +360,7 @@ class ToaEstimator:
         ll = float(np.sum(wl))
         if not derivs:
             return ll, None, None
-        df = tpl.derivative(u)
-        d2f = tpl.second_derivative(u)
+        df, d2f = tpl.derivatives_at(pos)
         ww = 1.0 if w is None else w
         ig = 1.0 / g
         fm1 = f - 1.0
