@@ -130,7 +130,9 @@ class GridSegment:
             return False
         if abs(t_s - (self.t0_s + self.cursor * self.cycle_s)) > 1e-6:
             return False
-        if not np.array_equal(x, self.x[self.cursor]):
+        # np.array_equal of two float vectors of one length (-0.0 == 0.0, NaN != NaN), as lists:
+        # a fraction of its cost
+        if x.tolist() != self.x[self.cursor].tolist():
             self.n_stale += 1
             return False
         return True

@@ -59,6 +59,11 @@ from flightnav.toa import PulseTemplate, ToaEstimator, ToaResult
 # would count. Off in flight; the test suite turns it on (tests/conftest.py).
 STRICT_DEFAULT = False
 
+# the bits every cycle sets, as plain ints: an int or'd with an IntFlag member goes through
+# enum's operator and builds a flag object (the same value)
+_OBSERVING, _SLEWING, _IDLE = (int(f) for f in (RecordFlag.OBSERVING, RecordFlag.SLEWING,
+                                                  RecordFlag.IDLE))
+
 
 class Navigator(ResetRestoreMixin):
     """The flight navigation executive.
@@ -333,15 +338,15 @@ class Navigator(ResetRestoreMixin):
         self._cycle_status |= self.frame.read_events(source, observing)
         self._predict(k)
         if observing:
-            self._cycle_status |= RecordFlag.OBSERVING
+            self._cycle_status |= _OBSERVING
             self.frame.track(k, self.k_state == k + 1, self.ekf, self.tdb_minus_tau.value_s)
             sch.dwell_cycle += 1
             if sch.dwell_cycle >= self.n_dwell:
                 self._end_dwell(rec)
         elif sch.mode == MODE_SLEW:
-            self._cycle_status |= RecordFlag.SLEWING
+            self._cycle_status |= _SLEWING
         else:
-            self._cycle_status |= RecordFlag.IDLE
+            self._cycle_status |= _IDLE
         self._burn(k + 1)
         if self.timing.any_suspect():
             self._cycle_status |= RecordFlag.MODEL_SUSPECT

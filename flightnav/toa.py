@@ -175,6 +175,9 @@ class ToaEstimator:
         self._coarse_f = template.evaluate(cph)
         self._alpha_max = 0.999 / (1.0 - template.f_min) if template.f_min < 1 else 0.999
         self._alpha_grid = np.array([0.02, 0.1, 0.3, 0.6, 0.9]) * min(1.0, self._alpha_max)
+        # conj(FFT(log g)) of the coarse template at each grid alpha: the same for every dwell
+        self._coarse_logg_conj_fft = [np.conj(np.fft.rfft(np.log((1.0 - a) + a * self._coarse_f)))
+                                      for a in self._alpha_grid]
         self.mismatch = MismatchTest(template, mismatch_bins, mismatch_false_alarm,
                                      self.n_fine_bins)
         self.tracker = PriorTracker(template, self._loglike, self._alpha_max,
@@ -380,10 +383,9 @@ class ToaEstimator:
         hs = np.fft.rfft(hist)
         best = (-np.inf, 0.0, 0.0)
         # The coarse histogram rounds phases down by up to one bin: centre the grid on bin middles.
-        for a in self._alpha_grid:
-            logg = np.log((1.0 - a) + a * self._coarse_f)
+        for a, logg_conj_fft in zip(self._alpha_grid, self._coarse_logg_conj_fft):
             # L(theta_j) = sum_i hist_i log g(phi_i - theta_j): circular cross-correlation
-            corr = np.fft.irfft(hs * np.conj(np.fft.rfft(logg)), m)
+            corr = np.fft.irfft(hs * logg_conj_fft, m)
             j = int(np.argmax(corr))
             if corr[j] > best[0]:
                 best = (float(corr[j]), (j + 0.5) / m, float(a))
