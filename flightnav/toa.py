@@ -352,15 +352,17 @@ class ToaEstimator:
         return float(np.max(2.0 / n * np.cumsum(power) - 4.0 * m + 4.0))
 
     def _loglike(self, ph, w, theta, alpha, derivs):
+        # the arrays' own any/sum: the reductions np.any/np.sum run, without their wrappers
+        # (called ~15 times a dwell)
         u = ph - theta
         tpl = self.template
         pos = tpl.position(u)
         f = tpl.evaluate_at(pos)
         g = (1.0 - alpha) + alpha * f
-        if np.any(g <= 0):
+        if (g <= 0).any():
             return -np.inf, None, None
         wl = np.log(g) if w is None else w * np.log(g)
-        ll = float(np.sum(wl))
+        ll = float(wl.sum())
         if not derivs:
             return ll, None, None
         df, d2f = tpl.derivatives_at(pos)
@@ -368,11 +370,11 @@ class ToaEstimator:
         ig = 1.0 / g
         fm1 = f - 1.0
         # d/dtheta of f(u) is -f'(u)
-        grad = np.array([np.sum(ww * (-alpha * df) * ig), np.sum(ww * fm1 * ig)])
+        grad = np.array([(ww * (-alpha * df) * ig).sum(), (ww * fm1 * ig).sum()])
         ig2 = ig * ig
-        h_tt = np.sum(ww * (alpha * d2f * ig - (alpha * df) ** 2 * ig2))
-        h_ta = np.sum(ww * (-df) * ig2)
-        h_aa = -np.sum(ww * fm1 * fm1 * ig2)
+        h_tt = (ww * (alpha * d2f * ig - (alpha * df) ** 2 * ig2)).sum()
+        h_ta = (ww * (-df) * ig2).sum()
+        h_aa = -(ww * fm1 * fm1 * ig2).sum()
         return ll, grad, np.array([[h_tt, h_ta], [h_ta, h_aa]])
 
     def _maximise(self, ph, w, n):
