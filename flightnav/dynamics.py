@@ -304,7 +304,7 @@ class NodeDynamics:
         np.subtract(R[:, None, :], self.P[:m], out=d)
         np.einsum("mbi,mbi->mb", d, d, out=d2)
         np.sqrt(d2, out=dn)
-        if np.any(dn < self.dyn.radius_m):
+        if (dn < self.dyn.radius_m).any():         # (np.any without its wrapper: per node pass)
             return DynamicsStatus.INSIDE_BODY
         np.multiply(d2, dn, out=inv_d3)
         np.divide(dyn.gm, inv_d3, out=inv_d3)

@@ -402,8 +402,9 @@ class FixedStepPropagator:
                 np.dot(S, Vn, out=Rn)
                 Rn *= h2
                 Rn += r
-                dr = float(np.max(np.abs(Rn - R)))
-                dv = float(np.max(np.abs(Vn - V)))
+                # the arrays' own max (np.max's reduction without its wrapper: per iteration)
+                dr = float(np.abs(Rn - R).max())
+                dv = float(np.abs(Vn - V).max())
                 R, Rn = Rn, R
                 V, Vn = Vn, V
                 if not (np.isfinite(dr) and np.isfinite(dv)):
@@ -465,8 +466,8 @@ class FixedStepPropagator:
             np.dot(S, PVn.reshape(M, -1), out=PRn.reshape(M, -1))
             PRn *= h2
             PRn += pr0
-            er = float(np.max(np.abs(PRn - PR))) / scale_r
-            ev = float(np.max(np.abs(PVn - PV))) / scale_v
+            er = float(np.abs(PRn - PR).max()) / scale_r
+            ev = float(np.abs(PVn - PV).max()) / scale_v
             PR, PRn = PRn, PR
             PV, PVn = PVn, PV
             if not (np.isfinite(er) and np.isfinite(ev)):

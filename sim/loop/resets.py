@@ -32,6 +32,8 @@ from sim.truth.seeds import stream
 from sim.truth.spec import ComputerResets
 from sim.truth.world import epoch_record
 
+_NAV_FAULT = int(RecordFlag.NAV_FAULT)      # an int: `int & IntFlag` builds a flag object per cycle
+
 
 class FaultHost:
     """Wraps the cycle host: stores checkpoints, sends the ground's state after a nav fault."""
@@ -68,7 +70,7 @@ class FaultHost:
         if nav.last_checkpoint is not None:
             self.store = (nav.k, nav.last_checkpoint)
             nav.last_checkpoint = None
-        if int(record["status"]) & RecordFlag.NAV_FAULT:
+        if int(record["status"]) & _NAV_FAULT:
             self.events.append(("nav_fault", int(k), float(record["t_sec"] + record["t_frac"])))
             if self.lag_cycles >= 0 and self.uplink_at < 0:
                 self.uplink_at = k + self.lag_cycles
