@@ -18,6 +18,11 @@ coefficients: a dwell's ~70 nodes take 0.08 ms, a million epochs about 0.15 s. M
 6 cm in position, a few 1e-9 m/s in velocity, 1e-14 s in TDB - tau
 (``tests/test_truth_propagator.py`` holds it below 1 m).
 
+The integration announces each step's right-hand-side epochs before taking it
+(`sim.truth.stage_epochs`), so the right-hand side evaluates what depends on the epoch alone (the
+bodies' positions, the unmodelled acceleration) once per step for all of them, the same doubles
+as per call; per call remain the craft-dependent terms.
+
 The 1PN term uses the craft's SSB velocity in place of its heliocentric one, as the onboard
 dynamics do (the Sun's 13 m/s changes the 1e-11 m/s^2 term by parts in 1e4).
 """
@@ -44,7 +49,9 @@ class DE421Positions:
     """DE421 Chebyshev evaluator with the onboard product's interface, for the truth and tests.
 
     ``positions_into(t_s, out)`` evaluates all gravity bodies in one vectorised pass over the SPK
-    segments (about 30 us instead of 13 jplephem calls). Attributes as in docs/interfaces.md:
+    segments (about 30 us instead of 13 jplephem calls); ``positions_at(t_s)`` does it for many
+    epochs at once (the truth's right-hand side: a DOP853 step's 15 epochs in one pass, the
+    same doubles). Attributes as in docs/interfaces.md:
     ``bodies``, ``gm_m3s2``, ``start_s``, ``end_s``.
     """
 
@@ -93,8 +100,9 @@ class DE421Positions:
         self._T = np.zeros((kmax, nseg))
         self._dT = np.zeros((kmax, nseg))
         self._seg_pos = np.zeros((nseg, 3))
-        # the scalar path (`positions_into`, 17,000 calls a cruise) works in these buffers and
-        # row views, made once: the per-call cost is numpy's per-call overhead, not arithmetic
+        # the scalar path (`positions_into`; the flight model and the first right-hand sides of
+        # an integration) works in these buffers and row views, made once: the per-call cost
+        # is numpy's per-call overhead, not arithmetic
         self._T[0] = 1.0                                    # T_0; no one writes row 0
         self._T_rows = list(self._T)
         self._nrec_m1 = self._nrec - 1
@@ -104,6 +112,16 @@ class DE421Positions:
         self._s2 = np.empty(nseg)
         self._rec = np.empty(nseg, dtype=np.int64)
         self._c = np.empty((nseg, 3, kmax))
+        # `positions_at`'s chain sum: each body is one segment or the sum of two (the Earth and
+        # the Moon: EMB + body), the two terms `np.dot(self._chain, ...)` adds (exactly: the
+        # other terms are 0 x a position)
+        self._coef_k = np.ascontiguousarray(np.transpose(self._coef, (2, 0, 1)))  # (kmax, rec, 3)
+        chains = [np.flatnonzero(row) for row in self._chain]
+        assert all(1 <= len(c) <= 2 for c in chains)
+        self._first_seg = np.array([c[0] for c in chains], dtype=np.intp)
+        self._two_seg_bodies = np.array([i for i, c in enumerate(chains) if len(c) == 2],
+                                        dtype=np.intp)
+        self._second_seg = np.array([c[1] for c in chains if len(c) == 2], dtype=np.intp)
 
     def _locate(self, t_s):
         idx = np.floor((t_s - self._init) / self._intlen).astype(np.int64)
@@ -142,6 +160,38 @@ class DE421Positions:
         np.einsum("sck,ks->sc", c, self._T, out=self._seg_pos)
         np.dot(self._chain, self._seg_pos, out=out)
         return 0
+
+    def positions_at(self, t_s):
+        """`positions_into` at many epochs at once: (n, n_bodies, 3) for the 1-d ``t_s``, the
+        same doubles as one `positions_into` per epoch (None if an epoch is outside the kernel).
+
+        Every element sees `positions_into`'s operations in its order: the location and the
+        recurrence are elementwise, and the einsum's sum over k is taken as numpy's einsum does
+        it there, from k = 0 up (a reduction over the slowest axis adds its slices in order;
+        `tests/test_truth_propagator.py` compares the two bit for bit)."""
+        t = np.asarray(t_s, dtype=np.float64)[:, None]
+        t_list = t[:, 0].tolist()
+        if not (self.start_s <= min(t_list) and max(t_list) <= self.end_s):
+            return None
+        dt = t - self._init                                 # (n, nseg)
+        s = np.floor(dt / self._intlen)
+        idx = s.astype(np.int64)
+        np.minimum(idx, self._nrec_m1, out=idx)
+        s = (dt - idx * self._intlen) * 2.0 / self._intlen - 1.0
+        T = np.empty((self._kmax,) + s.shape)               # T_k(s), (kmax, n, nseg)
+        T[0] = 1.0
+        T[1] = s
+        s2 = 2.0 * s
+        for k in range(2, self._kmax):
+            np.multiply(s2, T[k - 1], out=T[k])
+            T[k] -= T[k - 2]
+        coef = np.take(self._coef_k, self._offset + idx, axis=1)   # (kmax, n, nseg, 3)
+        coef *= T[..., None]
+        seg_pos = np.add.reduce(coef, axis=0)               # (n, nseg, 3)
+        out = np.take(seg_pos, self._first_seg, axis=1, out=np.empty(
+            (len(t), len(self.bodies), 3)))
+        out[:, self._two_seg_bodies] += seg_pos[:, self._second_seg]
+        return out
 
     def posvel_into(self, t_s: float, r_out, v_out) -> int:
         """Positions (m) and velocities (m/s) of ``bodies`` at TDB ``t_s``; 0 = OK."""
@@ -251,7 +301,7 @@ class _GaussMarkovPath:
 
     def at(self, t_s: float) -> np.ndarray:
         """The path at one epoch, (3,): the same doubles as ``self(t_s)``, without the array
-        machinery of a scipy call (the truth's right-hand side asks 17,000 times a cruise).
+        machinery of a scipy call (the right-hand sides no step announced ask for it here).
 
         scipy's PPoly evaluation (`scipy.interpolate._ppoly.evaluate`, no derivative) finds the
         interval i with x[i] <= t < x[i + 1] (the last one at the right end, the first or last
@@ -273,6 +323,16 @@ class _GaussMarkovPath:
         s3 = s2 * s
         return tuple([(((0.0 + c0) + c1 * s) + c2 * s2) + c3 * s3
                       for c3, c2, c1, c0 in self._cubics[i]])
+
+    def at_many(self, t_s) -> np.ndarray:
+        """`at` at many epochs, (n, 3): the same operations elementwise, so the same doubles."""
+        t = np.asarray(t_s, dtype=np.float64)
+        c = self._spline.c                                  # (4, n_knots - 1, 3)
+        i = np.clip(np.searchsorted(self._spline.x, t, side="right") - 1, 0, c.shape[1] - 1)
+        s = (t - self._spline.x[i])[:, None]
+        s2 = s * s
+        s3 = s2 * s
+        return (((0.0 + c[3, i]) + c[2, i] * s) + c[1, i] * s2) + c[0, i] * s3
 
 
 class CollisionError(InputError):
@@ -306,27 +366,50 @@ class TruthDynamics:
         self._d = np.empty((n, 3))
         self._d2, self._dn, self._g = np.empty(n), np.empty(n), np.empty(n)
         self._inside = np.empty(n, dtype=bool)
+        # the time-only terms at the epochs the solver announced for its next step
+        self._ahead = {}                # relative epoch -> row of the arrays below
+        self._P_ahead = self._gm_ahead = None
 
-    def acceleration(self, t_s, r, v):
-        """Total acceleration (m/s^2) and dTDB/dtau - 1 at absolute TDB ``t_s``."""
-        ax, ay, az, rate_m1 = self._accel_floats(t_s, r, v)
-        return np.array([ax, ay, az]), rate_m1
+    def announce(self, taus) -> None:
+        """The solver's next right-hand sides come at the relative epochs `taus`
+        (`sim.truth.stage_epochs`): evaluate the bodies' positions and the unmodelled
+        acceleration for all of them at once (one vectorised pass instead of one per stage).
+        Epochs it cannot batch are left to the per-call path, which has the same doubles."""
+        t_abs = self.t_ref_s + np.asarray(taus, dtype=np.float64)
+        at = getattr(self.eph, "positions_at", None)
+        P = at(t_abs) if at is not None else None
+        if P is None:
+            self._ahead = {}
+            return
+        self._P_ahead = P
+        self._gm_ahead = (self.gm_path.at_many(t_abs).tolist() if self.gm_path is not None
+                          else None)
+        self._ahead = {tau: k for k, tau in enumerate(np.asarray(taus, dtype=np.float64).tolist())}
 
-    def _accel_floats(self, t_s, r, v):
-        """(a_x, a_y, a_z, dTDB/dtau - 1) as Python floats.
+    def _accel_floats(self, t_s, r, v, ahead=None):
+        """(a_x, a_y, a_z, dTDB/dtau - 1) as Python floats; `v` as 3 floats; `ahead`: the row
+        of the announced epochs' positions and unmodelled acceleration at t_s (None: evaluate
+        them here).
 
         The per-body arrays go through buffers made once (`_d`, ...) and the 3-vector sums are
         done on Python floats: the same IEEE operations, in the same order, as the allocating
         numpy expressions in the comments (elementwise +, -, *, / and pow round alike in
-        numpy and Python), so the same doubles; the reductions (einsum, @) stay numpy's."""
-        if self.eph.positions_into(t_s, self._P) != 0:
+        numpy and Python, and negation is exact), so the same doubles. The per-body
+        reductions (einsum, @) stay numpy's; numpy's 3-vector dot products sum from the first
+        term up, as the Python sums here do (`tests/test_truth_propagator.py` holds the RHS to
+        the allocating numpy expressions bit for bit)."""
+        if ahead is not None:
+            P = self._P_ahead[ahead]
+        elif self.eph.positions_into(t_s, self._P) != 0:
             raise ValueError(f"truth: epoch {t_s} s TDB outside the ephemeris "
                              f"({self.eph.start_s}..{self.eph.end_s})")
+        else:
+            P = self._P
         d, d2, dn, g = self._d, self._d2, self._dn, self._g
-        np.subtract(r, self._P, out=d)                      # d = r - P
+        np.subtract(r, P, out=d)                            # d = r - P
         np.einsum("ij,ij->i", d, d, out=d2)
         np.sqrt(d2, out=dn)
-        if np.less(dn, self.radii_m, out=self._inside).any():
+        if np.count_nonzero(np.less(dn, self.radii_m, out=self._inside)):
             k = int(np.argmax(self.radii_m - dn))
             raise CollisionError(f"truth: the craft's trajectory enters the {self.names[k]} at "
                                  f"{(t_s - self.t_ref_s) / DAY_S:.3f} days into the arc "
@@ -335,12 +418,12 @@ class TruthDynamics:
                                  "it (trajectory.position_au / velocity_kms)")
         np.multiply(d2, dn, out=g)                          # a = -(gm / (d2 dn)) @ d
         np.divide(self.gm, g, out=g)
-        np.negative(g, out=g)
-        ax, ay, az = (g @ d).tolist()
-        ds = d[self.isun]
-        sx, sy, sz = ds.tolist()
+        ax, ay, az = (g @ d).tolist()                       # (-g) @ d = -(g @ d), exactly
+        ax, ay, az = -ax, -ay, -az
+        sx, sy, sz = d[self.isun].tolist()
         rs = float(dn[self.isun])
-        vv = float(v @ v)
+        vx, vy, vz = v
+        vv = (vx * vx + vy * vy) + vz * vz                  # v @ v
         if self.force.srp:                                  # a + (k_srp / rs^3) ds
             f = self.k_srp / rs**3
             ax, ay, az = ax + f * sx, ay + f * sy, az + f * sz
@@ -348,24 +431,31 @@ class TruthDynamics:
             mu = self.mu_sun
             f = mu / (_C2 * rs**3)
             p = 4.0 * mu / rs - vv
-            q = 4.0 * float(ds @ v)
-            vx, vy, vz = v.tolist()
+            q = 4.0 * ((sx * vx + sy * vy) + sz * vz)       # 4 (ds @ v)
             ax = ax + f * (p * sx + q * vx)
             ay = ay + f * (p * sy + q * vy)
             az = az + f * (p * sz + q * vz)
         cx, cy, cz = self._a_const
         ax, ay, az = ax + cx, ay + cy, az + cz
         if self.gm_path is not None:
-            gx, gy, gz = self.gm_path.at_floats(t_s)
+            gx, gy, gz = (self._gm_ahead[ahead] if ahead is not None
+                          else self.gm_path.at_floats(t_s))
             ax, ay, az = ax + gx, ay + gy, az + gz
         np.divide(1.0, dn, out=g)                           # w = (gm . (1 / dn) + v.v / 2) / c^2
         w = (float(self.gm_all @ g) + 0.5 * vv) / _C2
         return ax, ay, az, w - L_B - L_B * w
 
+    def acceleration(self, t_s, r, v):
+        """Total acceleration (m/s^2) and dTDB/dtau - 1 at absolute TDB ``t_s``."""
+        ax, ay, az, rate_m1 = self._accel_floats(t_s, np.asarray(r, dtype=np.float64),
+                                                 np.asarray(v, dtype=np.float64).tolist())
+        return np.array([ax, ay, az]), rate_m1
+
     def __call__(self, tau, y):
         self.n_calls += 1
-        ax, ay, az, rate_m1 = self._accel_floats(self.t_ref_s + tau, y[0:3], y[3:6])
-        vx, vy, vz = y[3:6].tolist()
+        rx, ry, rz, vx, vy, vz, _ = y.tolist()
+        ax, ay, az, rate_m1 = self._accel_floats(self.t_ref_s + tau, y[0:3], (vx, vy, vz),
+                                                 self._ahead.get(tau))
         return np.array([vx, vy, vz, ax, ay, az, rate_m1 / (1.0 + rate_m1)])   # d(TDB - tau)/dTDB
 
 
@@ -532,6 +622,8 @@ def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceMod
     # lazy: scipy.integrate ~0.4 s; static and OEM truths never integrate
     from scipy.integrate import solve_ivp
 
+    from sim.truth.stage_epochs import StageEpochDOP853
+
     force = force if force is not None else TruthForceModel()
     if not (np.isfinite(t0_s) and np.isfinite(t1_s) and t1_s > t0_s):
         raise ValueError(f"propagate_truth: need finite t0 < t1, got {t0_s}, {t1_s}")
@@ -556,8 +648,8 @@ def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceMod
         if b <= a:
             continue
         rhs = TruthDynamics(force, ephemeris, t_ref_s=a, gm_path=gm_path)
-        sol = solve_ivp(rhs, (0.0, b - a), y, method="DOP853", rtol=rtol, atol=atol,
-                        dense_output=True)
+        sol = solve_ivp(rhs, (0.0, b - a), y, method=StageEpochDOP853, rtol=rtol, atol=atol,
+                        dense_output=True, announce=rhs.announce)
         if not sol.success:
             raise RuntimeError(f"truth integration failed on {a}..{b}: {sol.message}")
         calls += rhs.n_calls

@@ -164,10 +164,12 @@ class OffsetPositions:
     `posvel_into`) whose bodies sit at the inner source's positions plus the realisation's
     ephemeris offsets.
 
-    The truth's right-hand side asks for positions 17,000 times a cruise: the moved bodies'
-    offsets are evaluated together, one (n_moved, 3) array expression, element by element the
-    same operations as `TruthRealisation.ephemeris_offset_m` (c + a cos(w t) + b sin(w t)), so
-    the same doubles (`tests/test_truth_mismatch.py` compares them bit for bit)."""
+    The truth's right-hand side asks for positions 17,000 times a cruise (once per DOP853 step
+    for the step's 15 epochs, `positions_at`): the moved bodies' offsets are evaluated
+    together, one (n_moved, 3) array expression, element by element the same operations as
+    `TruthRealisation.ephemeris_offset_m` (c + a cos(w t) + b sin(w t)), so the same doubles
+    (`tests/test_truth_mismatch.py` and `tests/test_truth_stage_epochs.py` compare them bit for
+    bit)."""
 
     def __init__(self, inner, realisation: TruthRealisation):
         self.inner = inner
@@ -203,6 +205,19 @@ class OffsetPositions:
             np.add(off, term, out=off)
             out[self._idx] += off
         return 0
+
+    def positions_at(self, t_s):
+        """`positions_into` at many epochs at once, (n, n_bodies, 3), the same doubles (None if
+        the inner source has no `positions_at` or an epoch is outside it)."""
+        at = getattr(self.inner, "positions_at", None)
+        out = at(t_s) if at is not None else None
+        if out is None or not self._moved:
+            return out
+        wt = self._w * np.asarray(t_s, dtype=np.float64)[:, None, None]     # (n, n_moved, 1)
+        off = self._c + self._a * np.cos(wt)
+        off += self._b * np.sin(wt)
+        out[:, self._idx] += off
+        return out
 
     def posvel_into(self, t_s: float, r_out, v_out) -> int:
         if self.inner.posvel_into(t_s, r_out, v_out) != 0:
