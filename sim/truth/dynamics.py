@@ -39,6 +39,7 @@ from ephemeris.constants import (AU_M, BODY_RADII_KM, C_MPS, DAY_S, L_B,
                                  SRP_PRESSURE_1AU_NM2)
 from ephemeris.errors import InputError
 from ephemeris.planets import BODY_CHAINS, GRAVITY_BODIES, DE421, _as_jd, default_de421
+from sim.truth.spk_positions import segment_position_km
 
 _C2 = C_MPS * C_MPS
 
@@ -222,14 +223,17 @@ def de421_position_m(body: str, t_s, de421: DE421 | None = None):
     """SSB position (m) of `body` at TDB s since J2000 (array), shape t.shape + (3,): the very
     doubles of ``DE421.posvel(body, t_s)[0]`` without its velocity (jplephem's `compute` is the
     first half of its `compute_and_differentiate`; the chain summed in the same order). The
-    photon generator asks for the Sun and Jupiter at each dwell's nodes."""
+    photon generator asks for the Sun and Jupiter at each dwell's nodes: jplephem's operations,
+    with its coefficients gathered from a contiguous copy (`sim.truth.spk_positions`)."""
     de = de421 if de421 is not None else default_de421()
     jd1, jd2 = _as_jd(t_s)
     de._check(jd1, jd2)
+    shape = np.shape(jd1)
+    jd1, jd2 = np.reshape(jd1, -1), np.reshape(jd2, -1)
     r = 0.0
     for center, target in BODY_CHAINS[body]:
-        r = r + de._kernel[center, target].compute(jd1, jd2)
-    return np.moveaxis(np.asarray(r) * 1e3, 0, -1)
+        r = r + segment_position_km(de._kernel[center, target], jd1, jd2)
+    return (r * 1e3).reshape(shape + (3,))
 
 
 @functools.cache

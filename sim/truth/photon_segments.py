@@ -16,6 +16,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from sim.truth.bounded_draws import Uint32Draws
 
 
 @dataclass
@@ -59,21 +60,33 @@ def _clenshaw(x, coef):
 
 
 def _draws(rng, g: SegmentGrid):
-    """Per segment, in the previous order: source count, pulse numbers, uniforms; background."""
+    """Per segment, in the previous order: source count, pulse numbers, uniforms; background.
+
+    The pulse numbers come from `Uint32Draws` (numpy's own numbers without its per-call
+    set-up) and empty uniform draws are skipped (numpy draws nothing for them): 23,000
+    segments a cruise, most with a handful of photons, so the calls' overhead is the cost."""
     counts_s, pulses, uniforms, counts_b, bkg_u = [], [], [], [], []
+    poisson, random = rng.poisson, rng.random
+    src_rate_seg, bkg_lam = g.rate_src * g.seg, g.rate_bkg * g.seg
+    base = g.base
+    edges = g.ph_edges.tolist()
+    draws = Uint32Draws(rng).open()
     for s in range(g.n_seg):
-        p0, p1 = g.ph_edges[s], g.ph_edges[s + 1]
-        k0 = math.floor(g.base + p0)
-        k1 = math.floor(g.base + p1)
-        n_cover = rng.poisson(g.rate_src * g.seg * (k1 - k0 + 1) / (p1 - p0))
-        pulses.append(rng.integers(k0, k1 + 1, size=n_cover))
-        uniforms.append(rng.random(n_cover))
+        p0, p1 = edges[s], edges[s + 1]
+        k0 = math.floor(base + p0)
+        k1 = math.floor(base + p1)
+        n_cover = poisson(src_rate_seg * (k1 - k0 + 1) / (p1 - p0))
+        if n_cover:
+            pulses += draws.integers(k0, k1 + 1, n_cover)
+            uniforms.append(random(n_cover))
         counts_s.append(n_cover)
-        u = rng.random(rng.poisson(g.rate_bkg * g.seg))
-        bkg_u.append(u)
-        counts_b.append(u.size)
-    return (np.concatenate(pulses).astype(np.float64), np.concatenate(uniforms),
-            np.array(counts_s, dtype=np.int64), np.concatenate(bkg_u),
+        n_bkg = poisson(bkg_lam)
+        if n_bkg:
+            bkg_u.append(random(n_bkg))
+        counts_b.append(n_bkg)
+    draws.close()
+    return (np.array(pulses, dtype=np.float64), np.concatenate(uniforms or [np.zeros(0)]),
+            np.array(counts_s, dtype=np.int64), np.concatenate(bkg_u or [np.zeros(0)]),
             np.array(counts_b, dtype=np.int64))
 
 
