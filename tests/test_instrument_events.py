@@ -167,3 +167,37 @@ def test_batched_segments_give_the_per_segment_loops_events(setup, name, flux, d
                                                            old.n_dead)
     if dead_ns >= 200_000:
         assert new.n_dead > 0
+
+
+@pytest.mark.parametrize("unsorted", [False, True])
+def test_merge_ranks_are_the_per_segment_searches(unsorted):
+    """`_merge` places each background photon after the source photons of its segment at or
+    before it: one search over the dwell when the source times are sorted across segments,
+    else one per segment; both against the per-segment searches written out."""
+    from types import SimpleNamespace
+
+    from sim.truth.photon_segments import _merge
+
+    rng = np.random.default_rng(21)
+    g = SimpleNamespace(n_seg=6, seg=10.0)
+    counts_s = np.array([3, 0, 5, 1, 0, 4])
+    seg_s = np.repeat(np.arange(6), counts_s)
+    xs = np.sort(seg_s * 10.0 + rng.uniform(-0.5, 10.5, seg_s.size))    # spills over the edges
+    if unsorted:
+        xs[[3, 4]] = xs[[4, 3]]
+    counts_b = np.array([2, 3, 0, 4, 1, 2])
+    bkg_u = rng.random(counts_b.sum())
+    xm, flag, seg_m = _merge(g, seg_s, xs.copy(), bkg_u, counts_b)
+    start_s = np.concatenate([[0], np.cumsum(counts_s)])
+    expect = []
+    for s in range(6):
+        xss = xs[start_s[s]:start_s[s + 1]]
+        xb = np.sort(s * 10.0 + 10.0 * bkg_u[counts_b[:s].sum():counts_b[:s + 1].sum()])
+        pos = np.searchsorted(xss, xb, side="right") + np.arange(xb.size)
+        part = np.empty(xss.size + xb.size)
+        is_src = np.ones(part.size, dtype=bool)
+        is_src[pos] = False
+        part[pos], part[is_src] = xb, xss
+        expect.append((part, is_src))
+    assert xm.tobytes() == np.concatenate([p for p, _ in expect]).tobytes()
+    assert flag.tobytes() == np.concatenate([f for _, f in expect]).tobytes()

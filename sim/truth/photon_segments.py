@@ -16,8 +16,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sim.truth.bounded_draws import Uint32Draws
-
 
 @dataclass
 class SegmentGrid:
@@ -62,31 +60,29 @@ def _clenshaw(x, coef):
 def _draws(rng, g: SegmentGrid):
     """Per segment, in the previous order: source count, pulse numbers, uniforms; background.
 
-    The pulse numbers come from `Uint32Draws` (numpy's own numbers without its per-call
-    set-up) and empty uniform draws are skipped (numpy draws nothing for them): 23,000
-    segments a cruise, most with a handful of photons, so the calls' overhead is the cost."""
+    23,000 segments a cruise, a quarter of them without a source photon: the empty draws,
+    which take nothing from the stream, are skipped (numpy's `integers` costs ~7 us a call)."""
     counts_s, pulses, uniforms, counts_b, bkg_u = [], [], [], [], []
-    poisson, random = rng.poisson, rng.random
+    poisson, integers, random = rng.poisson, rng.integers, rng.random
     src_rate_seg, bkg_lam = g.rate_src * g.seg, g.rate_bkg * g.seg
     base = g.base
     edges = g.ph_edges.tolist()
-    draws = Uint32Draws(rng).open()
     for s in range(g.n_seg):
         p0, p1 = edges[s], edges[s + 1]
         k0 = math.floor(base + p0)
         k1 = math.floor(base + p1)
         n_cover = poisson(src_rate_seg * (k1 - k0 + 1) / (p1 - p0))
         if n_cover:
-            pulses += draws.integers(k0, k1 + 1, n_cover)
+            pulses.append(integers(k0, k1 + 1, size=n_cover))
             uniforms.append(random(n_cover))
         counts_s.append(n_cover)
         n_bkg = poisson(bkg_lam)
         if n_bkg:
             bkg_u.append(random(n_bkg))
         counts_b.append(n_bkg)
-    draws.close()
-    return (np.array(pulses, dtype=np.float64), np.concatenate(uniforms or [np.zeros(0)]),
-            np.array(counts_s, dtype=np.int64), np.concatenate(bkg_u or [np.zeros(0)]),
+    empty = [np.zeros(0)]
+    return (np.concatenate(pulses or empty).astype(np.float64), np.concatenate(uniforms or empty),
+            np.array(counts_s, dtype=np.int64), np.concatenate(bkg_u or empty),
             np.array(counts_b, dtype=np.int64))
 
 
@@ -118,10 +114,16 @@ def _merge(g: SegmentGrid, seg_s, xs, bkg_u, counts_b):
     start_b = np.concatenate([[0], np.cumsum(counts_b)])
     # segment s lies in [lo, lo + seg], s + 1 from lo + seg on: one sort = the per-segment sorts
     xb.sort()
-    rank = np.empty(xb.size, dtype=np.int64)
-    for s in np.flatnonzero(counts_b):
-        a, b = start_b[s], start_b[s + 1]
-        rank[a:b] = np.searchsorted(xs[start_s[s]:start_s[s + 1]], xb[a:b], side="right")
+    if not np.count_nonzero(xs[1:] < xs[:-1]):
+        # xs sorted across the segments: a segment's rank is the dwell's, less the photons
+        # before the segment, clipped to the segment (the same counts as per segment)
+        rank = np.searchsorted(xs, xb, side="right") - start_s[seg_b]
+        np.clip(rank, 0, counts_s[seg_b], out=rank)
+    else:
+        rank = np.empty(xb.size, dtype=np.int64)
+        for s in np.flatnonzero(counts_b):
+            a, b = start_b[s], start_b[s + 1]
+            rank[a:b] = np.searchsorted(xs[start_s[s]:start_s[s + 1]], xb[a:b], side="right")
     pos_b = (start_s[:-1] + start_b[:-1])[seg_b] + rank + (np.arange(xb.size) - start_b[seg_b])
     xm = np.empty(xs.size + xb.size)
     flag = np.ones(xm.size, dtype=bool)
@@ -134,7 +136,7 @@ def _merge(g: SegmentGrid, seg_s, xs, bkg_u, counts_b):
 
 def _clock_ns(g: SegmentGrid, xm, seg_m):
     lo_all = np.arange(g.n_seg) * g.seg
-    hi_all = np.array([np.nextafter(min(lo + g.seg, g.duration_s), 0.0) for lo in lo_all])
+    hi_all = np.nextafter(np.minimum(lo_all + g.seg, g.duration_s), 0.0)   # elementwise
     lo = lo_all[seg_m]
     np.clip(xm, lo, hi_all[seg_m], out=xm)
     d0, d1, d2 = g.dmt[2 * seg_m], g.dmt[2 * seg_m + 1], g.dmt[2 * seg_m + 2]
