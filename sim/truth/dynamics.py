@@ -399,9 +399,10 @@ class TruthDynamics:
         done on Python floats: the same IEEE operations, in the same order, as the allocating
         numpy expressions in the comments (elementwise +, -, *, / and pow round alike in
         numpy and Python, and negation is exact), so the same doubles. The per-body
-        reductions (einsum, @) stay numpy's; numpy's 3-vector dot products sum from the first
-        term up, as the Python sums here do (`tests/test_truth_propagator.py` holds the RHS to
-        the allocating numpy expressions bit for bit)."""
+        reductions (einsum, @) stay numpy's; its 3-element dot products (OpenBLAS's ddot) add
+        the products from the first up without fused multiply-adds, as the Python sums here do
+        (`tests/test_truth_propagator.py` holds the RHS to the allocating numpy expressions bit
+        for bit)."""
         if ahead is not None:
             P = self._P_ahead[ahead]
         elif self.eph.positions_into(t_s, self._P) != 0:
