@@ -111,3 +111,20 @@ def test_stage_epoch_dop853_is_scipys_dop853_bit_for_bit(start):
                for a, b in zip(staged.sol.interpolants, plain.sol.interpolants))
     assert ephs[0].n_per_epoch == plain.nfev > 100
     assert ephs[1].n_per_epoch == 2            # the initial derivative and first-step guess
+
+
+def test_propagate_truth_without_the_copied_step_is_the_same_trajectory(start, monkeypatch):
+    """With a scipy release the copied step was not taken from (`MATCHES_SCIPY` false) the truth
+    integrates with scipy's plain DOP853: the same trajectory, bit for bit."""
+    import sim.truth.stage_epochs as se
+    from sim.truth.dynamics import propagate_truth
+
+    force = TruthForceModel(gm_sigma_mps2=1e-11, gm_tau_s=5 * DAY_S, gm_seed=3)
+    ts = T0 + np.linspace(0.0, 10 * DAY_S, 7)
+    states = []
+    for matches in (True, False):
+        monkeypatch.setattr(se, "MATCHES_SCIPY", matches)
+        tr = propagate_truth(start[0], start[1], T0, T0 + 10 * DAY_S, force)
+        r, v = tr.state(ts)
+        states.append((r.tobytes(), v.tobytes(), tr.tdb_minus_tau_s(ts).tobytes()))
+    assert states[0] == states[1]

@@ -627,7 +627,7 @@ def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceMod
     # lazy: scipy.integrate ~0.4 s; static and OEM truths never integrate
     from scipy.integrate import solve_ivp
 
-    from sim.truth.stage_epochs import StageEpochDOP853
+    from sim.truth.stage_epochs import MATCHES_SCIPY, StageEpochDOP853
 
     force = force if force is not None else TruthForceModel()
     if not (np.isfinite(t0_s) and np.isfinite(t1_s) and t1_s > t0_s):
@@ -653,8 +653,12 @@ def propagate_truth(r0_m, v0_mps, t0_s: float, t1_s: float, force: TruthForceMod
         if b <= a:
             continue
         rhs = TruthDynamics(force, ephemeris, t_ref_s=a, gm_path=gm_path)
-        sol = solve_ivp(rhs, (0.0, b - a), y, method=StageEpochDOP853, rtol=rtol, atol=atol,
-                        dense_output=True, announce=rhs.announce)
+        if MATCHES_SCIPY:
+            sol = solve_ivp(rhs, (0.0, b - a), y, method=StageEpochDOP853, rtol=rtol,
+                            atol=atol, dense_output=True, announce=rhs.announce)
+        else:
+            sol = solve_ivp(rhs, (0.0, b - a), y, method="DOP853", rtol=rtol, atol=atol,
+                            dense_output=True)
         if not sol.success:
             raise RuntimeError(f"truth integration failed on {a}..{b}: {sol.message}")
         calls += rhs.n_calls

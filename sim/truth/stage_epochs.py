@@ -17,9 +17,19 @@ solution is scipy's bit for bit (`tests/test_truth_propagator.py` compares them)
 from __future__ import annotations
 
 import numpy as np
+import scipy
 from scipy.integrate import DOP853
-# scipy's step-control constants and stage loop (private module: the step below is its copy)
-from scipy.integrate._ivp.rk import MAX_FACTOR, MIN_FACTOR, SAFETY, rk_step
+
+# the scipy releases whose `RungeKutta._step_impl` the step below copies; with another release
+# (or if its private module moved) the truth integrates with plain DOP853 and no announcement:
+# the same method, one pass of small numpy calls per stage instead of one per step
+COPIED_FROM_SCIPY = ("1.17",)
+try:
+    # scipy's step-control constants and stage loop (private module: the step below is its copy)
+    from scipy.integrate._ivp.rk import MAX_FACTOR, MIN_FACTOR, SAFETY, rk_step
+    MATCHES_SCIPY = ".".join(scipy.__version__.split(".")[:2]) in COPIED_FROM_SCIPY
+except ImportError:                                 # pragma: no cover (another scipy layout)
+    MATCHES_SCIPY = False
 
 
 class StageEpochDOP853(DOP853):
