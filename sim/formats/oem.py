@@ -13,7 +13,7 @@ impulsive burns (a run's truth) is written and read as several segments, one per
 positions by the file's interpolation (INTERPOLATION/INTERPOLATION_DEGREE, as the `oem` package
 does: Lagrange or Hermite, default Lagrange 5 -- here done on our side with the same rule on the
 SSB states), and the proper-time offset integrated from the Einstein rate along it (DE421).
-`utc_iso(records)` gives one UTC ISO string per record (astropy, offline).
+`utc_iso(records)` gives one UTC ISO string per record (ERFA, `sim.formats.iso_epochs`).
 """
 
 from __future__ import annotations
@@ -23,14 +23,13 @@ from pathlib import Path
 
 import erfa
 import numpy as np
-from astropy.time import Time
 
 from ephemeris.constants import BODY_RADII_KM, GM_M3S2
 from ephemeris.errors import InputFileMissing
 from ephemeris.planets import default_de421
-from ephemeris.timescales import (MissionTime, TimeRangeError, mission_to_astropy,
-                                  mission_to_utc_iso)
+from ephemeris.timescales import MissionTime, TimeRangeError, mission_to_utc_iso
 from sim.formats import FormatError
+from sim.formats.iso_epochs import tdb_isot, utc_isot
 
 CENTER = "SOLAR SYSTEM BARYCENTER"
 FRAME = "ICRF"
@@ -56,7 +55,8 @@ def _record_times(records) -> MissionTime:
 
 def utc_iso(records, precision: int = 3) -> list[str]:
     """UTC ISO-8601 string of each record's TDB epoch (for a timeline column)."""
-    return [str(s) for s in np.atleast_1d(mission_to_utc_iso(_record_times(records), precision))]
+    text = utc_isot(_record_times(records), precision)
+    return [text] if isinstance(text, str) else text
 
 
 def write_oem(path, records, object_name="XNAV CRAFT", object_id="XNAV-0",
@@ -107,9 +107,7 @@ def _segment_text(times: MissionTime, states, covariances, object_name, object_i
         raise ValueError("write_oem: need at least 2 records for an ephemeris")
     if np.any(np.diff(times - times[0]) <= 0):
         raise ValueError("write_oem: record epochs must increase strictly")
-    epochs = mission_to_astropy(times)
-    epochs.precision = 6
-    iso = np.array([str(s) for s in epochs.isot])
+    iso = tdb_isot(times, 6)               # astropy's `.isot` text, without astropy
     head = ["META_START", f"OBJECT_NAME = {object_name}", f"OBJECT_ID = {object_id}",
             f"CENTER_NAME = {CENTER}", f"REF_FRAME = {FRAME}", f"TIME_SYSTEM = {TIME_SYSTEM}",
             f"START_TIME = {iso[0]}", f"STOP_TIME = {iso[-1]}", "INTERPOLATION = LAGRANGE",
@@ -404,6 +402,12 @@ def _frame_bias() -> np.ndarray:
 
 
 def _times_from_astropy(epochs) -> MissionTime:
+    from ephemeris.offline import configure_astropy
+
+    configure_astropy()
+    # lazy: astropy.time costs ~0.3 s at import; only reading an OEM needs it
+    from astropy.time import Time
+
     t = Time(epochs).tdb
     return MissionTime.from_jd(t.jd1, t.jd2)
 

@@ -1,21 +1,20 @@
 """timeline.csv (flight outputs only: live and replay write the same bytes) and truth_errors.csv.
 
 Floats are written with `repr`, the shortest text that round-trips the double exactly. `t_utc` is
-the record's TDB epoch as UTC ISO 8601 with milliseconds (astropy, offline leap-second table).
+the record's TDB epoch as UTC ISO 8601 with milliseconds (ERFA's leap seconds, as astropy's).
 `meas_pulsar` is the flight's index into the load document's pulsar list, `meas_pulsar_name` its
 name (empty on a cycle without a measurement).
 """
 
 from __future__ import annotations
 
-import csv
-import io
-
 import numpy as np
 
 from ephemeris.constants import DAY_S
-from ephemeris.timescales import mission_to_utc_iso, MissionTime
+from ephemeris.timescales import MissionTime
 from flightnav.status import MeasCode, names
+from sim.formats.csv_text import csv_text
+from sim.formats.iso_epochs import utc_isot
 from sim.truth.world import record_epochs_s
 
 
@@ -48,7 +47,7 @@ def _utc_iso(records: np.ndarray) -> list[str]:
         return []
 
     t = MissionTime(np.asarray(records["t_sec"]), np.asarray(records["t_frac"]))
-    return [str(u) for u in np.atleast_1d(mission_to_utc_iso(t, precision=3))]
+    return utc_isot(t, precision=3)        # mission_to_utc_iso's text, without astropy
 
 
 def pulsar_name_of(indices, pulsar_names) -> list[str]:
@@ -71,7 +70,7 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float,
              + (rec["t_frac"].astype(np.float64) - float(t0.frac)))
     reason_names = names(MeasCode)
     reasons = [reason_names.get(c, "unknown") for c in rec["meas_code"].tolist()]
-    ints = lambda name: rec[name].astype(np.int64).tolist()          # noqa: E731
+    ints = lambda name: list(map(str, rec[name].astype(np.int64).tolist()))  # noqa: E731
     floats = lambda values: list(map(repr, np.asarray(values, np.float64).tolist()))  # noqa: E731
     cols = [ints("cycle"), ints("t_sec"), floats(rec["t_frac"]), floats(t_rel / DAY_S),
             _utc_iso(rec)]
@@ -79,6 +78,7 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float,
     cols += [floats(rec["sigma"][:, j]) for j in range(rec["sigma"].shape[1])]
     cols += [ints(n) for n in ("n_state", "status", "health", "target", "dwell_events",
                                "dwell_overflow", "meas_code")]
+    text_columns = {len(cols), len(cols) + 2}          # the reason and pulsar names
     cols += [reasons, ints("meas_pulsar"), pulsar_name_of(rec["meas_pulsar"], pulsar_names),
              ints("meas_t_sec")]
     cols += [floats(rec[n]) for n in ("meas_t_frac", "meas_z_m", "meas_innov_m",
@@ -86,12 +86,9 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float,
                                       "meas_model_age_s", "meas_toa_sigma_s")]
     cols += [ints("meas_toa_status"), ints("n_accepted"), ints("n_rejected"),
              floats(rec["tdb_minus_tau_s"])]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(TIMELINE_COLUMNS)
-    w.writerows(zip(*cols))
+    numbers = [j for j in range(len(cols)) if j not in text_columns]
     with open(path, "w", encoding="ascii", newline="") as fh:
-        fh.write(buf.getvalue())
+        fh.write(csv_text(TIMELINE_COLUMNS, cols, unquoted=numbers))
     return len(rows)
 
 
@@ -105,15 +102,12 @@ def write_truth_errors(path, records: np.ndarray, t0: MissionTime, errors: np.nd
     # column by column, as write_timeline: `tolist` gives Python floats and ints, whose `repr`
     # is the text per-row access wrote (the shortest that round-trips the double)
     err = np.asarray(errors, np.float64)[rows]
-    cols = [records["cycle"][rows].astype(np.int64).tolist(),
+    cols = [list(map(str, records["cycle"][rows].astype(np.int64).tolist())),
             list(map(repr, t_days[rows].tolist()))]
     cols += [list(map(repr, err[:, j].tolist())) for j in range(err.shape[1])]
     cols += [list(map(repr, np.asarray(nees, np.float64)[rows].tolist()))]
-    buf = io.StringIO()
-    w = csv.writer(buf, lineterminator="\n")
-    w.writerow(["cycle", "t_days"] + [f"err_r_{a}_m" for a in _AXES]
-               + [f"err_v_{a}_mps" for a in _AXES]
-               + ["err_clock_bias_m", "err_clock_drift_mps", "err_srp_scale", "nees"])
-    w.writerows(zip(*cols))
+    header = (["cycle", "t_days"] + [f"err_r_{a}_m" for a in _AXES]
+              + [f"err_v_{a}_mps" for a in _AXES]
+              + ["err_clock_bias_m", "err_clock_drift_mps", "err_srp_scale", "nees"])
     with open(path, "w", encoding="ascii", newline="") as fh:
-        fh.write(buf.getvalue())
+        fh.write(csv_text(header, cols, unquoted=range(len(cols))))
