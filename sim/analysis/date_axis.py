@@ -29,6 +29,18 @@ def dates_on_axis(ax, t_days=None, t0=None) -> None:
         top.set_xlabel("days since start")
 
 
+def as_datetime64(dates):
+    """Naive datetimes as a datetime64[us] array: what matplotlib's `date2num` turns them into
+    first (the plotted numbers are the same), once per run instead of once per figure, and
+    cheap to hand to the figure worker. Other input (aware datetimes, datetime64) is returned
+    as an array unchanged."""
+    d = np.asarray(dates)
+    if (np.issubdtype(d.dtype, np.datetime64) or not d.size
+            or getattr(d.flat[0], "tzinfo", None) is not None):
+        return d
+    return d.astype("datetime64[us]")
+
+
 def utc_of_days(t_days, t0_iso: str) -> np.ndarray:
     """Datetimes of `t_days` after the UTC ISO epoch `t0_iso` (a UTC day is 86400 s away from
     leap seconds; within a run the 1 s steps of one do not show on a plot)."""

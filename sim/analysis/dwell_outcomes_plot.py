@@ -9,6 +9,7 @@ import numpy as np
 
 from flightnav.status import MeasCode
 from sim.analysis.dwell_outcomes import outcome_name
+from sim.analysis.figure_worker import drawable_in_worker
 from sim.analysis.plots import agg_pyplot
 
 # accepted outcomes first and in fixed colours; refusals take the next colours of the cycle
@@ -17,6 +18,7 @@ _REFUSAL_COLOURS = ("tab:red", "tab:orange", "tab:purple", "tab:brown", "tab:pin
                     "tab:olive", "tab:cyan", "black")
 
 
+@drawable_in_worker
 def dwell_outcomes_figure(path, t_days, records, pulsar_names, title: str = "") -> Path:
     """One row per pulsar, a marker per dwell end at its epoch (days), coloured by outcome."""
     plt = agg_pyplot()

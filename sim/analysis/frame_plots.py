@@ -17,6 +17,7 @@ import numpy as np
 from ephemeris.constants import GM_M3S2
 from ephemeris.planets import default_de421
 from flightnav.bplane import BPlaneStatus, planet_relative_bplane
+from sim.analysis.date_axis import as_datetime64
 from sim.analysis.plots import error_figure
 from sim.analysis.rtn import rtn_basis
 
@@ -49,6 +50,7 @@ def frame_figures(out_dir, t_s, t_days, dates, truth, err, P, title: str) -> lis
     """position_error_rtn.png (km), velocity_error_rtn.png (mm/s), position_error_bplane.png
     (km; when the last true state has a Mars B-plane) in `out_dir`."""
     out = Path(out_dir)
+    dates = None if dates is None else as_datetime64(dates)
     M = rtn_of_truth(t_s, truth)
     e_r, s_r = rotate(M, err[:, 0:3], P[:, 0:3, 0:3])
     e_v, s_v = rotate(M, err[:, 3:6], P[:, 3:6, 3:6])

@@ -9,6 +9,8 @@ from pathlib import Path
 
 import numpy as np
 
+from sim.analysis.date_axis import as_datetime64
+from sim.analysis.figure_worker import drawable_in_worker
 from sim.analysis.plot_envelope import envelope_indices
 
 
@@ -85,6 +87,7 @@ def _x_values(t_days, dates) -> np.ndarray:
     return np.asarray(mdates.date2num(np.asarray(dates)), np.float64)
 
 
+@drawable_in_worker
 def error_figure(path, t_days, error, sigma, labels, unit: str, title: str,
                  dates=None) -> Path:
     """One panel per component: error (truth - estimate) and +-3 sigma; against `dates`
@@ -147,6 +150,7 @@ def _time_axis(ax, dates) -> None:
         dates_on_axis(ax)
 
 
+@drawable_in_worker
 def nis_figure(path, t_days, nis, accepted, bounds=None, gate=None, title="NIS",
                dates=None) -> Path:
     """NIS of every processed dwell: accepted (dots), rejected (crosses), chi-square(1) lines;
@@ -186,6 +190,7 @@ def run_figures(out_dir, t_days, pos_err_km, pos_sigma_km, vel_err_mps, vel_sigm
     `dates`, `meas_dates` when given: datetimes UTC of the records and of the dwells)."""
     out = Path(out_dir)
     axes3 = ("x", "y", "z")
+    dates, meas_dates = (None if d is None else as_datetime64(d) for d in (dates, meas_dates))
     return [
         error_figure(out / "position_error.png", t_days, pos_err_km, pos_sigma_km,
                      [f"r_{a}" for a in axes3], "km", f"{title} position error (ICRF)", dates),

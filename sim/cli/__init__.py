@@ -23,9 +23,8 @@ import importlib
 import sys
 from importlib.metadata import entry_points
 
-from ephemeris.offline import configure_astropy
-
 from ephemeris.errors import DataError, InputError
+from sim.cli.astropy_offline import configure_astropy_at_import
 
 # Order shown in `xnav --help` (registered subcommands follow, by name).
 SUBCOMMANDS = ("run", "ensemble", "replay", "compare", "catalog", "trajectory", "toa", "phases",
@@ -60,7 +59,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv=None) -> int:
-    configure_astropy()
+    configure_astropy_at_import()          # offline whichever command imports astropy
     parser = build_parser()
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import json
 import sys
 
@@ -32,6 +33,8 @@ def run(args) -> int:
     # lazy: the closed loop, the scenario schema and the summary cost ~0.35 s; `xnav --help`
     # imports this module
     from sim.analysis.arrival import format_arrival
+    from sim.analysis.figure_worker import figures_in_worker
+    from sim.formats.deferred_writes import writes_deferred
     from sim.cli.checks import out_dir_for
     from sim.analysis.summary import format_summary, json_safe
     from sim.loop import closed_loop
@@ -52,9 +55,13 @@ def run(args) -> int:
     bar = None if args.quiet else ProgressBar(f"xnav run {scn.name}", stream=sys.stderr)
     if bar is not None:
         show_cache_builds(sys.stderr)
-    result = closed_loop.run_scenario(scn, out_dir=out, record_path=args.record,
-                                      plots=not args.no_plots,
-                                      progress=None if bar is None else bar.update)
+    # the figures drawn by a forked worker (it imports matplotlib during the simulation), the
+    # CSV files and OEM formatted here meanwhile: every product written when the block ends
+    with (figures_in_worker() if not args.no_plots else contextlib.nullcontext()), \
+            writes_deferred():
+        result = closed_loop.run_scenario(scn, out_dir=out, record_path=args.record,
+                                          plots=not args.no_plots,
+                                          progress=None if bar is None else bar.update)
     if bar is not None:
         bar.close()
     if args.truth_oem:

@@ -29,6 +29,7 @@ from ephemeris.errors import InputFileMissing
 from ephemeris.planets import default_de421
 from ephemeris.timescales import MissionTime, TimeRangeError, mission_to_utc_iso
 from sim.formats import FormatError
+from sim.formats.deferred_writes import deferrable
 from sim.formats.iso_epochs import tdb_isot, utc_isot
 
 CENTER = "SOLAR SYSTEM BARYCENTER"
@@ -59,6 +60,7 @@ def utc_iso(records, precision: int = 3) -> list[str]:
     return [text] if isinstance(text, str) else text
 
 
+@deferrable
 def write_oem(path, records, object_name="XNAV CRAFT", object_id="XNAV-0",
               originator="xnav", creation_date=None) -> None:
     """Write navigator records (NAV_SOLUTION_DTYPE) as a KVN OEM with covariance blocks."""

@@ -14,6 +14,7 @@ from ephemeris.constants import DAY_S
 from ephemeris.timescales import MissionTime
 from flightnav.status import MeasCode, names
 from sim.formats.csv_text import csv_text
+from sim.formats.deferred_writes import deferrable
 from sim.formats.iso_epochs import utc_isot
 from sim.truth.world import record_epochs_s
 
@@ -58,6 +59,7 @@ def pulsar_name_of(indices, pulsar_names) -> list[str]:
             for i in np.asarray(indices, np.int64).tolist()]
 
 
+@deferrable
 def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float,
                    pulsar_names=()) -> int:
     """Write the navigation-solution timeline CSV; returns the number of rows.
@@ -92,7 +94,7 @@ def write_timeline(path, records: np.ndarray, t0: MissionTime, every_s: float,
     return len(rows)
 
 
-
+@deferrable
 def write_truth_errors(path, records: np.ndarray, t0: MissionTime, errors: np.ndarray,
                        nees: np.ndarray, every_s: float) -> None:
     """truth_errors.csv: truth - estimate and NEES on the timeline's rows."""
