@@ -37,12 +37,14 @@ def drawable_in_worker(func):
 
 
 def _prepare() -> None:
-    """What every figure needs, imported before the first job arrives."""
-    from sim.analysis.plots import agg_pyplot
+    """What every figure needs (`sim.analysis.plots.agg_pyplot`'s pyplot on Agg, the date axes,
+    the symlog formatter), imported before the first job arrives."""
+    import matplotlib
 
-    agg_pyplot()
-    import matplotlib.dates  # noqa: F401  (the date axes)
-    import matplotlib.ticker  # noqa: F401  (the symlog formatter)
+    matplotlib.use("Agg", force=True)
+    import matplotlib.dates  # noqa: F401
+    import matplotlib.pyplot  # noqa: F401
+    import matplotlib.ticker  # noqa: F401
 
 
 def _serve(conn) -> None:
