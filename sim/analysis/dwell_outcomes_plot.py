@@ -10,7 +10,7 @@ import numpy as np
 from flightnav.status import MeasCode
 from sim.analysis.dwell_outcomes import outcome_name
 from sim.analysis.figure_worker import drawable_in_worker
-from sim.analysis.plots import agg_pyplot
+from sim.analysis.plots import agg_pyplot, save_png
 
 # accepted outcomes first and in fixed colours; refusals take the next colours of the cycle
 _FIXED = {"accepted": ("tab:green", "o"), "tracked": ("tab:blue", "s")}
@@ -49,6 +49,6 @@ def dwell_outcomes_figure(path, t_days, records, pulsar_names, title: str = "") 
     ax.legend(loc="upper left", bbox_to_anchor=(1.0, 1.0), fontsize=8)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    save_png(fig, path)                    # dpi 110, as the other figures
     plt.close(fig)
     return path

@@ -16,6 +16,7 @@ import contextlib
 import functools
 import importlib
 import multiprocessing
+import signal
 import traceback
 from pathlib import Path
 
@@ -50,13 +51,18 @@ def _prepare() -> None:
 def _serve(conn) -> None:
     """The worker: draw each (module, name, path, args, kwargs) received until None, then send
     the list of failures (path, traceback text), empty when every figure was written."""
+    # Ctrl-C reaches the whole process group: the caller's block stops the worker
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
     failures = []
     try:
         _prepare()
     except Exception:
         failures.append(("matplotlib", traceback.format_exc()))
     while True:
-        job = conn.recv()
+        try:
+            job = conn.recv()
+        except EOFError:                       # the caller is gone: nothing to report to
+            return
         if job is None:
             break
         module, name, path, args, kwargs = job

@@ -65,7 +65,7 @@ def _fixed_layout(fig, width_in: float, height_in: float) -> None:
                         hspace=PANEL_GAP)
 
 
-def _save(fig, path) -> None:
+def save_png(fig, path) -> None:
     # zlib level 3 instead of PIL's 6: the same pixels (PNG is lossless), 40 % less encoding
     # time for files 15 % larger (measured on a run's figures)
     fig.savefig(path, dpi=DPI, pil_kwargs={"compress_level": 3})
@@ -136,7 +136,7 @@ def error_figure(path, t_days, error, sigma, labels, unit: str, title: str,
     _title(axes[0, 0], title)
     _time_axis(axes[-1, 0], dates)
     path = Path(path)
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
     return path
 
@@ -178,7 +178,7 @@ def nis_figure(path, t_days, nis, accepted, bounds=None, gate=None, title="NIS",
     ax.grid(alpha=0.3, which="both")
     ax.legend(loc="upper right", fontsize=8)
     path = Path(path)
-    _save(fig, path)
+    save_png(fig, path)
     plt.close(fig)
     return path
 

@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import importlib
 import sys
-from importlib.metadata import entry_points
 
 from ephemeris.errors import DataError, InputError
 from sim.cli.astropy_offline import configure_astropy_at_import
@@ -34,6 +33,8 @@ ENTRY_POINT_GROUP = "xnav.commands"
 
 def _registered():
     """(name, module) of the subcommands other packages register as entry points."""
+    from importlib.metadata import entry_points  # lazy: ~0.03 s, only for the full parser
+
     for ep in sorted(entry_points(group=ENTRY_POINT_GROUP), key=lambda e: e.name):
         if ep.name in SUBCOMMANDS:
             raise ValueError(f"entry point {ENTRY_POINT_GROUP}:{ep.name} ({ep.value}) clashes "
@@ -47,11 +48,16 @@ def _available():
     yield from _registered()
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(only: str | None = None) -> argparse.ArgumentParser:
+    """The `xnav` parser; with `only` (a built-in subcommand's name) that subcommand's alone:
+    `xnav run ...` parses the same without importing the other subcommands' modules and
+    reading the installed entry points (~0.08 s)."""
     parser = argparse.ArgumentParser(
         prog="xnav", description="X-ray pulsar navigation: flight software, simulator and analysis")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    for name, module in _available():
+    chosen = ([(only, importlib.import_module(f"sim.cli.{only}"))] if only in SUBCOMMANDS
+              else _available())
+    for name, module in chosen:
         p = sub.add_parser(name, help=module.HELP, description=module.HELP)
         module.add_arguments(p)
         p.set_defaults(_run=module.run)
@@ -60,7 +66,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv=None) -> int:
     configure_astropy_at_import()          # offline whichever command imports astropy
-    parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
+    parser = build_parser(only=argv[0] if argv else None)
     args = parser.parse_args(argv)
     if not getattr(args, "_run", None):
         parser.print_help()
