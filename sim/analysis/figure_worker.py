@@ -20,11 +20,14 @@ import signal
 import traceback
 from pathlib import Path
 
+from ephemeris.errors import RunError
+
 _worker = None          # the running worker (a _Worker) inside figures_in_worker(), else None
 
 
-class FigureWorkerError(RuntimeError):
-    """A figure the worker process was asked for was not written."""
+class FigureWorkerError(RunError):
+    """A figure the worker process was asked for was not written (it failed, or the worker
+    died)."""
 
 
 def drawable_in_worker(func):
