@@ -29,7 +29,6 @@ import numpy as np
 
 from ephemeris.constants import C_MPS, DAY_S
 from ephemeris.errors import InputError
-from ephemeris.timescales import mission_to_utc_iso
 from flightnav import interfaces as itf
 from flightnav.cycle import run_cycles
 from flightnav.cycle_grid import cycle_at_s
@@ -39,6 +38,7 @@ from sim.analysis import plots
 from sim.analysis.arrival import arrival_products
 from sim.analysis.consistency import chi2_interval, chi2_ppf
 from sim.analysis.date_axis import utc_of_days
+from sim.formats.iso_epochs import utc_isot
 from sim.analysis.frame_plots import frame_figures
 from sim.analysis.dwell_outcomes import dwell_outcomes
 from sim.analysis.dwell_outcomes_plot import dwell_outcomes_figure
@@ -201,7 +201,8 @@ def write_figures(out, res: RunResult) -> list:
     has_nis = meas & np.isfinite(rec["meas_nis"])
     acc = rec["meas_code"] == MeasCode.ACCEPTED
     n_acc = int(acc.sum())
-    dates = utc_of_days(t_days, str(mission_to_utc_iso(res.world.t0, precision=3)))
+    # mission_to_utc_iso's text without importing astropy (sim.formats.iso_epochs)
+    dates = utc_of_days(t_days, str(utc_isot(res.world.t0, precision=3)))
     frames = frame_figures(out, record_epochs_s(rec), t_days, dates, rec["x"] + res.errors,
                            res.errors, rec["P"], res.specs.name)
     outcomes = dwell_outcomes_figure(out / "dwell_outcomes.png", t_days, rec,
