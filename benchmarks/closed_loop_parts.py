@@ -8,7 +8,11 @@ parts are called at most ~10,000 times), runs `xnav run --quiet --out OUT_DIR`, 
 JSON object: the CPU seconds of each part, their sum and the process's total. The flight
 software's CPU is the run's own per-cycle meter (`RunResult.cycle_cpu_us`); the photon
 generator's, `PhotonSource._generate`; "loop_other" is the cycle loop without those two (the
-fault, burn and instrument hosts, the driver, the cycle bookkeeping).
+fault, burn and instrument hosts, the driver, the cycle bookkeeping). Where `xnav run` defers
+its CSV and OEM writes to the end of its block (`sim.formats.deferred_writes`) they are metered
+there as "products"; where it draws the figures in a forked worker
+(`sim.analysis.figure_worker`), the worker's CPU (the children's, `RUSAGE_CHILDREN`) is added to
+"figures" and to the total.
 
 `FLOOR_CPU_S` is an estimate, per part, of what numpy-level code could reach on this machine
 (one core of the 2-core box the issue measures on), each with its reasoning: not measured,
@@ -20,6 +24,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import resource
 import sys
 import time
 
@@ -44,7 +49,8 @@ FLOOR_CPU_S = {
     "truth_errors_summary": (0.05, "vectorised truth at 9,676 epochs, NEES, percentiles"),
     "products": (0.35, "timeline.csv, truth_errors.csv and the OEM: ~1e6 numbers formatted "
                        "once by %-formatting (~0.3 us each)"),
-    "figures": (1.0, "four Agg PNGs (matplotlib's draw and PNG encoding, pyplot's import)"),
+    "figures": (1.0, "eight Agg PNGs (matplotlib's draw and PNG encoding, its import), in the "
+                     "figure worker (a forked child: its CPU is the children's)"),
 }
 
 PARTS = {}
@@ -103,9 +109,28 @@ def main(out_dir: str) -> dict:
         meter(cl, name, "products")
     meter(cl, "write_figures", "figures")
     meter(cl, "run_scenario", "run_scenario")
+    try:        # the CSV files and OEM written when `xnav run`'s deferred block ends (after 3fc2f47)
+        deferred = importlib.import_module("sim.formats.deferred_writes")
+    except ImportError:
+        deferred = None
+    if deferred is not None:
+        orig_block = deferred.writes_deferred
+
+        @contextlib.contextmanager
+        def metered_block():
+            with orig_block():
+                yield
+                c0 = time.process_time()     # the block's end runs the queued writes next
+            PARTS["deferred_writes"] = PARTS.get("deferred_writes", 0.0) + (
+                time.process_time() - c0)
+
+        deferred.writes_deferred = metered_block
     with contextlib.redirect_stdout(sys.stderr):              # stdout: the JSON only
         status = xnav_main(["run", "--quiet", "--out", out_dir])
     c_end = time.process_time()
+    # the figure worker (a forked child, after 3fc2f47), joined before the command returns
+    children = resource.getrusage(resource.RUSAGE_CHILDREN)
+    c_children = children.ru_utime + children.ru_stime
     p = dict(PARTS)
     fsw = float(cycle_cpu[0].sum()) * 1e-6
     parts = {
@@ -115,16 +140,21 @@ def main(out_dir: str) -> dict:
         "flight_software": fsw, "photons": p["photons"],
         "loop_other": p["loop"] - fsw - p["photons"],
         "truth_errors_summary": p["truth_errors_summary"],
-        "products": p["products"], "figures": p["figures"]}
+        "products": p["products"] + p.get("deferred_writes", 0.0),
+        "figures": p["figures"] + c_children}
     # start-up: the interpreter's imports, the scenario's load and anything else outside the run
-    parts["startup_imports"] = (c_end - C_START) - p["run_scenario"]
+    parts["startup_imports"] = (c_end - C_START) - p["run_scenario"] - p.get("deferred_writes",
+                                                                           0.0)
+    # (the deferred writes and the worker's CPU are outside run_scenario's own process CPU)
     parts["unattributed_in_run"] = p["run_scenario"] - sum(
-        v for k, v in parts.items() if k not in ("startup_imports",))
+        v for k, v in parts.items() if k not in ("startup_imports",)) + (
+        p.get("deferred_writes", 0.0) + c_children)
     return {"status": status, "imports_before_main_s": round(c_imported - C_START, 3),
             "cpu_s": {k: round(v, 3) for k, v in parts.items()},
             "floor_cpu_s": {k: v[0] for k, v in FLOOR_CPU_S.items()},
             "floor_reason": {k: v[1] for k, v in FLOOR_CPU_S.items()},
-            "total_cpu_s": round(c_end - C_START, 3),
+            "total_cpu_s": round(c_end - C_START + c_children, 3),
+            "children_cpu_s": round(c_children, 3),
             "floor_total_cpu_s": round(sum(v[0] for v in FLOOR_CPU_S.values()), 2)}
 
 
