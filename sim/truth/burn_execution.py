@@ -19,7 +19,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 
 @dataclass(frozen=True)
@@ -60,6 +59,9 @@ def draw_executed_dv(dv_commanded_mps, model: ExecutionErrorModel, rng: np.rando
         e1, e2 = _normal_axes(u)
         angles = rng.normal(0.0, model.sigma_point_rad, size=(m, 2))
         rotvec = angles[:, :1] * e1 + angles[:, 1:] * e2
+        # lazy: scipy.spatial ~0.1 s of imports, for runs that execute a burn only
+        from scipy.spatial.transform import Rotation
+
         direction = Rotation.from_rotvec(rotvec).apply(u)
         scale = mag * (1.0 + model.sigma_mag_frac * rng.standard_normal(m))
         out += scale[:, None] * direction
