@@ -1,0 +1,30 @@
+"""`sim.truth.photons._seconds_between` is MissionTime's own subtraction, bit for bit (the photon
+source's per-cycle shortcut; every run's products rest on these bits). Reference: `float(t - t_ref)`
+through MissionTime's numpy path, including equal seconds, zero fractions and far epochs."""
+
+import math
+
+import numpy as np
+
+from ephemeris.timescales import MissionTime
+from sim.truth.photons import _seconds_between
+
+
+def test_equals_missiontime_subtraction_bit_for_bit():
+    rng = np.random.default_rng(20261222)
+    pairs = [(MissionTime(5, 0.0), MissionTime(5, 0.0)),
+             (MissionTime(-3, 0.25), MissionTime(7, 0.75)),
+             (MissionTime(2**52 + 1, 0.5), MissionTime(-(2**52), 0.125))]   # rounds to float64
+    for k in range(20000):
+        a = MissionTime(int(rng.integers(-2**40, 2**40)), float(rng.random()))
+        near = int(a.sec) + int(rng.integers(-10**6, 10**6))
+        b = MissionTime(near if k % 2 else int(rng.integers(-2**40, 2**40)), float(rng.random()))
+        pairs.append((a, b))
+    for a, b in pairs:
+        got, want = _seconds_between(a, b), float(a - b)
+        assert got == want and math.copysign(1.0, got) == math.copysign(1.0, want), (a.sec, b.sec)
+
+
+def test_epochs_built_from_0d_arrays():
+    a = MissionTime(np.array(10), np.array(0.5))
+    assert _seconds_between(a, MissionTime(4, 0.25)) == float(a - MissionTime(4, 0.25)) == 6.25
