@@ -20,7 +20,8 @@ products and figures: what a user waits for) here and at COMMIT, side by side in
 COMMIT is checked out into a temporary `git worktree` outside the repository (removed
 afterwards), and each side runs `xnav run --out DIR` as a child process of this interpreter
 with its own tree as the working directory, so that its own code is imported (each side's
-`sim.__file__` is in the JSON). One untimed run per side first warms the shared caches
+`sim.__file__` is in the JSON; each child may cache its bytecode, as an installed package does, whatever
+the caller's PYTHONDONTWRITEBYTECODE). One untimed run per side first warms the shared caches
 (`$XNAV_CACHE_DIR`: PINT tables, cruise design, ...); then `--rounds` timed runs per side,
 interleaved (baseline, here, baseline, here, ...). Per side: CPU seconds of the child
 (user + sys, `resource.getrusage(RUSAGE_CHILDREN)`) and wall seconds, each run's and the
@@ -153,12 +154,19 @@ CHILD = ("import sys, sim; sys.stderr.write('SIM_FILE=' + sim.__file__ + '\\n');
          "from sim.cli import main; sys.exit(main(sys.argv[1:]))")
 
 
+# the children may write and read bytecode caches, as an installed package does (pip compiles
+# on install; an editable tree caches on first import): a caller's PYTHONDONTWRITEBYTECODE would
+# make every timed run recompile its ~140 modules from source (~0.35 s of CPU each side). The
+# untimed warm-up run per side writes the caches.
+CHILD_ENV = {k: v for k, v in os.environ.items() if k != "PYTHONDONTWRITEBYTECODE"}
+
+
 def _timed_child(tree: Path, out_dir: Path) -> dict:
     """One `xnav run --out out_dir` in `tree` (the working directory): CPU, wall, sim.__file__."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     w0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", CHILD, "run", "--quiet", "--out", str(out_dir)],
-                          cwd=tree, capture_output=True, text=True)
+                          cwd=tree, capture_output=True, text=True, env=CHILD_ENV)
     wall = time.perf_counter() - w0
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
@@ -175,7 +183,7 @@ PARTS_SCRIPT = Path(__file__).resolve().with_name("closed_loop_parts.py")
 def parts_of_run(tree: Path, out_dir: Path) -> dict:
     """The per-part CPU (and floors) of one `xnav run` in `tree` (`closed_loop_parts.py`)."""
     proc = subprocess.run([sys.executable, str(PARTS_SCRIPT), str(out_dir)], cwd=tree,
-                          capture_output=True, text=True)
+                          capture_output=True, text=True, env=CHILD_ENV)
     if proc.returncode != 0:
         raise RuntimeError(f"parts run in {tree} failed ({proc.returncode}):\n"
                            f"{proc.stderr[-2000:]}")
@@ -203,6 +211,7 @@ def against_commit(commit: str, rounds: int, parts: bool = False) -> dict:
     out = {"baseline_commit": full, "here_commit": _git("rev-parse", "HEAD"),
            "here_dirty": bool(_git("status", "--porcelain", "--untracked-files=no")),
            "python": sys.executable, "cpu_count": os.cpu_count(), "rounds": rounds,
+           "bytecode_cached": "PYTHONDONTWRITEBYTECODE" not in CHILD_ENV,
            "load_avg_before": [round(x, 2) for x in os.getloadavg()]}
     try:
         runs = {k: [] for k in sides}
