@@ -130,3 +130,51 @@ def test_a_state_uplinked_into_the_running_navigator_restarts_the_filter_there(e
     assert list(recs["cycle"]) == list(range(k, k + 21))
     assert recs["target"][:20].tolist() == [2] * 20
     assert recs["status"][19] & RecordFlag.DWELL_END and recs["meas_code"][19] == MeasCode.ACCEPTED
+
+
+def test_missed_pulses_of_every_pulsar_are_a_navigation_fault_that_inflates_the_covariance(
+        eph, catalogue):
+    """The first dwell of each of the three pulsars 900 km off (a 3 ms TOA bias: gate
+    rejections) is a run of three misses across three pulsars, a navigation fault at the third
+    dwell's end (flightnav/nav_fault_monitor.py). Reference: the same navigator and data with the
+    monitor's run made unreachable; the difference of the two covariances in the fault cycle's
+    record is the documented response alone, dv_sigma^2 = 100 m^2/s^2 per velocity axis and
+    dv_sigma^2 * elapsed^2 per position axis, elapsed = the fault's state epoch (end of cycle
+    61, 62 cycles from the start) minus the last accepted measurement's (none: the start)."""
+    truth = Truth(eph, 4)
+    n = 4 * 21
+
+    def flown(fault_monitor_on):
+        nav, toas = make_nav(eph, catalogue, truth, seed=2)
+        for toa in toas:
+            toa.bias_s = {0: 3e-3}
+        if not fault_monitor_on:
+            nav.nav_monitor.run_length = 10 ** 6
+        return nav, run(nav, Source(truth), n)
+
+    nav, recs = flown(True)
+    ref_nav, ref = flown(False)
+    ends = np.flatnonzero(recs["status"] & RecordFlag.DWELL_END)
+    assert ends.tolist() == [19, 40, 61, 82]
+    assert recs["meas_code"][ends[:3]].tolist() == [MeasCode.GATE] * 3
+    assert ref["meas_code"][ends[:3]].tolist() == [MeasCode.GATE] * 3
+    assert np.flatnonzero(recs["status"] & RecordFlag.NAV_FAULT).tolist() == [61]
+    assert not np.any(ref["status"] & RecordFlag.NAV_FAULT)
+    assert recs["health"][61] == Health.FAULT and ref["health"][61] != Health.FAULT
+    assert nav.nav_monitor.n_faults == 1 and ref_nav.nav_monitor.n_faults == 0
+    elapsed = 62 * CYCLE_S
+    assert nav.nav_monitor.last_fault_s == float(T0.to_seconds()) + elapsed
+    diff = recs["P"][61] - ref["P"][61]
+    want = np.zeros_like(diff)
+    want[[0, 1, 2], [0, 1, 2]] = 100.0 * elapsed ** 2
+    want[[3, 4, 5], [3, 4, 5]] = 100.0
+    assert np.allclose(diff, want, rtol=1e-9, atol=1e-6)
+    assert np.array_equal(recs["P"][60], ref["P"][60])       # nothing before the fault
+    # the pulsars' rejection runs cleared (the models were not at fault): the reference keeps
+    # the second and third pulsar's one rejection each
+    assert nav.timing.consecutive_rejections.tolist() == [0, 0, 0]
+    assert ref_nav.timing.consecutive_rejections.tolist()[1:] == [1, 1]
+    # the inflated spread (1550 km per axis) is past the cycle-ambiguity limit: the next dwell
+    # is refused until a state is uplinked, where the reference accepts it
+    assert recs["meas_code"][82] == MeasCode.CYCLE_AMBIGUITY
+    assert ref["meas_code"][82] == MeasCode.ACCEPTED
