@@ -12,7 +12,10 @@ whatever scale the samples are given in), so
 and the Fisher information is the integral of its docstring, done by scipy's quad. The lookups
 interpolate linearly between table points k/m, so between them the error is at most
 max|g''| / (8 m^2) for each tabulated g (f, f', f''): that is the tolerance used there (plus
-rounding); at the table points the FFT interpolation is exact to rounding.
+rounding), and for the bin means (differences of the integral of the interpolant of f, each
+within max|f''| / (8 m^2) of the true integral: a whole period of it is exact); at the table
+points the FFT interpolation is exact to rounding. The off-diagonal Fisher term vanishes for
+every template (f' h(f) is a derivative, periodic), so only its value 0 is checked by quad.
 """
 
 from __future__ import annotations
@@ -64,15 +67,22 @@ def test_lookups_integral_and_bin_means_follow_the_closed_form(n, m, offset):
     q = np.arange(m) / m
     assert np.max(np.abs(tpl.evaluate(q) - f(q))) < 1e-12
     assert np.max(np.abs(tpl.second_derivative(q) - d2f(q))) < 1e-9
-    # the integral of the interpolant: within the trapezoid error of the true one, any real phase
-    assert np.max(np.abs(tpl.integral(p) - integral(p))) <= (1 + np.max(np.abs(p)) + 1) * \
-        g2 / (12.0 * m * m) + 1e-12
-    assert tpl.integral(np.array([1.0]))[0] == pytest.approx(1.0, abs=1e-12)
+    # the integral is that of the interpolant `evaluate` uses, exactly: the piecewise-linear
+    # L through (k/m, f(k/m)), integrated here by np.trapezoid over its kinks (exact for a
+    # piecewise-linear function); a whole period of L integrates to 1 (the trapezoid rule is
+    # exact for a trigonometric polynomial of degree < m)
+    nodes = np.arange(m + 1) / m
+    for x in p[:60].tolist() + [0.0, 1.0, -0.25, 2.75]:
+        whole = np.floor(x)
+        u = x - whole
+        xs = np.append(nodes[nodes < u], u)
+        want = whole + np.trapezoid(np.interp(xs, nodes, f(nodes)), xs)
+        assert abs(tpl.integral(np.array([x]))[0] - want) < 1e-12 * (1 + abs(x)), x
     # bin means of f(p - theta): (int over the bin) * n_bins
     theta, nb = 0.137, 10
     edges = np.arange(nb + 1) / nb - theta
     want = nb * np.diff(integral(edges))
-    assert np.max(np.abs(tpl.bin_means(theta, nb) - want)) <= nb * 2 * g2 / (12 * m * m) + 1e-10
+    assert np.max(np.abs(tpl.bin_means(theta, nb) - want)) <= nb * 2 * g2 / (8 * m * m) + 1e-10
     # harmonics: c_1 = A/2, c_2 = -i B/2, the rest 0, as many as the table and samples hold
     h = tpl.harmonics
     assert h.shape == (min(n // 2 + 1, m // 2 + 1) - 1,)
