@@ -92,7 +92,10 @@ def test_an_update_the_ekf_refuses_is_a_logged_refusal_not_a_fault(eph, catalogu
         assert rec["health"] == health
     else:
         assert rec["health"] != Health.FAULT
-    assert nav.n_accepted == 0
+    assert nav.n_accepted == 0 and nav.n_rejected == 1 and rec["n_rejected"] == 1
+    assert rec["status"] & RecordFlag.MEAS_REJECTED and not rec["status"] & RecordFlag.MEAS_ACCEPTED
+    # the covariance flag only for a covariance that lost positive definiteness
+    assert bool(rec["status"] & RecordFlag.COV_NOT_PD) == (code == MeasCode.COVARIANCE_NOT_PD)
     e = nav.log.latest()
     assert e.size == 1 and e["code"][0] == code and e["pulsar"][0] == 0
     # logged at the measurement epoch: the grid epoch at mid-dwell, as in the record
