@@ -92,3 +92,42 @@ def test_innovation_sigma_is_the_predicted_spread_of_one_row():
     assert ekf.innovation_sigma(np.array([1.0, 0.0, 0.0, 0.0])) == 2.0
     ekf.P[:] = -P0                                    # not a covariance: no square root of < 0
     assert ekf.innovation_sigma(np.array([0.0, 0.0, 1.0, 0.0])) == 0.0
+
+
+class _Model(ConstantSpin):
+    def __init__(self, frac=None, freq=F_HZ, boom=None):
+        self._frac, self._freq, self._boom = frac, freq, boom
+
+    def phase(self, t):
+        if self._boom is not None:
+            raise self._boom
+        cyc, frac = super().phase(t)
+        if self._frac is not None:
+            frac = np.where(np.arange(frac.size) == 3, self._frac, frac)
+        return cyc, frac
+
+    def frequency_hz(self, t):
+        return np.full(np.shape(t.sec), self._freq)
+
+
+def test_a_model_the_predictor_cannot_use_is_bad_model_with_its_reason():
+    """flightnav/phase_prediction.py: what an uploaded model cannot provide (a non-finite
+    phase, a frequency not positive and finite, an exception of MODEL_ERRORS) is
+    ToaStatus.BAD_MODEL with a reason, never an exception."""
+    def build(model):
+        return PhasePredictor(model, LinearDelay(), T_REF, 3000.0, segment_s=1500.0, degree=4)
+
+    good = build(_Model())
+    assert good.status == ToaStatus.OK and good.reason == ""
+    for model, reason in ((_Model(frac=np.nan), "non-finite phase"),
+                          (_Model(frac=np.inf), "non-finite phase"),
+                          (_Model(freq=0.0), "non-positive or non-finite spin frequency"),
+                          (_Model(freq=-F_HZ), "non-positive or non-finite spin frequency"),
+                          (_Model(freq=np.nan), "non-positive or non-finite spin frequency"),
+                          (_Model(boom=ValueError("epoch outside the table")),
+                           "ValueError: epoch outside the table"),
+                          (_Model(boom=ZeroDivisionError("x")), "ZeroDivisionError: x"),
+                          (object(), "AttributeError")):
+        pp = build(model)
+        assert pp.status == ToaStatus.BAD_MODEL, reason
+        assert pp.reason.startswith("timing model evaluation failed: ") and reason in pp.reason
