@@ -1,10 +1,10 @@
 """clock_to_tdb_offsets for an empty or all-zero TDB - tau polynomial and for one whose higher
 coefficients are zero, and DelayPolynomial.evaluate into a given buffer.
 
-References: the defining equation of the offsets (clock_to_tdb_offsets' docstring), to
-rounding: x = dtau + a1 x + a2 x^2 + ..., dtau = (R - R_ref) 1e-9 / (1 + d); with no polynomial (or zeros) x = dtau
-exactly; with only a1 it is solved in closed form, x = dtau / (1 - a1), so [a1, 0, 0] must give
-the same numbers as [a1]; `out` is filled and returned (the same values as without it).
+References: the defining equation of the offsets (clock_to_tdb_offsets' docstring), to rounding: x
+= dtau + a1 x + a2 x^2 + ..., dtau = (R - R_ref) 1e-9 / (1 + d); with no polynomial (or zeros) x =
+dtau; with only a1 it is solved in closed form, x = dtau / (1 - a1), so [a1, 0, 0] must
+give the same numbers as [a1]; `out` is filled and returned (the same values as without it).
 """
 
 from __future__ import annotations

@@ -1,18 +1,18 @@
 """SnapshotSolver.solve against a brute-force search written here from the module's definitions.
 
-Reference (flightnav/snapshot.py, module notes): for unknowns x = [r] (good clock, rows n_i',
-known range offset c b) or x = [r; -c b] (rows [n_i', 1]), a candidate is an integer vector N;
-its ranges rho_i = lambda_i (N_i + frac(phi_i)) + offset_i give the weighted least-squares x
-(W = diag(1 / (lambda_i sigma_i)^2)), the chi-square sum W (rho - H x)^2 (m - k degrees of
-freedom) and the prior distance (x - x0)' (P0 + C)^-1 (x - x0) (k degrees of freedom, C =
-(H' W H)^-1); it is consistent when both are at most scipy's chi2.ppf(gate_probability, dof). The
-brute force enumerates EVERY integer vector of ALL pulsars over a range wider than the solver's
-search (7 a-priori sigmas, the solver's is 5: `gate_sigma`), solves each with numpy's lstsq, and keeps the
-consistent ones: the solver must find the same best one (cycles, position, clock, chi-square,
-prior distance, covariance C from numpy's inverse), the same number of consistent candidates
-and the same runner-up score, search as many candidates as the basis rows' counts inside 5
-sigmas multiply to (the k rows with the fewest among those of condition number below 1e3), and say OK for one, AMBIGUOUS for several, NO_SOLUTION for none.
-The solver's chunk size (4096 by default, 5 here) must not change any result.
+Reference (flightnav/snapshot.py, module notes): for unknowns x = [r] (good clock, rows n_i', known
+range offset c b) or x = [r; -c b] (rows [n_i', 1]), a candidate is an integer vector N; its ranges
+rho_i = lambda_i (N_i + frac(phi_i)) + offset_i give the weighted least-squares x (W = diag(1 /
+(lambda_i sigma_i)^2)), the chi-square sum W (rho - H x)^2 (m - k degrees of freedom) and the prior
+distance (x - x0)' (P0 + C)^-1 (x - x0) (k degrees of freedom, C = (H' W H)^-1); it is consistent
+when both are at most scipy's chi2.ppf(gate_probability, dof). The brute force enumerates EVERY
+integer vector of ALL pulsars over a range wider than the solver's search (7 a-priori sigmas, the
+solver's is 5: `gate_sigma`), solves each with numpy's lstsq, and keeps the consistent ones: the
+solver must find the same best one (cycles, position, clock, chi-square, prior distance, covariance
+C from numpy's inverse), the same number of consistent candidates and the same runner-up score,
+search as many candidates as the basis rows' counts inside 5 sigmas multiply to (the k rows with
+the fewest among those of condition number below 1e3), and say OK for one, AMBIGUOUS for several,
+NO_SOLUTION for none. The solver's chunk size (4096 by default, 5 here) must not change any result.
 """
 
 from __future__ import annotations
