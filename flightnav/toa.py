@@ -175,6 +175,9 @@ class ToaEstimator:
         self._coarse_f = template.evaluate(cph)
         self._alpha_max = 0.999 / (1.0 - template.f_min) if template.f_min < 1 else 0.999
         self._alpha_grid = np.array([0.02, 0.1, 0.3, 0.6, 0.9]) * min(1.0, self._alpha_max)
+        # conj(FFT(log g)) of the coarse template at each grid alpha: the same for every dwell
+        self._coarse_logg_conj_fft = [np.conj(np.fft.rfft(np.log((1.0 - a) + a * self._coarse_f)))
+                                      for a in self._alpha_grid]
         self.mismatch = MismatchTest(template, mismatch_bins, mismatch_false_alarm,
                                      self.n_fine_bins)
         self.tracker = PriorTracker(template, self._loglike, self._alpha_max,
@@ -349,27 +352,29 @@ class ToaEstimator:
         return float(np.max(2.0 / n * np.cumsum(power) - 4.0 * m + 4.0))
 
     def _loglike(self, ph, w, theta, alpha, derivs):
+        # the arrays' own any/sum: the reductions np.any/np.sum run, without their wrappers
+        # (called ~15 times a dwell)
         u = ph - theta
         tpl = self.template
-        f = tpl.evaluate(u)
+        pos = tpl.position(u)
+        f = tpl.evaluate_at(pos)
         g = (1.0 - alpha) + alpha * f
-        if np.any(g <= 0):
+        if (g <= 0).any():
             return -np.inf, None, None
         wl = np.log(g) if w is None else w * np.log(g)
-        ll = float(np.sum(wl))
+        ll = float(wl.sum())
         if not derivs:
             return ll, None, None
-        df = tpl.derivative(u)
-        d2f = tpl.second_derivative(u)
+        df, d2f = tpl.derivatives_at(pos)
         ww = 1.0 if w is None else w
         ig = 1.0 / g
         fm1 = f - 1.0
         # d/dtheta of f(u) is -f'(u)
-        grad = np.array([np.sum(ww * (-alpha * df) * ig), np.sum(ww * fm1 * ig)])
+        grad = np.array([(ww * (-alpha * df) * ig).sum(), (ww * fm1 * ig).sum()])
         ig2 = ig * ig
-        h_tt = np.sum(ww * (alpha * d2f * ig - (alpha * df) ** 2 * ig2))
-        h_ta = np.sum(ww * (-df) * ig2)
-        h_aa = -np.sum(ww * fm1 * fm1 * ig2)
+        h_tt = (ww * (alpha * d2f * ig - (alpha * df) ** 2 * ig2)).sum()
+        h_ta = (ww * (-df) * ig2).sum()
+        h_aa = -(ww * fm1 * fm1 * ig2).sum()
         return ll, grad, np.array([[h_tt, h_ta], [h_ta, h_aa]])
 
     def _maximise(self, ph, w, n):
@@ -380,10 +385,9 @@ class ToaEstimator:
         hs = np.fft.rfft(hist)
         best = (-np.inf, 0.0, 0.0)
         # The coarse histogram rounds phases down by up to one bin: centre the grid on bin middles.
-        for a in self._alpha_grid:
-            logg = np.log((1.0 - a) + a * self._coarse_f)
+        for a, logg_conj_fft in zip(self._alpha_grid, self._coarse_logg_conj_fft):
             # L(theta_j) = sum_i hist_i log g(phi_i - theta_j): circular cross-correlation
-            corr = np.fft.irfft(hs * np.conj(np.fft.rfft(logg)), m)
+            corr = np.fft.irfft(hs * logg_conj_fft, m)
             j = int(np.argmax(corr))
             if corr[j] > best[0]:
                 best = (float(corr[j]), (j + 0.5) / m, float(a))
