@@ -61,16 +61,19 @@ def test_a_length_that_disagrees_with_the_blob_is_bad_length(short_load_doc, del
     _refused(short_load_doc, _seal(fields, payload), CheckpointStatus.BAD_LENGTH)
 
 
-def test_another_filter_size_or_configuration_is_wrong_config(short_load_doc):
+@pytest.mark.parametrize("dn", [-1, 1])
+def test_another_filter_size_or_configuration_is_wrong_config(short_load_doc, dn):
     fields, payload = _parts(short_load_doc)
     other = list(fields)
-    other[2] += 1                                  # n_filter
+    other[2] += dn                                 # n_filter, smaller or larger
     _refused(short_load_doc, _seal(other, payload), CheckpointStatus.WRONG_CONFIG)
     other = list(fields)
     other[5] ^= 1                                  # the configuration's CRC
     _refused(short_load_doc, _seal(other, payload), CheckpointStatus.WRONG_CONFIG)
     other = list(fields)
-    other[4] ^= 1                                  # the pulsar set's CRC comes first
+    other[4] ^= 1                                  # the pulsar set's CRC
+    _refused(short_load_doc, _seal(other, payload), CheckpointStatus.WRONG_PULSARS)
+    other[5] ^= 1                                  # both wrong: the pulsar set is checked first
     _refused(short_load_doc, _seal(other, payload), CheckpointStatus.WRONG_PULSARS)
 
 
@@ -87,8 +90,8 @@ def test_an_object_without_the_state_is_not_ok_and_not_bytes_is_too_short(short_
     payload = json.dumps({"k": 3}).encode()
     fields[3] = len(payload)
     nav = make_navigator(short_load_doc)
-    assert nav.restore(_seal(fields, payload)) in (CheckpointStatus.BAD_CONTENTS,
-                                                   CheckpointStatus.BAD_PAYLOAD)
+    # a JSON object that decodes is a payload; what it lacks is contents
+    assert nav.restore(_seal(fields, payload)) == CheckpointStatus.BAD_CONTENTS
     assert nav.n_restores == 0 and nav.k == 0
     for junk in (None, 3.5, object()):
         _refused(short_load_doc, junk, CheckpointStatus.TOO_SHORT)

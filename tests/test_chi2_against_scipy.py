@@ -28,8 +28,8 @@ def test_the_upper_tail_and_density_are_scipys(k):
     for x in xs:
         want = ref.sf(x, k)
         if want > 1e-250:
-            assert abs(chi2.upper_tail(float(x), k) / want - 1.0) < 1e-12, (x, k)
-        assert abs(chi2.density(float(x), k) / ref.pdf(x, k) - 1.0) < 1e-12, (x, k)
+            assert abs(chi2.upper_tail(float(x), k) / want - 1.0) < 1e-13, (x, k)
+        assert abs(chi2.density(float(x), k) / ref.pdf(x, k) - 1.0) < 1e-13, (x, k)
     for x in (0.0, -1.0, -1e300):
         assert chi2.upper_tail(x, k) == 1.0
     if k == 2:

@@ -70,4 +70,6 @@ def test_the_direction_error_is_in_r_only_without_direction_states(eph, catalogu
                                                              in_r["meas_t_frac"][k])
         r_mid = float(np.linalg.norm(in_r["x"][mid, :3]))
         want = (r_mid * pos_err * MAS_TO_RAD) ** 2
-        assert abs(extra - want) <= 1e-6 * want + 1e-9 * off["meas_r_sigma_m"][k] ** 2, (j, extra, want)
+        # (measured agreement <= 1.6e-14 relative: the bound leaves rounding room only, so a
+        # wrong mas-to-rad or radius of a few parts in 1e10 shows)
+        assert abs(extra - want) <= 1e-12 * want + 1e-12 * off["meas_r_sigma_m"][k] ** 2, (j, extra, want)
