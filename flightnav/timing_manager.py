@@ -197,7 +197,8 @@ class TimingModelManager:
         sigma_s : float
             1-sigma timing-model error at that age (NaN when refused).
         ratio : float
-            For an expired model: time since the window start over the window length (> 1).
+            For a model outside its window: 1 plus the time outside it over the window length
+            (> 1 on either side; after the window, time since its start over its length).
         """
         if not self.has_model[i]:
             return MeasCode.NO_MODEL, None, np.nan, np.nan, np.nan
@@ -205,7 +206,8 @@ class TimingModelManager:
         end = min(self.valid_until_s[i], self.fit_s[i] + self.validity_s[i])
         if t_s > end or t_s < self.valid_from_s[i]:
             span = end - self.valid_from_s[i]
-            ratio = (t_s - self.valid_from_s[i]) / span if span > 0 else np.inf
+            outside = t_s - end if t_s > end else self.valid_from_s[i] - t_s
+            ratio = 1.0 + outside / span if span > 0 else np.inf
             return MeasCode.MODEL_EXPIRED, self.model[i], age, np.nan, ratio
         if self.suspect[i] != SuspectReason.NONE:
             return MeasCode.MODEL_SUSPECT, self.model[i], age, np.nan, np.nan

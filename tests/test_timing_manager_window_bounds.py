@@ -41,11 +41,12 @@ def test_the_window_includes_both_ends_and_nothing_beyond():
     assert m.check(0, T0 + 90 * DAY_S + 1e-3)[0] == MeasCode.MODEL_EXPIRED
 
 
-@pytest.mark.xfail(strict=True, reason="known bug: a check before the model's valid_from is "
-                   "MODEL_EXPIRED with a negative ratio ((t - valid_from) / span), though the "
-                   "docstring of check says > 1 and RejectionLog's says every violated test's "
-                   "ratio is > 1 (reachable in flight when an upload becomes current during a "
-                   "dwell, after the dwell's mid epoch; that path is not run here)")
 def test_a_check_before_the_window_reports_a_ratio_above_one():
-    ratio = _current().check(0, T0 + 5 * DAY_S)[4]
-    assert ratio > 1.0
+    """Was a bug: before the model's valid_from the ratio was (t - valid_from) / span, negative,
+    though check's docstring and RejectionLog's say every violated test's ratio is > 1
+    (reachable in flight when an upload becomes current during a dwell, after its mid epoch).
+    Reference: the window's own numbers, 1 + the time outside it over its length."""
+    code, _model, _age, _sigma, ratio = _current().check(0, T0 + 5 * DAY_S)
+    assert code == MeasCode.MODEL_EXPIRED
+    # the window is day 10 to day 80: 5 days before it, 70 days long
+    assert ratio == pytest.approx(1.0 + 5.0 / 70.0, rel=1e-12)
