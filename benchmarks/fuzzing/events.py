@@ -25,8 +25,9 @@ import numpy as np
 from astropy import units as u
 from astropy.io import fits
 
-from benchmarks.fuzzing.fitsmut import (astropy_seconds, hdul_from_bytes, mission_seconds,
-                                        mutate_table_file, to_bytes)
+from benchmarks.fuzzing.fitsmut import (astropy_seconds, events_with_gti_around,
+                                        hdul_from_bytes, mission_seconds, mutate_table_file,
+                                        to_bytes)
 from benchmarks.fuzzing.outcomes import Tally
 from ephemeris.errors import InputError
 from sim.formats.ogip_events import read_events
@@ -48,13 +49,7 @@ def base_files() -> list[bytes]:
             ev = src["EVENTS"]
             keep_cols = [c for c in ev.columns if c.name.upper() in EVENT_COLUMNS]
             data = fits.BinTableHDU.from_columns(keep_cols).data[:N_EVENTS]
-            t0, t1 = float(data["TIME"].min()), float(data["TIME"].max())
-            gti = src["GTI"]
-            keep = (gti.data["STOP"] >= t0 - 1e4) & (gti.data["START"] <= t1 + 1e4)
-            hdul = fits.HDUList([fits.PrimaryHDU(header=src[0].header),
-                                 fits.BinTableHDU(data, header=ev.header, name="EVENTS"),
-                                 fits.BinTableHDU(gti.data[keep], header=gti.header, name="GTI")])
-            out.append(to_bytes(hdul))
+            out.append(events_with_gti_around(src, data))
     return out
 
 

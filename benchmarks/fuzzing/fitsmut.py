@@ -67,6 +67,19 @@ def to_bytes(hdul: fits.HDUList, checksum: bool = False) -> bytes:
     return buf.getvalue()
 
 
+def events_with_gti_around(src: fits.HDUList, data) -> bytes:
+    """The bytes of `src` (an open event file) cut to the EVENTS rows `data`, with its primary
+    header and the GTIs within 1e4 s of those events."""
+    t0, t1 = float(data["TIME"].min()), float(data["TIME"].max())
+    gti = src["GTI"]
+    keep = (gti.data["STOP"] >= t0 - 1e4) & (gti.data["START"] <= t1 + 1e4)
+    return to_bytes(fits.HDUList([fits.PrimaryHDU(header=src[0].header),
+                                  fits.BinTableHDU(data, header=src["EVENTS"].header,
+                                                   name="EVENTS"),
+                                  fits.BinTableHDU(gti.data[keep], header=gti.header,
+                                                   name="GTI")]))
+
+
 def mutate_table_file(raw: bytes, rng, table_names, column_names) -> tuple[bytes, str]:
     """One mutation of a FITS file's tables: (new bytes, description)."""
     op = int(rng.integers(8))

@@ -177,16 +177,26 @@ def states_wrong(times, xv) -> str:
     return ""
 
 
-def trajectory_wrong(traj, times, xv) -> str:
+def midpoint_wrong(traj, times, xv):
+    """(what is wrong with the flown trajectory between consecutive states of one segment, or
+    "", the midpoint epochs, the trajectory's velocities there): finite states, and each
+    midpoint within |v| dt of the chord of its two states."""
     t = times.to_seconds()
     mid = 0.5 * (t[1:] + t[:-1])
     r, v = traj.state(mid)
     chord = 0.5 * (xv[1:, :3] + xv[:-1, :3])
     reach = np.linalg.norm(xv[1:, 3:], axis=1) * np.diff(t)
     if not (np.all(np.isfinite(r)) and np.all(np.isfinite(v))):
-        return "trajectory state non-finite at a midpoint"
+        return "state non-finite at a midpoint", mid, v
     if np.any(np.linalg.norm(r - chord, axis=1) > reach):
-        return "trajectory position at a midpoint farther than |v| dt from the chord"
+        return "position at a midpoint farther than |v| dt from the chord", mid, v
+    return "", mid, v
+
+
+def trajectory_wrong(traj, times, xv) -> str:
+    wrong, mid, v = midpoint_wrong(traj, times, xv)
+    if wrong:
+        return "trajectory " + wrong
     if np.linalg.norm(v, axis=1).max() > V_MAX_MPS:
         return "trajectory speed at a midpoint above the solar escape speed"
     if not np.all(np.isfinite(traj.tdb_minus_tau_s(mid))):

@@ -197,17 +197,11 @@ def flown_wrong(traj, ours) -> str:
         return (f"trajectory spans {traj.t_start_s}..{traj.t_end_s} s, the segments "
                 f"{t_first}..{t_last} s (a segment dropped?)")
     for k, (times, xv, _) in enumerate(ours):
-        t = times.to_seconds()
-        mid = 0.5 * (t[1:] + t[:-1])
-        r, v = traj.state(mid)
-        chord = 0.5 * (xv[1:, :3] + xv[:-1, :3])
-        reach = np.linalg.norm(xv[1:, 3:], axis=1) * np.diff(t)
-        if not (np.all(np.isfinite(r)) and np.all(np.isfinite(v))):
-            return f"segment {k + 1}: state non-finite at a midpoint"
-        if np.any(np.linalg.norm(r - chord, axis=1) > reach):
-            return f"segment {k + 1}: position at a midpoint farther than |v| dt from its chord"
+        wrong, _, _ = single.midpoint_wrong(traj, times, xv)
+        if wrong:
+            return f"segment {k + 1}: {wrong}"
         if k > 0:
-            _, v_b = traj.state(np.array([t[0]]))
+            _, v_b = traj.state(times.to_seconds()[:1])
             if np.linalg.norm(v_b[0] - xv[0, 3:]) > 1e-3:
                 return (f"at the start of segment {k + 1} the trajectory's velocity is "
                         f"{np.linalg.norm(v_b[0] - xv[0, 3:]):.3g} m/s from the segment's")

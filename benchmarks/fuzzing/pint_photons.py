@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 from astropy.io import fits
 
-from benchmarks.fuzzing.fitsmut import to_bytes
+from benchmarks.fuzzing.fitsmut import events_with_gti_around
 
 ROOT = Path(__file__).resolve().parents[2]
 REAL = ROOT / "tests/data/real"
@@ -30,15 +30,7 @@ def nicer_cut(n_rows: int) -> bytes:
     """The real NICER file of J0218+4232 (barycentred, TDB), its first `n_rows` events with every
     column, and the GTIs around them: bytes of a FITS file."""
     with fits.open(NICER_EVT, memmap=False) as src:
-        ev = src["EVENTS"]
-        data = ev.data[:n_rows].copy()
-        t0, t1 = float(data["TIME"].min()), float(data["TIME"].max())
-        gti = src["GTI"]
-        keep = (gti.data["STOP"] >= t0 - 1e4) & (gti.data["START"] <= t1 + 1e4)
-        hdul = fits.HDUList([fits.PrimaryHDU(header=src[0].header),
-                             fits.BinTableHDU(data, header=ev.header, name="EVENTS"),
-                             fits.BinTableHDU(gti.data[keep], header=gti.header, name="GTI")])
-        return to_bytes(hdul)
+        return events_with_gti_around(src, src["EVENTS"].data[:n_rows].copy())
 
 
 def pint_model_of(par_text: str):
