@@ -170,6 +170,12 @@ class MissionTime:
     def __sub__(self, other):
         """MissionTime - MissionTime -> float64 seconds; MissionTime - seconds -> MissionTime."""
         if isinstance(other, MissionTime):
+            if self.sec.ndim == 0 and other.sec.ndim == 0:
+                # two epochs: the same IEEE operations on Python scalars (the int64 difference
+                # exact, rounded once to float64, plus the fractions' difference), without
+                # numpy's per-scalar overhead (~4 us; the photon source takes 5 a cycle)
+                return np.float64(float(int(self.sec) - int(other.sec))
+                                  + (float(self.frac) - float(other.frac)))
             return (self.sec - other.sec).astype(np.float64) + (self.frac - other.frac)
         return self + (-np.asarray(other, dtype=np.float64))
 

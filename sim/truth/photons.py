@@ -14,15 +14,6 @@ from sim.truth.spec import TruthSpec
 from sim.truth.world import World
 
 
-
-def _seconds_between(t: MissionTime, t_ref: MissionTime) -> float:
-    """float(t - t_ref) of two single epochs with Python scalars: the same IEEE operations as
-    MissionTime's subtraction (exact int64 difference, rounded to float64, plus the fractions'
-    difference) without numpy's per-scalar overhead (5 a cycle, ~48,000 a cruise)."""
-    if t.sec.ndim == 0 and t_ref.sec.ndim == 0:
-        return float(int(t.sec) - int(t_ref.sec)) + (float(t.frac) - float(t_ref.frac))
-    return float(t - t_ref)
-
 class PhotonSource:
     """The fake instrument's output: each dwell's events generated once, then handed out cycle
     by cycle (by true TDB), with the spec's instrument faults (gaps, shifted dwells).
@@ -75,12 +66,12 @@ class PhotonSource:
         if target is None:
             self.target = None
             return self.events[:0]
-        if (target != self.target or _seconds_between(t_end, self.t_start) > self.chunk_s + 1e-6
-                or _seconds_between(t_start, self.t_start) < -1e-6):
+        if (target != self.target or (t_end - self.t_start) > self.chunk_s + 1e-6
+                or (t_start - self.t_start) < -1e-6):
             self._generate(target, t_start)
-        a = _seconds_between(t_start, self.t_start)
-        b = _seconds_between(t_end, self.t_start)
-        t_rel0 = _seconds_between(t_start, self.world.t0)
+        a = float(t_start - self.t_start)
+        b = float(t_end - self.t_start)
+        t_rel0 = float(t_start - self.world.t0)
         for g0, g1 in self.gaps_s:
             if t_rel0 < g1 and t_rel0 + (b - a) > g0:
                 return self.events[:0]          # instrument off (fault): nothing delivered
